@@ -1,0 +1,36 @@
+"""HRC Explorer: the Streamlit entry point (``streamlit run app/main.py``).
+
+A router only: page config, the shared sidebar header and stylesheet, then ``st.navigation``.
+Pages live in ``app/screens``; each browser session keeps its own state in ``st.session_state``.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+# `streamlit run app/main.py` puts app/ (not the repository) on sys.path; the pages import `app.*`.
+_REPO = str(Path(__file__).resolve().parent.parent)
+if _REPO not in sys.path:
+    sys.path.insert(0, _REPO)
+
+import streamlit as st  # noqa: E402
+
+from app.screens import compare, cost_study, explore, play  # noqa: E402
+from app.views.style import CSS  # noqa: E402
+
+st.set_page_config(page_title="HRC Explorer", page_icon="🧭", layout="wide", initial_sidebar_state="expanded")
+st.markdown(CSS, unsafe_allow_html=True)
+
+with st.sidebar:
+    st.markdown("### 🧭 HRC Explorer")
+    st.caption("Hierarchical RL with targeted causal interventions: watch which subgoal HRC intervenes on, "
+               "what it discovers, and what it costs.")
+
+pages = [
+    st.Page(explore.render, title="Explore", icon="🔎", url_path="explore", default=True),
+    st.Page(compare.render, title="Compare", icon="📈", url_path="compare"),
+    st.Page(cost_study.render, title="Cost study", icon="🧮", url_path="cost-study"),
+    st.Page(play.render, title="Play", icon="🎮", url_path="play"),
+]
+st.navigation(pages, position="top").run()

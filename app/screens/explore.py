@@ -1,0 +1,610 @@
+"""Explore: what does HRC know now, what did it just do, and why?
+
+The page renders one list of event dicts: a recorded run (the default: the shipped demo, so the
+whole story is visible at once) or this session's live engine (created by the first Step / Next
+intervention / Run to end with the sidebar settings). A moment slider and the timeline pick the
+event shown; every panel is rebuilt from the events up to that moment.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+import streamlit as st
+
+from app import runs as R
+from app.screens import explore_settings as ES
+from app.session import LiveRun
+from app.views import curves as C
+from app.views import graph_view as G
+from app.views import snapshot as S
+from app.views import world as W
+from app.views.style import EXPLAIN, card, fmt_int, set_chips
+
+POLL_SECONDS = 0.5
+"""How often the Run-to-end progress fragment refreshes."""
+TIMELINE_HEIGHT_PX = 300
+
+# session_state keys (all prefixed, initialised only when missing)
+K_RECORDED = "explore_recorded"        # LoadedRun shown when no live run
+K_TRUTH = "explore_truth"              # (true graph, discoverable graph) of the recorded run
+K_LIVE = "explore_live"                # LiveRun or None
+K_SOURCE = "explore_source"            # "recorded" | "live"
+K_FOLLOW = "explore_follow"            # show the latest event
+K_MOMENT = "explore_moment"            # slider value (event index)
+K_ERROR = "explore_error"              # message from the last action
+K_NOTICE = "explore_notice"
+K_UPLOAD = "explore_upload"            # (file name, env spec, description) of a valid upload
+K_UPLOAD_ERR = "explore_upload_error"
+K_TMP = "explore_tmpdir"
+K_REPLAY_WORLDS = "explore_replay_worlds"
+
+
+# ------------------------------------------------------------------------- cached, immutable things
+@st.cache_data(show_spinner=False, max_entries=8)
+def _shipped(name: str) -> R.LoadedRun:
+    return R.load_shipped(name)
+
+
+@st.cache_data(show_spinner=False, max_entries=4)
+def _default_run() -> R.LoadedRun:
+    return R.load_default_run()
+
+
+@st.cache_resource(show_spinner=False, max_entries=16)
+def _truth_for_shipped(name: str):
+    """Ground truth of a shipped run; SubgoalGraph is immutable, so sharing it is safe."""
+    from hrc.graphs import discoverable_parents
+    run = _shipped(name) if name in R.shipped_runs() else _default_run()
+    true = R.true_graph_of(run)
+    return true, discoverable_parents(true)
+
+
+@st.cache_data(show_spinner=False, max_entries=256)
+def _graph_html(key: str) -> str:
+    return G.graph_to_html(G.view_from_key(key))
+
+
+# ------------------------------------------------------------------------- session state
+def _init_state() -> None:
+    ss = st.session_state
+    if K_RECORDED not in ss:
+        ss[K_RECORDED] = _default_run()
+        ss[K_TRUTH] = None
+    for key, value in ((K_LIVE, None), (K_SOURCE, "recorded"), (K_FOLLOW, True), (K_ERROR, None),
+                       (K_NOTICE, None), (K_UPLOAD, None), (K_UPLOAD_ERR, None), (K_REPLAY_WORLDS, {})):
+        if key not in ss:
+            ss[key] = value
+    if K_TMP not in ss:
+        ss[K_TMP] = tempfile.mkdtemp(prefix="hrc-session-")
+    defaults = {"world": "Mini-Craft", "goal": ES.DEFAULT_GOAL_MINECRAFT, "rule": "hybrid", "discovery": "ssd",
+                "seed": 0, "budget": ES.DEFAULT_BUDGET, "tree_b": 2, "tree_d": 4, "er_n": 20, "er_c": 0.5,
+                "noise": 0.1}
+    defaults.update(ES.settings_from_run_config(ss[K_RECORDED].config))
+    for k, v in defaults.items():
+        if f"ex_{k}" not in ss:
+            ss[f"ex_{k}"] = v
+
+
+def _truth(run: R.LoadedRun):
+    ss = st.session_state
+    if ss.get(K_TRUTH) is None:
+        if run.name in R.shipped_runs() or run.summary.get("hand_made"):
+            ss[K_TRUTH] = _truth_for_shipped(run.name)
+        else:
+            from hrc.graphs import discoverable_parents
+            true = R.true_graph_of(run)
+            ss[K_TRUTH] = (true, discoverable_parents(true))
+    return ss[K_TRUTH]
+
+
+@dataclass
+class RunView:
+    """What the panels draw: events and the two reference graphs, live or recorded alike."""
+
+    name: str
+    events: list[dict]
+    curve: pd.DataFrame | None
+    rule: str
+    true_graph: object
+    disc_graph: object
+    env_spec: str
+    live: LiveRun | None = None
+
+
+def _current_view() -> RunView:
+    ss = st.session_state
+    live: LiveRun | None = ss[K_LIVE]
+    if ss[K_SOURCE] == "live" and live is not None:
+        eng = live.engine
+        true = getattr(eng, "true_graph", None)
+        disc = getattr(eng, "discoverable_graph", None)
+        if disc is None and true is not None:
+            from hrc.graphs import discoverable_parents
+            disc = discoverable_parents(true)
+        return RunView("live run", live.events, None, str(live.settings.get("rule")), true, disc,
+                       str(live.settings.get("env")), live)
+    run: R.LoadedRun = ss[K_RECORDED]
+    true, disc = _truth(run)
+    return RunView(run.name, run.events, run.curve, run.rule, true, disc, str(run.config.get("env") or ""))
+
+
+# ------------------------------------------------------------------------- actions (callbacks)
+def _settings() -> dict:
+    ss = st.session_state
+    upload = ss[K_UPLOAD]
+    spec = ES.env_spec(ss.ex_world, goal=ss.ex_goal, tree_b=ss.ex_tree_b, tree_d=ss.ex_tree_d, er_n=ss.ex_er_n,
+                       er_c=ss.ex_er_c, noise=ss.ex_noise, seed=ss.ex_seed,
+                       upload_spec=upload[1] if upload else None)
+    goal = ss.ex_goal if ss.ex_world == "2D-Minecraft" else None
+    return {"env": spec, "goal": goal, "rule": ss.ex_rule, "discovery": ss.ex_discovery, "seed": int(ss.ex_seed),
+            "budget": int(ss.ex_budget)}
+
+
+def _ensure_live() -> LiveRun:
+    """The session's engine for the current settings (a new one when the settings changed)."""
+    ss = st.session_state
+    settings = _settings()
+    live: LiveRun | None = ss[K_LIVE]
+    if live is None or live.settings != settings:
+        if live is not None and live.running:
+            raise ValueError("a run is in progress: stop it before changing the settings")
+        live = LiveRun(settings)
+        ss[K_LIVE] = live
+        ss[K_NOTICE] = f"Started a live run: {settings['env']} · rule {settings['rule']} · seed {settings['seed']}"
+    ss[K_SOURCE] = "live"
+    ss[K_FOLLOW] = True
+    return live
+
+
+def _guarded(action):
+    def wrapper():
+        ss = st.session_state
+        ss[K_ERROR] = None
+        try:
+            action()
+        except (ValueError, FileNotFoundError, RuntimeError, ImportError) as e:
+            ss[K_ERROR] = str(e) or type(e).__name__
+        except Exception as e:  # an engine bug must not become a traceback on the page
+            ss[K_ERROR] = f"{type(e).__name__}: {e}"
+    return wrapper
+
+
+def _do_step() -> None:
+    live = _ensure_live()
+    if live.finished:
+        st.session_state[K_NOTICE] = "The run has finished; press Reset to start again."
+    else:
+        live.step()
+
+
+def _do_next() -> None:
+    live = _ensure_live()
+    live.next_intervention()
+
+
+def _do_run() -> None:
+    live = _ensure_live()
+    if not live.start_worker():
+        st.session_state[K_NOTICE] = ("A run is already in progress." if live.running
+                                      else "The run has finished; press Reset to start again.")
+
+
+def _do_reset() -> None:
+    ss = st.session_state
+    live: LiveRun | None = ss[K_LIVE]
+    if live is not None:
+        live.stop()
+        live.join(timeout=5)
+    ss[K_LIVE] = None
+    ss[K_SOURCE] = "recorded"
+    ss[K_FOLLOW] = True
+    ss[K_NOTICE] = "Reset: showing the recorded run again. Step starts a fresh live run."
+
+
+def _do_stop() -> None:
+    live: LiveRun | None = st.session_state[K_LIVE]
+    if live is not None:
+        live.stop()
+
+
+def _on_moment() -> None:
+    ss = st.session_state
+    n = len(_current_view().events)
+    ss[K_FOLLOW] = ss[K_MOMENT] >= n
+
+
+def _on_timeline() -> None:
+    ss = st.session_state
+    sel = ss.get("explore_timeline")
+    rows = list(getattr(getattr(sel, "selection", None), "rows", []) or
+                (sel.get("selection", {}).get("rows", []) if isinstance(sel, dict) else []))
+    if rows:
+        ss[K_MOMENT] = int(rows[0]) + 1  # the slider counts events from 1
+        ss[K_FOLLOW] = False
+
+
+def _on_upload() -> None:
+    ss = st.session_state
+    f = ss.get("ex_upload_file")
+    ss[K_UPLOAD_ERR] = None
+    if f is None:
+        ss[K_UPLOAD] = None
+        return
+    try:
+        spec, kind, desc = ES.validate_upload(f.name, f.getvalue(), str(Path(ss[K_TMP]) / "worlds"))
+        ss[K_UPLOAD] = (f.name, spec, desc)
+        ss.ex_world = "Uploaded file"
+    except ES.UploadError as e:
+        ss[K_UPLOAD] = None
+        ss[K_UPLOAD_ERR] = f"{f.name}: {e}" if f.name not in str(e) else str(e)
+
+
+def _on_run_upload() -> None:
+    ss = st.session_state
+    f = ss.get("ex_run_zip")
+    if f is None:
+        return
+    ss[K_ERROR] = None
+    try:
+        run = R.load_run_zip(f.getvalue(), f.name)
+        from hrc.graphs import discoverable_parents
+        true = R.true_graph_of(run)
+        ss[K_RECORDED] = run
+        ss[K_TRUTH] = (true, discoverable_parents(true))
+        ss[K_SOURCE] = "recorded"
+        ss[K_FOLLOW] = True
+        ss[K_NOTICE] = f"Loaded run {run.name!r} ({len(run.events)} events)."
+    except Exception as e:  # RunError, GraphError, env errors: all are the upload's fault
+        ss[K_ERROR] = f"Could not load {f.name}: {e}"
+
+
+def _on_pick_recorded() -> None:
+    ss = st.session_state
+    name = ss.get("ex_recorded_pick")
+    if not name:
+        return
+    try:
+        ss[K_RECORDED] = _shipped(name)
+        ss[K_TRUTH] = None
+        ss[K_SOURCE] = "recorded"
+        ss[K_FOLLOW] = True
+    except R.RunError as e:
+        ss[K_ERROR] = str(e)
+
+
+# ------------------------------------------------------------------------- sidebar
+def _sidebar(view: RunView) -> None:
+    ss = st.session_state
+    running = view.live is not None and view.live.running
+    with st.sidebar:
+        st.markdown("#### World")
+        st.selectbox("Environment", ES.ENV_CHOICES, key="ex_world", help=ES.ENV_HELP.get(ss.ex_world),
+                     disabled=running)
+        if ss.ex_world == "2D-Minecraft":
+            goals = ES.minecraft_goals()
+            if ss.ex_goal not in goals:
+                ss.ex_goal = goals[0]
+            st.selectbox("Final goal", goals, key="ex_goal", disabled=running)
+        elif ss.ex_world == "Synthetic tree":
+            c1, c2 = st.columns(2)
+            c1.number_input("branching b", 1, 6, key="ex_tree_b", disabled=running)
+            c2.number_input("depth d", 1, 8, key="ex_tree_d", disabled=running)
+            st.slider("noise ρ", 0.0, 0.45, step=0.05, key="ex_noise", disabled=running)
+        elif ss.ex_world == "Synthetic semi-ER":
+            c1, c2 = st.columns(2)
+            c1.number_input("nodes n", 2, 500, key="ex_er_n", disabled=running)
+            c2.number_input("c", 0.05, 1.0, step=0.05, key="ex_er_c", disabled=running)
+            st.slider("noise ρ", 0.0, 0.45, step=0.05, key="ex_noise", disabled=running)
+        elif ss.ex_world == "Uploaded file":
+            st.file_uploader("Graph (.json, .graphml) or recipe book (.json)", type=["json", "graphml"],
+                             key="ex_upload_file", on_change=_on_upload, disabled=running)
+            if ss[K_UPLOAD_ERR]:
+                st.error(ss[K_UPLOAD_ERR])
+            elif ss[K_UPLOAD]:
+                st.success(f"{ss[K_UPLOAD][0]}: {ss[K_UPLOAD][2]}")
+        st.markdown("#### Method")
+        rules = ES.rule_names()
+        if ss.ex_rule not in rules:
+            ss.ex_rule = rules[0]
+        st.selectbox("Ranking rule", rules, key="ex_rule", disabled=running,
+                     help="How HRC picks the next subgoal to intervene on (HRC.md §4).")
+        st.selectbox("Discovery", ES.DISCOVERY_METHODS, key="ex_discovery", disabled=running,
+                     help="Causal discovery method: SSD (the publication's), its exact-L0 variant, or SDI.")
+        c1, c2 = st.columns(2)
+        c1.number_input("Seed", 0, 10_000, key="ex_seed", disabled=running)
+        c2.number_input("Budget (probes)", 1_000, 50_000_000, step=50_000, key="ex_budget", disabled=running)
+        st.markdown("#### Run")
+        b1, b2 = st.columns(2)
+        b1.button("▶ Step", key="btn_step", on_click=_guarded(_do_step), disabled=running, width="stretch",
+                  help="Advance the live engine by one event.")
+        b2.button("⏭ Next intervention", key="btn_next", on_click=_guarded(_do_next), disabled=running,
+                  width="stretch", help="Step until the next intervention has been sampled.")
+        b3, b4 = st.columns(2)
+        b3.button("⏩ Run to end", key="btn_run", on_click=_guarded(_do_run), disabled=running, width="stretch",
+                  help="Run in the background until the goal is controllable or the budget is spent.")
+        b4.button("↺ Reset", key="btn_reset", on_click=_guarded(_do_reset), width="stretch",
+                  help="Drop the live run and show the recorded run.")
+        st.markdown("#### Recorded runs")
+        names = R.shipped_runs()
+        if names:
+            st.selectbox("Shipped run", names, key="ex_recorded_pick", on_change=_on_pick_recorded, disabled=running)
+        st.file_uploader("Load a run folder (.zip)", type=["zip"], key="ex_run_zip", on_change=_on_run_upload,
+                         disabled=running)
+
+
+# ------------------------------------------------------------------------- panels
+def _status_strip(view: RunView, snap: S.Snapshot) -> None:
+    goal = view.true_graph.goal_name if view.true_graph is not None else None
+    status = snap.goal_status(goal)
+    icon = {"reached": "✅", "controllable": "🟢", "reachable": "🟠", "not yet": "✗"}[status]
+    ph = snap.probes_by_phase
+    phases = " · ".join(f"{p} {fmt_int(ph.get(p, 0))}" for p in S.PHASES if ph.get(p))
+    succ = "" if snap.goal_success is None else f"success {snap.goal_success:.2f}"
+    cards = [
+        card("iteration", str(snap.iteration), f"event {snap.index + 1} of {snap.n_events}"),
+        card("system probes", fmt_int(snap.probes), phases or "none yet"),
+        card("intervention set IS", set_chips(snap.intervened, "intervened"), "", grow=2),
+        card("controllable CS", set_chips(snap.controllable, "controllable"), "", grow=2),
+        card("reachable", set_chips(snap.reachable, "reachable"), "", grow=1),
+        card(f"goal · {goal}", f"{icon} {status}", succ),
+    ]
+    st.markdown('<div class="hrc-strip">' + "".join(cards) + "</div>", unsafe_allow_html=True)
+
+
+def _replay_world(spec: str):
+    """A one-world crafting env used only to draw replay frames (per session: set_state mutates it)."""
+    worlds = st.session_state[K_REPLAY_WORLDS]
+    if spec not in worlds:
+        world = None
+        if spec and not spec.startswith(("tree", "semi-er", "graph", "sample")):
+            try:
+                from hrc.envs import make_batched
+                world = make_batched(spec, 1, 0)
+                if not hasattr(world, "object_names"):
+                    world = None
+            except Exception:  # no renderer for this world: the SVG drawing is used
+                world = None
+        worlds[spec] = world
+    return worlds[spec]
+
+
+def _world_panel(view: RunView, snap: S.Snapshot) -> None:
+    st.markdown("##### The world")
+    goal = view.true_graph.goal_name if view.true_graph is not None else None
+    names = list(view.true_graph.names) if view.true_graph is not None else []
+    sampling = snap.last_sampling
+    replay = list((sampling or {}).get("replay") or [])
+    trajs = [t for t in replay if t.get("steps")]
+    if view.live is not None and snap.index == len(view.events) - 1 and not view.live.running:
+        frame = view.live.render_frame()
+        if frame is not None:
+            st.image(frame, caption="now", width="stretch")
+    if not trajs:
+        held = snap.intervened + snap.controllable
+        st.markdown(W.backpack_html(names, held, goal), unsafe_allow_html=True)
+        st.caption("No trajectory replay at this moment. Chips show what HRC controls "
+                   "(filled: intervened on or controllable).")
+        return
+    iset = (sampling or {}).get("intervention_set") or []
+    st.caption(f"Replay of the last intervention sampling, do({', '.join(iset) or 'nothing: random actions'}): "
+               f"{len(trajs)} of {sampling.get('trajectories', len(trajs))} trajectories kept for replay.")
+    c1, c2 = st.columns([1, 3])
+    k = c1.number_input("trajectory", 1, len(trajs), 1, key=f"ex_traj_{snap.index}") - 1
+    steps = trajs[k]["steps"]
+    t = c2.slider("step", 0, len(steps) - 1, len(steps) - 1, key=f"ex_step_{snap.index}_{k}")
+    step = steps[t]
+    layout = trajs[k].get("layout")
+    frame = None
+    if layout:
+        world = _replay_world(view.env_spec)
+        if world is not None:
+            frame = W.frame_from_replay(world, layout, step)
+    if frame is not None:
+        st.image(frame, width="stretch")
+    else:
+        st.markdown(f'<div style="text-align:center">{W.replay_svg(layout, step)}</div>', unsafe_allow_html=True)
+    st.caption(f"step {t + 1}/{len(steps)} · action: {W.action_name(step.get('action'))}")
+    st.markdown(W.backpack_html(names, step.get("items", []), goal), unsafe_allow_html=True)
+
+
+def _graph_panel(view: RunView, snap: S.Snapshot) -> None:
+    head, mode_col = st.columns([3, 2], vertical_alignment="bottom")
+    head.markdown("##### Subgoal graph: discovered vs truth")
+    mode = mode_col.segmented_control("show", ["overlay", "discovered", "truth"], default="overlay",
+                                      key="ex_graph_mode", label_visibility="collapsed") or "overlay"
+    if view.true_graph is None:
+        st.info("This world has no ground-truth graph to draw.")
+        return
+    gv = G.overlay_view(view.true_graph, view.disc_graph, snap.edges, snap.intervened, snap.controllable,
+                        snap.reachable, snap.levels, snap.edge_scores,
+                        show={"overlay": "overlay", "discovered": "estimate", "truth": "truth"}[mode])
+    html = _graph_html(gv.key())
+    st.iframe(html, height=G.iframe_height(gv))
+    st.markdown(G.legend_html(), unsafe_allow_html=True)
+    c = gv.counts
+    st.caption(f"edges: {c.get('correct', 0)} correct · {c.get('missing', 0)} missing · {c.get('extra', 0)} extra · "
+               f"{c.get('undiscoverable', 0)} not discoverable. " + EXPLAIN["hierarchy"])
+    st.markdown(f'<div class="hrc-explain">{_md_bold(EXPLAIN["undiscoverable"])}</div>', unsafe_allow_html=True)
+
+
+def _md_bold(text: str) -> str:
+    parts = text.split("**")
+    return "".join(f"<b>{p}</b>" if i % 2 else p for i, p in enumerate(parts))
+
+
+def _ranking_panel(view: RunView, snap: S.Snapshot) -> None:
+    st.markdown("##### Why this intervention?")
+    st.markdown(f'<div class="hrc-explain">{_md_bold(EXPLAIN["intervention"])} {_md_bold(EXPLAIN["ece"])}</div>',
+                unsafe_allow_html=True)
+    choice = snap.last_choice
+    if choice is None:
+        st.info("No intervention chosen yet: the first iteration intervenes on nothing (random actions only) "
+                "to find the root subgoals. Step on to see the first ranking.")
+        return
+    chosen = choice.get("chosen")
+    rows = []
+    for c in choice.get("candidates") or []:
+        subset = c.get("subset")
+        rows.append({"": "★" if c.get("subgoal") == chosen else "", "candidate": c.get("subgoal"),
+                     "ECE": c.get("ece"), "± se": c.get("ece_se"), "g": c.get("g"), "h": c.get("h"),
+                     "g + h": (c.get("g") or 0) + (c.get("h") or 0) if c.get("g") is not None else None,
+                     "subset": "{" + ", ".join(map(str, subset)) + "}" if subset else "",
+                     "score": c.get("score")})
+    df = pd.DataFrame(rows)
+    c1, c2 = st.columns([3, 2])
+    with c1:
+        st.markdown(f"Rule **{choice.get('rule', view.rule)}** chose **{chosen}** at iteration "
+                    f"{choice.get('iteration', snap.iteration)}.")
+        if len(df):
+            styled = df.style.apply(lambda r: ["background-color:#EFE6F5;font-weight:600"
+                                               if r["candidate"] == chosen else "" for _ in r], axis=1) \
+                .format({"ECE": "{:.3f}", "± se": "{:.3f}", "score": "{:.3f}"}, na_rep="—")
+            st.dataframe(styled, hide_index=True, width="stretch", key="ex_ranking_table")
+        tie = choice.get("tie_break")
+        if tie:
+            st.markdown(f'<div class="hrc-tie">⚖️ <b>Tie-break:</b> {tie}</div>', unsafe_allow_html=True)
+    with c2:
+        if len(df):
+            st.plotly_chart(C.ranking_figure(choice), key="ex_ranking_fig", config={"displayModeBar": False})
+
+
+def _curves_panel(view: RunView, snap: S.Snapshot) -> None:
+    st.markdown("##### Learning curves")
+    st.markdown(f'<div class="hrc-explain">{_md_bold(EXPLAIN["probes"])} The dotted line marks the moment shown.</div>',
+                unsafe_allow_html=True)
+    events = view.events[: snap.index + 1]
+    curve = view.curve if view.curve is not None and snap.index == len(view.events) - 1 else None
+    tabs = st.tabs(["Goal success", "Subgoal training", "Probes by phase", "SHD"])
+    cfg = {"displayModeBar": False}
+    with tabs[0]:
+        st.plotly_chart(C.goal_success_figure(events, view.rule, snap.index, curve), key="ex_fig_goal", config=cfg)
+    with tabs[1]:
+        st.plotly_chart(C.training_figure(events), key="ex_fig_train", config=cfg)
+    with tabs[2]:
+        st.plotly_chart(C.phase_figure(events, snap.index), key="ex_fig_phase", config=cfg)
+    with tabs[3]:
+        st.plotly_chart(C.shd_figure(events, snap.index), key="ex_fig_shd", config=cfg)
+
+
+def _timeline_panel(view: RunView, snap: S.Snapshot) -> None:
+    st.markdown("##### Timeline")
+    st.caption("Select an event to see the whole page as it was then.")
+    rows = [{"#": k + 1, "it": e.get("iteration"), " ": S.KIND_ICONS.get(e.get("kind"), "•"),
+             "event": S.describe_event(e), "probes": fmt_int(e.get("probes"))}
+            for k, e in enumerate(view.events)]
+    st.dataframe(pd.DataFrame(rows), hide_index=True, width="stretch", height=TIMELINE_HEIGHT_PX,
+                 key="explore_timeline", on_select=_on_timeline, selection_mode="single-row",
+                 column_config={"#": st.column_config.NumberColumn(width="small"),
+                                "it": st.column_config.NumberColumn(width="small"),
+                                " ": st.column_config.TextColumn(width="small"),
+                                "event": st.column_config.TextColumn(width="large")})
+
+
+def _save_panel(view: RunView, snap: S.Snapshot) -> None:
+    with st.expander("💾 Save and export", expanded=False):
+        c1, c2, c3, c4 = st.columns(4)
+        c1.download_button("Events (JSONL)", R.events_jsonl(view.events), file_name="events.jsonl",
+                           mime="application/jsonl", key="dl_events", on_click="ignore")
+        curve = view.curve if view.curve is not None and len(view.curve) else pd.DataFrame(
+            [{"probes": p, "success": s} for p, s in S.goal_success_points(view.events)])
+        c2.download_button("Curve (CSV)", curve.to_csv(index=False), file_name="curve.csv", mime="text/csv",
+                           key="dl_curve", on_click="ignore")
+        if view.true_graph is not None:
+            c3.download_button("Estimated graph (JSON)", R.estimated_graph_json(view.true_graph, snap.edges),
+                               file_name="estimated_graph.json", mime="application/json", key="dl_graph",
+                               on_click="ignore")
+        if view.live is None:
+            c4.download_button("Run folder (.zip)", R.run_to_zip(st.session_state[K_RECORDED]),
+                               file_name=f"{R._slug(view.name)}.zip", mime="application/zip", key="dl_run",
+                               on_click="ignore")
+        elif not view.live.running:
+            if c4.button("Prepare run folder (.zip)", key="btn_save_live"):
+                try:
+                    out = Path(tempfile.mkdtemp(prefix="hrc-save-")) / "live-run"
+                    view.live.save(out)
+                    st.session_state["explore_saved_zip"] = R.zip_directory(out)
+                except Exception as e:  # saving is the engine's job; report its message
+                    st.session_state[K_ERROR] = f"Could not save the run: {e}"
+            if st.session_state.get("explore_saved_zip"):
+                c4.download_button("Download run folder", st.session_state["explore_saved_zip"],
+                                   file_name="live-run.zip", mime="application/zip", key="dl_live",
+                                   on_click="ignore")
+
+
+@st.fragment(run_every=POLL_SECONDS)
+def _progress_fragment() -> None:
+    live: LiveRun | None = st.session_state.get(K_LIVE)
+    if live is None:
+        return
+    p = live.progress.read()
+    if p["running"]:
+        frac = min(1.0, p["probes"] / max(1, p["budget"]))
+        st.progress(frac, text=f"Running… {p['steps']} events · {fmt_int(p['probes'])} of {fmt_int(p['budget'])} "
+                               f"probes · last: {p['last_event']}")
+        st.button("⏹ Stop", key="btn_stop", on_click=_do_stop, type="primary")
+        st.session_state["explore_was_running"] = True
+    elif st.session_state.get("explore_was_running"):
+        st.session_state["explore_was_running"] = False
+        if p["error"]:
+            st.session_state[K_ERROR] = f"The run stopped with an error: {p['error']}"
+        st.rerun()  # redraw the whole page with the finished run
+
+
+# ------------------------------------------------------------------------- page
+def render() -> None:
+    _init_state()
+    ss = st.session_state
+    try:
+        view = _current_view()
+    except Exception as e:  # a run whose world cannot be rebuilt: say so, fall back to the default
+        st.error(f"This run cannot be shown: {e}")
+        ss[K_RECORDED], ss[K_TRUTH], ss[K_SOURCE] = _default_run(), None, "recorded"
+        view = _current_view()
+    _sidebar(view)
+
+    badge = ('<span class="hrc-badge" style="background:#E8F5E9;color:#1B5E20">● live</span>' if view.live
+             else '<span class="hrc-badge" style="background:#EEF2FF;color:#3730A3">▶ recorded</span>')
+    st.markdown(f"## Explore <span style='font-size:1rem;color:#6B7280'>· {view.name} · rule "
+                f"<b>{view.rule}</b></span>{badge}", unsafe_allow_html=True)
+    if ss[K_ERROR]:
+        st.error(ss[K_ERROR])
+    if ss[K_NOTICE]:
+        st.toast(ss[K_NOTICE])
+        ss[K_NOTICE] = None
+    if view.live is None:
+        st.caption("A recorded run is loaded: scrub the moment slider or the timeline to replay it. "
+                   "▶ Step starts a live run with the sidebar settings.")
+    if view.live is not None and view.live.running:
+        _progress_fragment()
+
+    n = len(view.events)
+    if n == 0:
+        st.info("The live run has no events yet: press ▶ Step.")
+        return
+    if ss[K_FOLLOW] or not 1 <= ss.get(K_MOMENT, 0) <= n:
+        ss[K_MOMENT] = n
+    if n > 1:
+        st.slider("Moment (event)", 1, n, key=K_MOMENT, on_change=_on_moment,
+                  format="event %d", help="Every panel shows the run as it was after this event.")
+    snap = S.build_snapshot(view.events, ss[K_MOMENT] - 1)
+    if snap.event is not None:
+        st.markdown(f"**{S.KIND_ICONS.get(snap.event.get('kind'), '•')} {S.describe_event(snap.event)}**")
+    _status_strip(view, snap)
+
+    left, right = st.columns([2, 3], gap="medium")
+    with left:
+        _world_panel(view, snap)
+    with right:
+        _graph_panel(view, snap)
+    _ranking_panel(view, snap)
+    c1, c2 = st.columns([3, 2], gap="medium")
+    with c1:
+        _curves_panel(view, snap)
+    with c2:
+        _timeline_panel(view, snap)
+    _save_panel(view, snap)

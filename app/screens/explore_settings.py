@@ -1,0 +1,141 @@
+"""The Explore sidebar: world, rule, discovery, seed and budget, turned into engine settings.
+
+Uploaded graph / recipe files are validated with hrc's own loaders the moment they arrive; a bad
+file gives the loader's message (the page shows it with ``st.error``), never a traceback. Valid files
+are written to a per-session temporary folder so the engine can open them by path
+(``graph:PATH`` / ``recipes:PATH`` env specs).
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from pathlib import Path
+
+ENV_CHOICES = ("Mini-Craft", "2D-Minecraft", "Synthetic tree", "Synthetic semi-ER", "Uploaded file")
+ENV_HELP = {
+    "Mini-Craft": "The teaching world: wood + stone at the workbench give a pickaxe; the pickaxe at the mine gives gold ore.",
+    "2D-Minecraft": "The 10×10 Mining world of the publication: 18 craftable items, choose the final goal.",
+    "Synthetic tree": "An abstract world over a full b-ary tree of AND/OR subgoals (A-SCM with noise ρ).",
+    "Synthetic semi-ER": "An abstract world over a random semi-Erdős–Rényi DAG of AND/OR subgoals.",
+    "Uploaded file": "Your own subgoal graph (node-link JSON / GraphML) or recipe book (JSON).",
+}
+FALLBACK_RULES = ("hybrid", "ece", "shortest-path", "random", "oracle-hybrid", "oracle-ece", "oracle-shortest-path")
+DISCOVERY_METHODS = ("ssd", "ssd-l0", "sdi")
+DEFAULT_GOAL_MINECRAFT = "iron"
+DEFAULT_BUDGET = 300_000
+MAX_UPLOAD_BYTES = 20 * 1024 * 1024
+
+
+class UploadError(ValueError):
+    """An uploaded world file is unusable; the message comes from hrc's loaders."""
+
+
+def rule_names() -> tuple[str, ...]:
+    """The ranking rules hrc.ranking offers (the app's fallback list until it exists)."""
+    try:
+        import hrc.ranking as ranking
+        for attr in ("RULES", "RULE_NAMES", "rule_names"):
+            val = getattr(ranking, attr, None)
+            if callable(val):
+                val = val()
+            if val:
+                names = tuple(val.keys()) if isinstance(val, dict) else tuple(val)
+                return tuple(str(v) for v in names)
+    except Exception:  # ranking not built yet: fall back to the contract's names
+        pass
+    return FALLBACK_RULES
+
+
+def minecraft_goals() -> tuple[str, ...]:
+    try:
+        from hrc.envs.recipes import builtin_book
+        return tuple(builtin_book("mining").items)
+    except Exception:  # envs not importable yet: the one published goal
+        return (DEFAULT_GOAL_MINECRAFT,)
+
+
+def env_spec(choice: str, *, goal: str | None = None, tree_b: int = 2, tree_d: int = 4, er_n: int = 20,
+             er_c: float = 0.5, noise: float = 0.1, seed: int = 0, upload_spec: str | None = None) -> str:
+    """The env spec string (the contract's ``make_env`` grammar) for a sidebar choice."""
+    if choice == "Mini-Craft":
+        return "minicraft"
+    if choice == "2D-Minecraft":
+        return "minecraft"
+    if choice == "Synthetic tree":
+        return f"tree:b={int(tree_b)},d={int(tree_d)},noise={float(noise):g},seed={int(seed)}"
+    if choice == "Synthetic semi-ER":
+        return f"semi-er:n={int(er_n)},c={float(er_c):g},noise={float(noise):g},seed={int(seed)}"
+    if choice == "Uploaded file":
+        if not upload_spec:
+            raise UploadError("upload a graph or recipe file first (or choose another world)")
+        return upload_spec
+    raise UploadError(f"unknown world {choice!r}; choose one of {', '.join(ENV_CHOICES)}")
+
+
+def validate_upload(name: str, raw: bytes, folder: str | None = None) -> tuple[str, str, str]:
+    """Validate an uploaded world file with hrc's loaders and store it.
+
+    Returns (env spec, kind "graph"|"recipes", a one-line description). Raises UploadError with the
+    loader's message."""
+    from hrc.graphs import GraphError, load_graph
+
+    if len(raw) > MAX_UPLOAD_BYTES:
+        raise UploadError(f"{name}: the file is too large ({len(raw):,} bytes; the limit is {MAX_UPLOAD_BYTES:,})")
+    suffix = Path(name).suffix.lower()
+    if suffix not in (".json", ".graphml"):
+        raise UploadError(f"{name}: use a .json (graph or recipe book) or .graphml (graph) file")
+    kind = "graph"
+    if suffix == ".json":
+        try:
+            data = json.loads(raw.decode("utf-8"))
+        except UnicodeDecodeError:
+            raise UploadError(f"{name} is not UTF-8 text") from None
+        except json.JSONDecodeError as e:
+            raise UploadError(f"{name} is not valid JSON: {e.msg} at line {e.lineno}, column {e.colno}") from None
+        if isinstance(data, dict) and ("recipes" in data or data.get("format") == "hrc-recipe-book"):
+            kind = "recipes"
+    out_dir = Path(folder or tempfile.mkdtemp(prefix="hrc-world-"))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in Path(name).name) or f"world{suffix}"
+    path = out_dir / safe
+    path.write_bytes(raw)
+    try:
+        if kind == "recipes":
+            from hrc.envs.recipes import load_recipe_book
+            book = load_recipe_book(path)
+            desc = f"recipe book {getattr(book, 'name', safe)!r}: {len(book.items)} items, goal {book.goal!r}"
+        else:
+            g = load_graph(path)
+            desc = f"graph with {g.n} subgoals, {len(g.edges)} edges, goal {g.goal_name!r}"
+    except (GraphError, ValueError) as e:
+        path.unlink(missing_ok=True)
+        raise UploadError(str(e)) from None
+    return f"{kind}:{path}", kind, desc
+
+
+def settings_from_run_config(config: dict) -> dict:
+    """Sidebar defaults that match a recorded run, so Step continues the same story live."""
+    env = str(config.get("env") or "minicraft")
+    out: dict = {"rule": config.get("rule") or "hybrid", "discovery": config.get("discovery") or "ssd",
+                 "seed": int(config.get("seed") or 0)}
+    if env.startswith("minecraft"):
+        out["world"] = "2D-Minecraft"
+        out["goal"] = config.get("goal") or DEFAULT_GOAL_MINECRAFT
+    elif env.startswith("tree"):
+        out["world"] = "Synthetic tree"
+    elif env.startswith("semi-er"):
+        out["world"] = "Synthetic semi-ER"
+    else:
+        out["world"] = "Mini-Craft"
+    params = dict(kv.split("=", 1) for kv in env.split(":", 1)[1].split(",") if "=" in kv) if ":" in env else {}
+    for key, field, cast in (("b", "tree_b", int), ("d", "tree_d", int), ("n", "er_n", int), ("c", "er_c", float),
+                             ("noise", "noise", float)):
+        if key in params:
+            try:
+                out[field] = cast(params[key])
+            except ValueError:
+                pass
+    if config.get("budget"):
+        out["budget"] = int(config["budget"])
+    return out

@@ -1,0 +1,6 @@
+"""Placeholder page."""
+import streamlit as st
+
+
+def render() -> None:
+    st.markdown("## play")

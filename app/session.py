@@ -1,0 +1,176 @@
+"""One live HRC engine per browser session, and the background worker behind "Run to end".
+
+Nothing here calls Streamlit. The page keeps a :class:`LiveRun` in ``st.session_state``; the worker
+thread steps the engine and writes into a lock-guarded :class:`Progress`, which an auto-refreshing
+fragment reads. Stop is a ``threading.Event``; :meth:`LiveRun.start_worker` refuses to start a second
+worker. A refreshed browser tab is a new session and cannot reach the old worker, so the worker also
+stops itself when nobody has polled it for :data:`ORPHAN_TIMEOUT_S` seconds.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+ORPHAN_TIMEOUT_S = 60.0
+"""A worker whose progress nobody has read for this long belongs to a closed tab and stops."""
+MAX_STEPS_PER_INTERVENTION = 50
+"""Safety bound for "Next intervention": events stepped before giving up waiting for a sampling event."""
+
+
+@dataclass
+class Progress:
+    """What the worker reports; read and written only under ``lock``."""
+
+    lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+    running: bool = False
+    steps: int = 0
+    probes: int = 0
+    budget: int = 1
+    last_event: str = ""
+    error: str | None = None
+    stopped: bool = False
+    heartbeat: float = field(default_factory=time.monotonic)
+
+    def read(self) -> dict:
+        with self.lock:
+            self.heartbeat = time.monotonic()
+            return {"running": self.running, "steps": self.steps, "probes": self.probes, "budget": self.budget,
+                    "last_event": self.last_event, "error": self.error, "stopped": self.stopped}
+
+
+def engine_config_kwargs(settings: dict) -> dict:
+    """Map the sidebar settings to HRCConfig keyword arguments, keeping only fields HRCConfig has."""
+    from dataclasses import fields
+
+    from hrc.engine import HRCConfig
+
+    known = {f.name for f in fields(HRCConfig)}
+    out = {k: v for k, v in settings.items() if k in known and v is not None}
+    return out
+
+
+class LiveRun:
+    """A live engine and the event dicts it has emitted (the page renders only these dicts)."""
+
+    def __init__(self, settings: dict, engine: Any | None = None):
+        self.settings = dict(settings)
+        if engine is None:
+            from hrc.engine import HRCConfig, HRCEngine
+
+            engine = HRCEngine(HRCConfig(**engine_config_kwargs(settings)))
+        self.engine = engine
+        self._events: list[dict] = [self._as_dict(e) for e in getattr(engine, "events", []) or []]
+        self.lock = threading.Lock()
+        self.progress = Progress(budget=int(settings.get("budget") or 1))
+        self._stop = threading.Event()
+        self._worker: threading.Thread | None = None
+
+    # ------------------------------------------------------------------ reading
+    @staticmethod
+    def _as_dict(event: Any) -> dict:
+        return event.to_dict() if hasattr(event, "to_dict") else dict(event)
+
+    @property
+    def events(self) -> list[dict]:
+        with self.lock:
+            return list(self._events)
+
+    @property
+    def finished(self) -> bool:
+        state = getattr(self.engine, "state", None)
+        if state is not None and getattr(state, "finished", False):
+            return True
+        with self.lock:
+            return bool(self._events) and self._events[-1].get("kind") == "Finished"
+
+    @property
+    def running(self) -> bool:
+        return self._worker is not None and self._worker.is_alive()
+
+    # ------------------------------------------------------------------ stepping (main thread)
+    def step(self) -> dict | None:
+        """One engine event; None when the run is finished or the worker owns the engine."""
+        if self.running or self.finished:
+            return None
+        ev = self._as_dict(self.engine.step())
+        with self.lock:
+            self._events.append(ev)
+        return ev
+
+    def next_intervention(self) -> list[dict]:
+        """Step until the next intervention has been sampled (or the run ends)."""
+        out: list[dict] = []
+        for _ in range(MAX_STEPS_PER_INTERVENTION):
+            ev = self.step()
+            if ev is None:
+                break
+            out.append(ev)
+            if ev.get("kind") in ("InterventionSampled", "Finished"):
+                break
+        return out
+
+    def render_frame(self):
+        """The environment's current frame (rgb array) or None; never while the worker runs."""
+        if self.running or not hasattr(self.engine, "render"):
+            return None
+        try:
+            return self.engine.render()
+        except Exception:  # rendering is a nicety: a world without a picture still runs
+            return None
+
+    # ------------------------------------------------------------------ the worker
+    def start_worker(self, max_steps: int | None = None) -> bool:
+        """Start "Run to end" in a background thread; False if one is already running or nothing is left."""
+        if self.running or self.finished:
+            return False
+        self._stop.clear()
+        with self.progress.lock:
+            self.progress.running = True
+            self.progress.error = None
+            self.progress.stopped = False
+            self.progress.heartbeat = time.monotonic()
+        self._worker = threading.Thread(target=self._work, args=(max_steps,), name="hrc-run-to-end", daemon=True)
+        self._worker.start()
+        return True
+
+    def stop(self) -> None:
+        self._stop.set()
+
+    def join(self, timeout: float | None = None) -> None:
+        if self._worker is not None:
+            self._worker.join(timeout)
+
+    def _work(self, max_steps: int | None) -> None:
+        done = 0
+        try:
+            while not self._stop.is_set() and not self.finished:
+                if max_steps is not None and done >= max_steps:
+                    break
+                with self.progress.lock:
+                    if time.monotonic() - self.progress.heartbeat > ORPHAN_TIMEOUT_S:
+                        self.progress.stopped = True
+                        break
+                ev = self._as_dict(self.engine.step())
+                done += 1
+                with self.lock:
+                    self._events.append(ev)
+                with self.progress.lock:
+                    self.progress.steps += 1
+                    self.progress.probes = int(ev.get("probes", self.progress.probes) or 0)
+                    self.progress.last_event = str(ev.get("kind", ""))
+            if self._stop.is_set():
+                with self.progress.lock:
+                    self.progress.stopped = True
+        except Exception as e:  # the page shows the message; the worker must not die silently
+            with self.progress.lock:
+                self.progress.error = f"{type(e).__name__}: {e}"
+        finally:
+            with self.progress.lock:
+                self.progress.running = False
+
+    # ------------------------------------------------------------------ save
+    def save(self, directory) -> None:
+        self.engine.save(directory)
