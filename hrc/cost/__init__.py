@@ -1,0 +1,1 @@
+"""The training-cost study of HRC.md §5 (placeholder exports; completed below)."""
