@@ -1,0 +1,430 @@
+"""Batched crafting worlds (2D-Minecraft, Mini-Craft, any recipe book) in pure numpy.
+
+:class:`BatchedCraftingWorld` steps B independent worlds at once with no per-world
+Python loop: every step is a handful of gathers into precomputed tables.
+
+World (HRC.md §7): an H×W grid whose border cells are walls; map objects sit on interior
+cells (one object per cell; the agent may stand on them); the agent starts each episode
+on a random free cell (no object). Actions: 0 up, 1 down, 2 left, 3 right (moving into a
+wall leaves the agent in place), 4 pickup, 5 transform. Pickup on a resource (transform
+at a station) adds to the backpack every item whose recipe there is satisfied by the
+backpack held *before* the step. Nothing is consumed; objects stay on the map.
+
+Decision: one action applies every satisfied recipe of the object under the agent at
+once, all judged on the backpack before the step (so X(t+1) depends on X(t) only, as
+the A-SCM assumes; a chain such as wood → stick → stone pickaxe needs one action per link).
+
+Decision: each reset draws a fresh layout (object cells and agent cell uniformly at
+random, without overlap) from the world's seeded generator. Default object counts are
+the book's (Mining: 2 workspaces, 2 furnaces, 1 jewelershop, 2 of each resource).
+``layout="task"`` places only the objects that the goal and its ancestors use.
+
+Observation (float32, length 5·K + 4 + n; K map-object types in book order, n items):
+
+* for each object type k, 5 flags about the *nearest* object of that type (Manhattan
+  distance, which is the true shortest-path length because objects never block and the
+  interior has no walls; ties go to the first cell in row-major order), in this order:
+  ``right`` (its column > the agent's), ``left`` (column <), ``below`` (row >, rows grow
+  downwards), ``above`` (row <), ``under`` (it is on the agent's cell). Several flags can
+  be on at once (e.g. right and below); all five are 0 when the layout has no object
+  of that type;
+* 4 wall flags: the cell above, below, left of, right of the agent is a wall;
+* the n backpack bits (item i held), in item order.
+
+Per layout the first 5·K + 4 features are precomputed for every cell, so an
+observation is a gather ``table[world, agent_cell]`` plus the backpack bits.
+
+Items are stored as bits of one int64 per world (at most 63 items, checked by the book).
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import numpy as np
+
+from hrc.graphs import GraphError, SubgoalGraph
+from hrc.envs.recipes import PICKUP, TRANSFORM, RecipeBook
+
+UP, DOWN, LEFT, RIGHT, PICKUP_ACTION, TRANSFORM_ACTION = range(6)
+ACTION_NAMES = ("up", "down", "left", "right", "pickup", "transform")
+N_ACTIONS = len(ACTION_NAMES)
+DIRECTION_FLAGS = ("right", "left", "below", "above", "under")
+WALL_FLAGS = ("wall_up", "wall_down", "wall_left", "wall_right")
+LAYOUTS = ("full", "task")
+_MOVES = ((-1, 0), (1, 0), (0, -1), (0, 1))  # (d_row, d_col) for up, down, left, right
+_ABSENT = 255  # stored distance when the layout has no object of a type (grids are ≤ 32×32: distances ≤ 60)
+
+
+class BatchedCraftingWorld:
+    """B crafting worlds over one recipe book (see the module docstring for the rules).
+
+    Args:
+        book: the validated recipe book.
+        num_envs: B.
+        seed: seed of the world's generator (layouts, start cells); or pass ``rng``.
+        goal: final-goal item (name or index; default the book's goal). Decides the
+            subgoal graph's goal and, with ``layout="task"``, which objects are placed.
+        layout: ``"full"`` (every object type) or ``"task"`` (only what the goal needs).
+        counts: per object name, how many to place (overrides the book's defaults).
+        max_steps: episode step limit (default the book's; Mining 100).
+        rng: a numpy Generator to draw from (shared with a Gymnasium env's ``np_random``).
+    """
+
+    def __init__(self, book: RecipeBook, num_envs: int = 1, seed: int | None = None, *,
+                 goal: str | int | None = None, layout: str = "full",
+                 counts: Mapping[str, int] | None = None, max_steps: int | None = None,
+                 rng: np.random.Generator | None = None) -> None:
+        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        if layout not in LAYOUTS:
+            raise ValueError(f"layout must be one of {', '.join(LAYOUTS)}, got {layout!r}")
+        self.book = book
+        self.num_envs = int(num_envs)
+        self.layout = layout
+        self.subgoal_graph: SubgoalGraph = book.subgoal_graph(goal if goal is not None else book.goal)
+        self.goal = self.subgoal_graph.goal
+        self.ev_names = tuple(book.items)
+        self.object_names = book.object_names
+        self.n_subgoals = len(book.items)
+        self.n_objects = len(book.objects)
+        self.n_actions = N_ACTIONS
+        self.height, self.width = book.height, book.width
+        self.n_cells = self.height * self.width
+        if max_steps is None:
+            max_steps = book.max_steps
+        if not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
+            raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
+        self.max_steps = int(max_steps)
+        self.counts = self._resolve_counts(counts)
+        self.n_features = 5 * self.n_objects + 4
+        self.obs_dim = self.n_features + self.n_subgoals
+        self._rng = rng if rng is not None else np.random.default_rng(seed)
+        self._build_static_tables()
+        B = self.num_envs
+        self._obj = np.full((B, self.n_cells), -1, dtype=np.int8)
+        self._feat = np.zeros((B, self.n_cells, self.n_features), dtype=np.uint8)
+        # shortest-path length from every cell to the nearest object of each type (oracle)
+        self._dist = np.full((B, self.n_cells, self.n_objects), _ABSENT, dtype=np.uint8)
+        self._pos = np.zeros(B, dtype=np.int64)
+        self._bits = np.zeros(B, dtype=np.int64)
+        self._t = np.zeros(B, dtype=np.int64)
+        self._last_action = np.full(B, -1, dtype=np.int64)
+        self._acted = np.zeros(B, dtype=bool)
+        self._base = np.arange(B, dtype=np.int64) * self.n_cells
+        self.reset()
+
+    # ------------------------------------------------------------- set-up
+    def _resolve_counts(self, counts: Mapping[str, int] | None) -> dict[str, int]:
+        out = self.book.default_counts
+        if counts:
+            if not isinstance(counts, Mapping):
+                raise ValueError(f"counts must map object names to integers, got {counts!r}")
+            for name, c in counts.items():
+                if name not in out:
+                    raise ValueError(f"counts: unknown object {name!r}; objects: {', '.join(out)}")
+                if not isinstance(c, (int, np.integer)) or isinstance(c, bool) or c < 0:
+                    raise ValueError(f"counts: {name!r} must be a non-negative integer, got {c!r}")
+                out[name] = int(c)
+        if self.layout == "task":
+            needed = set(self.book.objects_needed(self.goal))
+            out = {k: (v if k in needed else 0) for k, v in out.items()}
+        total = sum(out.values())
+        if total + 1 > self.book.interior_cells:
+            raise ValueError(f"{total} objects and the agent do not fit in the {self.book.interior_cells} "
+                             f"free cells of the {self.height}x{self.width} grid")
+        return out
+
+    def _build_static_tables(self) -> None:
+        H, W, C = self.height, self.width, self.n_cells
+        rows, cols = np.divmod(np.arange(C), W)
+        self._cell_row, self._cell_col = rows, cols
+        wall = (rows == 0) | (rows == H - 1) | (cols == 0) | (cols == W - 1)
+        self._is_wall = wall
+        self._interior = np.flatnonzero(~wall)
+        # next cell per (cell, action): moves into walls (and non-move actions) stay put
+        nxt = np.repeat(np.arange(C)[:, None], N_ACTIONS, axis=1)
+        for a, (dr, dc) in enumerate(_MOVES):
+            r2 = np.clip(rows + dr, 0, H - 1)
+            c2 = np.clip(cols + dc, 0, W - 1)
+            target = r2 * W + c2
+            nxt[:, a] = np.where(wall[target], np.arange(C), target)
+        self._next_cell = nxt.astype(np.int64)
+        wall_feat = np.zeros((C, 4), dtype=np.uint8)
+        for a, (dr, dc) in enumerate(_MOVES):
+            r2 = np.clip(rows + dr, 0, H - 1)
+            c2 = np.clip(cols + dc, 0, W - 1)
+            wall_feat[:, a] = wall[r2 * W + c2] | ((r2 == rows) & (c2 == cols))
+        self._wall_feat = wall_feat
+        # object slots of a fresh layout: types in book order, repeated by count
+        self._cell_dist = (np.abs(rows[:, None] - rows[None, :]) +
+                           np.abs(cols[:, None] - cols[None, :])).astype(np.uint8)
+        self._slot_types = np.concatenate(
+            [np.full(self.counts[o], k, dtype=np.int8) for k, o in enumerate(self.object_names)]
+            + [np.zeros(0, dtype=np.int8)])
+        ends = np.cumsum([self.counts[o] for o in self.object_names])
+        self._slot_ranges = list(zip(np.concatenate([[0], ends[:-1]]).tolist(), ends.tolist()))
+        # recipe tables keyed by (object under agent, action): key 0 = nothing happens
+        index = {name: i for i, name in enumerate(self.book.items)}
+        obj_index = {name: k for k, name in enumerate(self.object_names)}
+        groups: dict[tuple[int, int], list[tuple[int, int]]] = {}
+        for r in self.book.recipes:
+            a = PICKUP_ACTION if r.op == PICKUP else TRANSFORM_ACTION
+            req = 0
+            for q in r.requires:
+                req |= 1 << index[q]
+            groups.setdefault((obj_index[r.at], a), []).append((req, 1 << index[r.item]))
+        width = max(len(v) for v in groups.values())
+        key_req = np.zeros((len(groups) + 1, width), dtype=np.int64)
+        key_bit = np.zeros((len(groups) + 1, width), dtype=np.int64)
+        act_key = np.zeros((self.n_objects + 1, N_ACTIONS), dtype=np.int64)  # row 0: no object
+        for key, ((k, a), recs) in enumerate(sorted(groups.items()), start=1):
+            act_key[k + 1, a] = key
+            for j, (req, bit) in enumerate(recs):
+                key_req[key, j], key_bit[key, j] = req, bit
+        self._key_req, self._key_bit, self._act_key = key_req, key_bit, act_key
+        self._is_op = np.array([False] * 4 + [True, True])
+        self._shifts = np.arange(self.n_subgoals, dtype=np.int64)
+        # plain-Python copies for the single-world fast path (step_one)
+        self._py_next = self._next_cell.tolist()
+        self._py_act_key = act_key.tolist()
+        self._py_recipes = [[(int(q), int(b)) for q, b in zip(key_req[k], key_bit[k]) if b]
+                            for k in range(len(key_req))]
+
+    # ------------------------------------------------------------- layouts
+    def _new_layouts(self, idx: np.ndarray) -> None:
+        """Draw object cells and agent cells for worlds ``idx`` and rebuild their tables."""
+        R, S = len(idx), len(self._slot_types)
+        keys = self._rng.random((R, len(self._interior)))
+        cells = self._interior[np.argsort(keys, axis=1)[:, : S + 1]]
+        grid = np.full((R, self.n_cells), -1, dtype=np.int8)
+        if S:
+            grid[np.arange(R)[:, None], cells[:, :S]] = self._slot_types[None, :]
+        self._obj[idx] = grid
+        self._pos[idx] = cells[:, S]
+        per_type = [cells[:, a:b] for a, b in self._slot_ranges]
+        self._build_tables(idx, grid, per_type)
+
+    def _cells_by_type(self, grid: np.ndarray) -> list[np.ndarray]:
+        """Per object type, (R, m) cells holding it (padded with -1) — for grids set from outside."""
+        out = []
+        for k in range(self.n_objects):
+            mask = grid == k
+            m = int(mask.sum(axis=1).max()) if len(grid) else 0
+            order = np.argsort(~mask, axis=1, kind="stable")[:, :m]
+            out.append(np.where(np.take_along_axis(mask, order, axis=1), order, -1))
+        return out
+
+    def _build_tables(self, idx: np.ndarray, grid: np.ndarray, per_type: list[np.ndarray]) -> None:
+        """Direction features and nearest distances of every cell for worlds ``idx``.
+
+        ``per_type[k]`` holds the cells of the type-k objects per world (-1 = no object).
+        A running minimum over the (few) objects of each type keeps this a handful of
+        (R, cells) gathers from the static cell-to-cell distance matrix.
+        """
+        R, C = grid.shape
+        K = self.n_objects
+        feat = np.empty((R, C, self.n_features), dtype=np.uint8)
+        feat[:, :, 5 * K:] = self._wall_feat[None]
+        near = np.full((R, C, K), _ABSENT, dtype=np.uint8)
+        rows, cols = self._cell_row[None, :], self._cell_col[None, :]
+        D = self._cell_dist
+        for k in range(K):
+            best_d = np.full((R, C), _ABSENT, dtype=np.uint8)
+            best_c = np.zeros((R, C), dtype=np.int64)
+            for cell in per_type[k].T:  # one object slot at a time, (R,)
+                d = np.where((cell >= 0)[:, None], D[np.maximum(cell, 0)], _ABSENT)
+                better = (d < best_d) | ((d == best_d) & (cell[:, None] < best_c) & (cell >= 0)[:, None])
+                best_d = np.where(better, d, best_d)
+                best_c = np.where(better, cell[:, None], best_c)
+            present = best_d < _ABSENT
+            nr, nc = self._cell_row[best_c], self._cell_col[best_c]
+            feat[:, :, 5 * k] = present & (nc > cols)
+            feat[:, :, 5 * k + 1] = present & (nc < cols)
+            feat[:, :, 5 * k + 2] = present & (nr > rows)
+            feat[:, :, 5 * k + 3] = present & (nr < rows)
+            feat[:, :, 5 * k + 4] = grid == k
+            near[:, :, k] = best_d
+        self._feat[idx] = feat
+        self._dist[idx] = near
+        self._dist_flat = self._dist.reshape(-1, K)
+        self._feat_flat = self._feat.reshape(-1, self.n_features)
+        self._obj_flat = self._obj.reshape(-1)
+        if self.num_envs == 1:
+            self._refresh_fast_path()
+
+    # ------------------------------------------------------------- API
+    def seed(self, seed: int | None) -> None:
+        self._rng = np.random.default_rng(seed)
+
+    def reset(self, seed: int | None = None, idx=None) -> np.ndarray:
+        """Start new episodes (new layouts) for all worlds or those in ``idx``; returns obs (B, obs_dim)."""
+        if seed is not None:
+            self.seed(seed)
+        idx = np.arange(self.num_envs) if idx is None else np.asarray(idx, dtype=np.int64).reshape(-1)
+        if idx.size:
+            self._new_layouts(idx)
+            self._bits[idx] = 0
+            self._t[idx] = 0
+            self._last_action[idx] = -1
+            self._acted[idx] = False
+            if self.num_envs == 1:
+                self._refresh_fast_path()
+        return self.obs()
+
+    def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Apply one action per world; returns (obs (B, obs_dim) float32, items (B, n) bool, t (B,)).
+
+        No auto-reset: worlds past ``max_steps`` keep stepping until the caller resets them.
+        """
+        a = np.asarray(actions, dtype=np.int64)
+        if a.shape != (self.num_envs,):
+            raise ValueError(f"actions must have shape ({self.num_envs},), got {a.shape}")
+        if a.size and (a.min() < 0 or a.max() >= N_ACTIONS):
+            raise ValueError(f"actions must lie in 0..{N_ACTIONS - 1}")
+        pos = self._next_cell[self._pos, a]
+        flat = self._base + pos
+        under = self._obj_flat[flat]
+        key = self._act_key[under.astype(np.int64) + 1, a]
+        req = self._key_req[key]
+        bits = self._bits
+        ok = (bits[:, None] & req) == req
+        gained = np.bitwise_or.reduce(np.where(ok, self._key_bit[key], 0), axis=1)
+        bits |= gained
+        self._pos = pos
+        self._t += 1
+        self._last_action = a.copy()
+        self._acted = self._is_op[a] & (under >= 0)
+        items = ((bits[:, None] >> self._shifts) & 1).astype(bool)
+        obs = np.empty((self.num_envs, self.obs_dim), dtype=np.float32)
+        obs[:, : self.n_features] = self._feat_flat[flat]
+        obs[:, self.n_features:] = items
+        if self.num_envs == 1:
+            self._sync_fast_path()
+        return obs, items, self._t.copy()
+
+    def obs(self) -> np.ndarray:
+        obs = np.empty((self.num_envs, self.obs_dim), dtype=np.float32)
+        obs[:, : self.n_features] = self._feat_flat[self._base + self._pos]
+        obs[:, self.n_features:] = self.items
+        return obs
+
+    @property
+    def items(self) -> np.ndarray:
+        """(B, n) bool backpack contents (a copy)."""
+        return ((self._bits[:, None] >> self._shifts) & 1).astype(bool)
+
+    @property
+    def t(self) -> np.ndarray:
+        return self._t.copy()
+
+    @property
+    def acted_on_object(self) -> np.ndarray:
+        """(B,) bool: the last step was pickup/transform on a cell holding an object."""
+        return self._acted.copy()
+
+    @property
+    def last_action(self) -> np.ndarray:
+        return self._last_action.copy()
+
+    @property
+    def agent_pos(self) -> np.ndarray:
+        """(B, 2) agent (row, column)."""
+        return np.stack(np.divmod(self._pos, self.width), axis=1)
+
+    def under(self) -> np.ndarray:
+        """(B,) object type index under each agent, -1 for none."""
+        return self._obj_flat[self._base + self._pos].astype(np.int64)
+
+    def object_grid(self, i: int = 0) -> np.ndarray:
+        """(H, W) int object type per cell of world i (-1 empty); walls are the border."""
+        return self._obj[i].reshape(self.height, self.width).astype(np.int64)
+
+    def ev(self) -> np.ndarray:
+        """(B, n+1) int64 EV vectors: item bits then the last action (-1 after reset)."""
+        return np.concatenate([self.items.astype(np.int64), self._last_action[:, None]], axis=1)
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        """Everything needed to restore or draw the worlds (numpy arrays; JSON-able via .tolist())."""
+        return {"objects": self._obj.copy(), "pos": self._pos.copy(), "items": self.items,
+                "t": self._t.copy(), "last_action": self._last_action.copy()}
+
+    def set_state(self, state: Mapping[str, np.ndarray]) -> None:
+        B, C, n = self.num_envs, self.n_cells, self.n_subgoals
+        try:
+            objects = np.asarray(state["objects"], dtype=np.int64).reshape(B, C)
+            pos = np.asarray(state["pos"], dtype=np.int64).reshape(B)
+            items = np.asarray(state["items"], dtype=bool).reshape(B, n)
+            t = np.asarray(state.get("t", np.zeros(B)), dtype=np.int64).reshape(B)
+            last = np.asarray(state.get("last_action", np.full(B, -1)), dtype=np.int64).reshape(B)
+        except (KeyError, ValueError) as e:
+            raise ValueError(f"state does not fit this world ({B} worlds, {C} cells, {n} items): {e}") from None
+        if objects.min() < -1 or objects.max() >= self.n_objects:
+            raise ValueError(f"state: object types must lie in -1..{self.n_objects - 1}")
+        if (objects[:, self._is_wall] != -1).any():
+            raise ValueError("state: an object lies on a wall cell")
+        if pos.min() < 0 or pos.max() >= C or self._is_wall[pos].any():
+            raise ValueError("state: an agent position is outside the interior of the grid")
+        self._obj[:] = objects.astype(np.int8)
+        self._pos = pos.copy()
+        self._bits = (items.astype(np.int64) << self._shifts).sum(axis=1)
+        self._t = t.copy()
+        self._last_action = last.copy()
+        self._acted = np.zeros(B, dtype=bool)
+        self._build_tables(np.arange(B), self._obj, self._cells_by_type(self._obj))
+
+    # ------------------------------------------------------------- single-world fast path
+    def _refresh_fast_path(self) -> None:
+        self._py_obj0 = self._obj[0].tolist()
+        self._feat0 = self._feat[0].astype(np.float32)
+        self._sync_fast_path()
+
+    def _sync_fast_path(self) -> None:
+        self._py_pos = int(self._pos[0])
+        self._py_bits = int(self._bits[0])
+        self._py_t = int(self._t[0])
+        self._pack0 = ((self._py_bits >> self._shifts) & 1).astype(np.float32)
+
+    def step_one(self, action: int) -> tuple[np.ndarray, int, int, int]:
+        """World 0 of a B = 1 world, in plain Python (the single Gymnasium env's lean path).
+
+        Same rules and tables as :meth:`step`; returns (obs (obs_dim,) float32, item bits,
+        t, object type under the agent or -1).
+        """
+        if self.num_envs != 1:
+            raise RuntimeError("step_one is the B = 1 fast path; use step() for batches")
+        a = int(action)
+        pos = self._py_next[self._py_pos][a]
+        under = self._py_obj0[pos]
+        self._py_pos = pos
+        self._py_t += 1
+        bits = self._py_bits
+        key = self._py_act_key[under + 1][a]
+        if key:
+            gained = 0
+            for req, bit in self._py_recipes[key]:
+                if bits & req == req:
+                    gained |= bit
+            if gained & ~bits:
+                bits |= gained
+                self._py_bits = bits
+                self._pack0 = ((bits >> self._shifts) & 1).astype(np.float32)
+                self._bits[0] = bits
+        self._acted[0] = a >= PICKUP_ACTION and under >= 0
+        self._pos[0] = pos
+        self._t[0] = self._py_t
+        self._last_action[0] = a
+        obs = np.concatenate((self._feat0[pos], self._pack0))
+        return obs, bits, self._py_t, under
+
+    # ------------------------------------------------------------- misc
+    def describe_layout(self, i: int = 0) -> dict:
+        """JSON-able layout of world i for replays: grid size and [row, col, object name] triples."""
+        grid = self.object_grid(i)
+        rs, cs = np.nonzero(grid >= 0)
+        return {"height": self.height, "width": self.width, "object_names": list(self.object_names),
+                "objects": [[int(r), int(c), self.object_names[grid[r, c]]] for r, c in zip(rs, cs)]}
+
+    def render(self, i: int = 0) -> np.ndarray:
+        from hrc.envs.render import render_crafting
+        return render_crafting(self, i)

@@ -1,0 +1,213 @@
+"""Environment spec strings (every CLI ``--env``) and the batched-world factory.
+
+Grammar: ``KIND`` or ``KIND:key=value,key=value`` and, for the file kinds,
+``KIND:PATH`` or ``KIND:PATH,key=value``. Kinds:
+
+========== ============================================================================
+minecraft  2D-Minecraft (Mining book) — goal=, layout=full|task, max_steps=
+minicraft  Mini-Craft — goal=, layout=, max_steps=
+recipes    any recipe book JSON: ``recipes:PATH`` — goal=, layout=, max_steps=
+tree       synthetic world over a full b-ary tree: b=, d= (types=, seed=, noise=, false=, goal=, max_steps=)
+semi-er    synthetic world over semi-Erdős–Rényi G(n, p): n=, c= (same options)
+graph      synthetic world over a graph file: ``graph:PATH`` (noise=, false=, goal=, max_steps=)
+========== ============================================================================
+
+Keyword options given to :func:`make_batched` / ``make_env`` override the spec's values
+(``counts={"workspace": 3}`` for crafting worlds is accepted as an option only).
+In a synthetic spec ``seed=`` seeds the graph generator (default 0); the world's own
+seed is the ``seed`` argument of the factory.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from typing import Any
+
+from hrc.graphs import GraphError, SubgoalGraph, load_graph, semi_er_graph, tree_graph
+from hrc.envs.recipes import RecipeBook, builtin_book, load_recipe_book
+
+CRAFTING_KINDS = ("minecraft", "minicraft", "recipes")
+SYNTHETIC_KINDS = ("tree", "semi-er", "graph")
+KINDS = CRAFTING_KINDS + SYNTHETIC_KINDS
+PATH_KINDS = ("recipes", "graph")
+_CRAFT_KEYS = ("goal", "layout", "max_steps", "counts")
+_SYN_KEYS = ("goal", "noise", "false", "false_rate", "max_steps")
+VALID_KEYS = {
+    "minecraft": _CRAFT_KEYS, "minicraft": _CRAFT_KEYS, "recipes": ("path",) + _CRAFT_KEYS,
+    "tree": ("b", "d", "types", "seed") + _SYN_KEYS,
+    "semi-er": ("n", "c", "types", "seed") + _SYN_KEYS,
+    "graph": ("path",) + _SYN_KEYS,
+}
+REQUIRED_KEYS = {"tree": ("b", "d"), "semi-er": ("n", "c"), "recipes": ("path",), "graph": ("path",)}
+DEFAULT_GRAPH_SEED = 0
+
+ENV_SPECS: list[tuple[str, str, tuple[str, ...]]] = [
+    ("minecraft", "2D-Minecraft (hrc/Minecraft2D-v0): 10x10 Mining world, 18 items, 100 steps; "
+                  "layout=full (default) or task", tuple(builtin_book("mining").items)),
+    ("minicraft", "Mini-Craft (hrc/MiniCraft-v0): 6x6 teaching world, wood + stone -> pickaxe -> gold ore, "
+                  "60 steps", tuple(builtin_book("minicraft").items)),
+    ("recipes:PATH", "a crafting world from any recipe book JSON (hrc/CraftingWorld-v0)",
+     ("any item of the book (default: the book's goal)",)),
+    ("tree:b=3,d=4", "synthetic A-SCM world (hrc/SubgoalGraph-v0) over a full b-ary tree of depth d; "
+                     "options seed=, types=mixed|and|or, noise=0.1, false=0.0", ("any node (default: the last node)",)),
+    ("semi-er:n=50,c=0.5", "synthetic A-SCM world over a semi-Erdos-Renyi graph, p = c*log(n)/(n-1); "
+                           "same options", ("any node (default: node n-1)",)),
+    ("graph:PATH", "synthetic A-SCM world over a subgoal-graph file (.json node-link or .graphml)",
+     ("any node (default: the file's goal)",)),
+]
+
+
+@dataclass(frozen=True)
+class EnvSpec:
+    kind: str
+    params: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def is_crafting(self) -> bool:
+        return self.kind in CRAFTING_KINDS
+
+    def __str__(self) -> str:
+        parts = []
+        if "path" in self.params:
+            parts.append(str(self.params["path"]))
+        parts += [f"{k}={v}" for k, v in self.params.items() if k not in ("path", "counts")]
+        return self.kind + (":" + ",".join(parts) if parts else "")
+
+
+def _value(text: str) -> Any:
+    if re.fullmatch(r"[+-]?\d+", text):
+        return int(text)
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def parse_env_spec(spec: str | EnvSpec) -> EnvSpec:
+    """Parse a spec string; ValueError naming the problem (and listing valid kinds/keys)."""
+    if isinstance(spec, EnvSpec):
+        return spec
+    if not isinstance(spec, str) or not spec.strip():
+        raise ValueError(f"environment spec must be a non-empty string, got {spec!r}; kinds: {', '.join(KINDS)}")
+    kind, _, rest = spec.strip().partition(":")
+    kind = kind.strip().lower()
+    if kind not in KINDS:
+        raise ValueError(f"unknown environment kind {kind!r} in spec {spec!r}; valid kinds: {', '.join(KINDS)} "
+                         f"(e.g. minecraft, tree:b=3,d=4, semi-er:n=50,c=0.5, graph:PATH, recipes:PATH)")
+    params: dict[str, Any] = {}
+    tokens = [t for t in rest.split(",")] if rest else []
+    if kind in PATH_KINDS:
+        if not tokens or not tokens[0].strip():
+            raise ValueError(f"spec {spec!r}: {kind} needs a file path, e.g. {kind}:my_file.json")
+        params["path"] = tokens.pop(0).strip()
+    for tok in tokens:
+        key, eq, val = tok.partition("=")
+        key = key.strip().lower()
+        if not eq or not key or not val.strip():
+            raise ValueError(f"spec {spec!r}: expected key=value, got {tok!r}")
+        if key not in VALID_KEYS[kind] or key in ("path", "counts"):
+            valid = [k for k in VALID_KEYS[kind] if k not in ("path", "counts", "false_rate")]
+            raise ValueError(f"spec {spec!r}: unknown option {key!r} for {kind}; valid: {', '.join(valid)}")
+        if key in params:
+            raise ValueError(f"spec {spec!r}: option {key!r} given twice")
+        params[key] = _value(val.strip())
+    return EnvSpec(kind, params)
+
+
+def _merged(spec: str | EnvSpec, options: dict[str, Any]) -> EnvSpec:
+    es = parse_env_spec(spec)
+    params = dict(es.params)
+    for key, val in options.items():
+        if val is None:
+            continue
+        if key not in VALID_KEYS[es.kind]:
+            valid = [k for k in VALID_KEYS[es.kind] if k != "path"]
+            raise ValueError(f"unknown option {key!r} for environment {es.kind}; valid: {', '.join(valid)}")
+        params[key] = val
+    if "false" in params:
+        params["false_rate"] = params.pop("false")
+    missing = [k for k in REQUIRED_KEYS.get(es.kind, ()) if k not in params]
+    if missing:
+        raise ValueError(f"environment {es.kind} needs {', '.join(missing)} (e.g. "
+                         f"{dict(tree='tree:b=3,d=4', **{'semi-er': 'semi-er:n=50,c=0.5'}).get(es.kind, es.kind + ':PATH')})")
+    return EnvSpec(es.kind, params)
+
+
+def book_for(spec: EnvSpec) -> RecipeBook:
+    if spec.kind == "minecraft":
+        return builtin_book("mining")
+    if spec.kind == "minicraft":
+        return builtin_book("minicraft")
+    return load_recipe_book(spec.params["path"])
+
+
+def graph_for(spec: EnvSpec) -> SubgoalGraph:
+    """The synthetic world's graph (goal not yet applied)."""
+    p = spec.params
+    types = p.get("types", "mixed")
+    seed = p.get("seed", DEFAULT_GRAPH_SEED)
+    if spec.kind == "tree":
+        return tree_graph(p["b"], p["d"], node_types=types, seed=seed)
+    if spec.kind == "semi-er":
+        c = p["c"]
+        return semi_er_graph(p["n"], float(c) if isinstance(c, int) else c, node_types=types, seed=seed)
+    return load_graph(p["path"])
+
+
+def _goal(goal: Any, names: tuple[str, ...]) -> str | int | None:
+    if goal is None:
+        return None
+    if isinstance(goal, int) and not isinstance(goal, bool):
+        if not 0 <= goal < len(names):
+            raise ValueError(f"goal index {goal} is out of range (0..{len(names) - 1})")
+        return goal
+    if not isinstance(goal, str) or goal not in names:
+        shown = ", ".join(names[:20]) + (", ..." if len(names) > 20 else "")
+        raise ValueError(f"unknown goal {goal!r}; valid goals: {shown}")
+    return goal
+
+
+def world_args(spec: str | EnvSpec, **options) -> tuple[str, Any, dict[str, Any]]:
+    """Resolve a spec + options to ("crafting", book, kwargs) or ("synthetic", graph, kwargs)."""
+    es = _merged(spec, options)
+    p = dict(es.params)
+    if es.is_crafting:
+        book = book_for(es)
+        kw = {k: p[k] for k in ("layout", "counts", "max_steps") if k in p}
+        kw["goal"] = _goal(p.get("goal"), book.items)
+        return "crafting", book, kw
+    graph = graph_for(es)
+    kw = {k: p[k] for k in ("noise", "false_rate", "max_steps") if k in p}
+    for k in ("noise", "false_rate"):
+        if k in kw and isinstance(kw[k], int):
+            kw[k] = float(kw[k])
+    kw["goal"] = _goal(p.get("goal"), graph.names)
+    return "synthetic", graph, kw
+
+
+def ground_truth_graph(spec: str | EnvSpec, **options) -> SubgoalGraph:
+    """The environment's true subgoal graph (goal applied) without building a world."""
+    family, source, kw = world_args(spec, **options)
+    if family == "crafting":
+        return source.subgoal_graph(kw.get("goal"))
+    return source.with_goal(kw["goal"]) if kw.get("goal") is not None else source
+
+
+def make_batched(spec: str | EnvSpec, num_envs: int = 1, seed: int | None = None, **options):
+    """A batched world (:class:`BatchedCraftingWorld` or :class:`BatchedSyntheticWorld`) for a spec."""
+    from hrc.envs.crafting import BatchedCraftingWorld
+    from hrc.envs.synthetic import BatchedSyntheticWorld
+
+    rng = options.pop("rng", None)
+    family, source, kw = world_args(spec, **options)
+    try:
+        if family == "crafting":
+            return BatchedCraftingWorld(source, num_envs, seed, rng=rng, **kw)
+        return BatchedSyntheticWorld(source, num_envs, seed, rng=rng, **kw)
+    except TypeError as e:  # e.g. a string where a number belongs
+        raise ValueError(f"environment {spec}: {e}") from None
+
+
+__all__ = ["EnvSpec", "ENV_SPECS", "KINDS", "parse_env_spec", "make_batched", "world_args",
+           "ground_truth_graph", "book_for", "graph_for", "GraphError"]

@@ -1,0 +1,155 @@
+"""Batched synthetic A-SCM world over any subgoal graph (HRC.md §2, §5, §7).
+
+One action per node: action i means "try to activate X_i". With θ_i the AND (OR) of the
+parents' values at time t (roots: θ = 1, they are children of the action ``A``):
+
+* if θ_i = 1, X_i turns on with probability 1 − ρ (``noise`` ρ: the XOR noise fails the activation);
+* if θ_i = 0, X_i turns on with probability ``false_rate`` (the XOR noise fires; default 0);
+* persistence: a node that is on stays on for the rest of the episode; the noise can
+  fail or delay an activation but never turns a node off. All other nodes keep their values.
+
+Decision: only the persistent variant is implemented (HRC.md §2 makes the
+non-persistent one optional). Decision: the default step limit is
+max(100, 2·n): the oracle needs at most n activations, each succeeding with
+probability 1 − ρ, so 2·n leaves room for ρ up to about 1/2 on the deepest goals.
+
+The observation is the n item bits as float32. ``acted_on_object`` is always true:
+every action addresses a node.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import numpy as np
+
+from hrc.graphs import SubgoalGraph
+
+DEFAULT_NOISE = 0.1
+DEFAULT_FALSE_RATE = 0.0
+MIN_MAX_STEPS = 100
+STEPS_PER_NODE = 2
+
+
+def default_max_steps(n: int) -> int:
+    return max(MIN_MAX_STEPS, STEPS_PER_NODE * n)
+
+
+class BatchedSyntheticWorld:
+    """B synthetic A-SCM worlds over ``graph`` (see the module docstring)."""
+
+    def __init__(self, graph: SubgoalGraph, num_envs: int = 1, seed: int | None = None, *,
+                 goal: str | int | None = None, noise: float = DEFAULT_NOISE,
+                 false_rate: float = DEFAULT_FALSE_RATE, max_steps: int | None = None,
+                 rng: np.random.Generator | None = None) -> None:
+        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        for label, v in (("noise", noise), ("false_rate", false_rate)):
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not 0.0 <= v < 0.5:
+                raise ValueError(f"{label} must be a probability in [0, 0.5), got {v!r}")
+        self.subgoal_graph = graph.with_goal(goal) if goal is not None else graph
+        self.goal = self.subgoal_graph.goal
+        self.num_envs = int(num_envs)
+        self.n_subgoals = graph.n
+        self.n_actions = graph.n
+        self.obs_dim = graph.n
+        self.ev_names = graph.names
+        self.noise = float(noise)
+        self.false_rate = float(false_rate)
+        if max_steps is None:
+            max_steps = default_max_steps(graph.n)
+        if not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
+            raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
+        self.max_steps = int(max_steps)
+        self._rng = rng if rng is not None else np.random.default_rng(seed)
+        n = graph.n
+        # parents padded to the widest node; pad index n is always off, n+1 always on, so the
+        # AND (all) / OR (any) of a padded row is the node's condition. Roots pad with "on".
+        width = max(1, max((len(p) for p in graph.parents), default=1))
+        table = np.empty((n, width), dtype=np.int64)
+        for i, ps in enumerate(graph.parents):
+            pad = n + 1 if (graph.types[i] == "and" or not ps) else n
+            table[i] = list(ps) + [pad] * (width - len(ps))
+        self._parent_table = table
+        self._is_and = graph.is_and | np.array([not p for p in graph.parents])
+        B = self.num_envs
+        self._state = np.zeros((B, n + 2), dtype=bool)
+        self._state[:, n + 1] = True
+        self._t = np.zeros(B, dtype=np.int64)
+        self._last_action = np.full(B, -1, dtype=np.int64)
+        self._rows = np.arange(B)
+        self.reset()
+
+    def seed(self, seed: int | None) -> None:
+        self._rng = np.random.default_rng(seed)
+
+    def reset(self, seed: int | None = None, idx=None) -> np.ndarray:
+        if seed is not None:
+            self.seed(seed)
+        n = self.n_subgoals
+        sel = slice(None) if idx is None else np.asarray(idx, dtype=np.int64).reshape(-1)
+        self._state[sel, :n] = False
+        self._t[sel] = 0
+        self._last_action[sel] = -1
+        return self.obs()
+
+    def activatable(self, nodes: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """Whether node ``nodes[b]``'s AND/OR condition holds in world ``rows[b]``."""
+        rows = self._rows if rows is None else rows
+        vals = self._state[rows[:, None], self._parent_table[nodes]]
+        return np.where(self._is_and[nodes], vals.all(axis=1), vals.any(axis=1))
+
+    def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        a = np.asarray(actions, dtype=np.int64)
+        if a.shape != (self.num_envs,):
+            raise ValueError(f"actions must have shape ({self.num_envs},), got {a.shape}")
+        if a.size and (a.min() < 0 or a.max() >= self.n_actions):
+            raise ValueError(f"actions must lie in 0..{self.n_actions - 1}")
+        cond = self.activatable(a)
+        u = self._rng.random(self.num_envs)
+        turns_on = np.where(cond, u < 1.0 - self.noise, u < self.false_rate)
+        self._state[self._rows, a] |= turns_on
+        self._t += 1
+        self._last_action = a.copy()
+        items = self.items
+        return items.astype(np.float32), items, self._t.copy()
+
+    def obs(self) -> np.ndarray:
+        return self._state[:, : self.n_subgoals].astype(np.float32)
+
+    @property
+    def items(self) -> np.ndarray:
+        return self._state[:, : self.n_subgoals].copy()
+
+    @property
+    def t(self) -> np.ndarray:
+        return self._t.copy()
+
+    @property
+    def acted_on_object(self) -> np.ndarray:
+        return np.ones(self.num_envs, dtype=bool)
+
+    @property
+    def last_action(self) -> np.ndarray:
+        return self._last_action.copy()
+
+    def ev(self) -> np.ndarray:
+        return np.concatenate([self.items.astype(np.int64), self._last_action[:, None]], axis=1)
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        return {"items": self.items, "t": self._t.copy(), "last_action": self._last_action.copy()}
+
+    def set_state(self, state: Mapping[str, np.ndarray]) -> None:
+        B, n = self.num_envs, self.n_subgoals
+        try:
+            items = np.asarray(state["items"], dtype=bool).reshape(B, n)
+            t = np.asarray(state.get("t", np.zeros(B)), dtype=np.int64).reshape(B)
+            last = np.asarray(state.get("last_action", np.full(B, -1)), dtype=np.int64).reshape(B)
+        except (KeyError, ValueError) as e:
+            raise ValueError(f"state does not fit this world ({B} worlds, {n} nodes): {e}") from None
+        self._state[:, :n] = items
+        self._t, self._last_action = t.copy(), last.copy()
+
+    def render(self, i: int = 0) -> np.ndarray:
+        from hrc.envs.render import render_synthetic
+        return render_synthetic(self, i)
