@@ -1,0 +1,368 @@
+"""Run directories: the one format shared by ``hrc run``, the baselines, ``hrc compare`` and the app.
+
+A run directory holds::
+
+    events.jsonl   one JSON object per line, each with a string "kind" (the engine's events)
+    curve.csv      probes,training_probes,success[,extra columns...]  one row per evaluation
+    summary.json   one JSON object (probes to success, final success, config, ...)
+    checkpoint/    (the engine's; not read here)
+
+:class:`RunWriter` appends events and curve rows as they happen (flushed line by line, so a
+crash or an app reading a live run sees every complete line) and writes the summary
+atomically. :func:`load_run` is the only reader: it validates sizes, JSON, columns and
+values and raises :class:`RunError` naming the file and the problem. Everything is text
+(JSON / CSV); nothing is ever unpickled.
+
+Decision: JSON is written strictly: NaN and ±inf become null (``None``), numpy scalars and
+arrays become numbers and lists, tuples and sets become lists (sets sorted). The reader
+refuses the non-standard ``NaN``/``Infinity`` tokens, so every file is valid JSON for any tool.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+EVENTS_FILE = "events.jsonl"
+CURVE_FILE = "curve.csv"
+SUMMARY_FILE = "summary.json"
+CHECKPOINT_DIR = "checkpoint"
+CURVE_COLUMNS = ("probes", "training_probes", "success")
+"""Required curve columns: total system probes, training-phase probes, evaluation success ratio."""
+
+MAX_EVENTS_BYTES = 512 * 1024 * 1024
+"""events.jsonl limit (512 MiB): replays of a long Minecraft run stay well below it."""
+MAX_CURVE_BYTES = 64 * 1024 * 1024
+MAX_SUMMARY_BYTES = 16 * 1024 * 1024
+MAX_EVENT_LINE_BYTES = 64 * 1024 * 1024
+"""One event (with its replay trajectories) must stay below this."""
+
+
+class RunError(ValueError):
+    """A run directory (or one of its files) is missing or malformed; the message says which and why."""
+
+
+# --------------------------------------------------------------------------- JSON helpers
+def to_jsonable(value: Any) -> Any:
+    """Plain JSON data from events/summaries: numpy → Python, non-finite floats → None."""
+    if isinstance(value, Mapping):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, (set, frozenset)):
+        return [to_jsonable(v) for v in sorted(value, key=repr)]
+    if isinstance(value, np.ndarray):
+        return to_jsonable(value.tolist())
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    if value is None or isinstance(value, str):
+        return value
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    if hasattr(value, "to_dict"):
+        return to_jsonable(value.to_dict())
+    raise TypeError(f"cannot write a {type(value).__name__} to a run file (expected JSON-like data)")
+
+
+def dumps(value: Any) -> str:
+    return json.dumps(to_jsonable(value), allow_nan=False, ensure_ascii=False)
+
+
+def _refuse_constant(token: str) -> None:
+    raise ValueError(f"non-standard JSON constant {token}")
+
+
+def _loads(text: str, label: str) -> Any:
+    try:
+        return json.loads(text, parse_constant=_refuse_constant)
+    except json.JSONDecodeError as e:
+        raise RunError(f"{label} is not valid JSON: {e.msg} at line {e.lineno}, column {e.colno}") from None
+    except ValueError as e:
+        raise RunError(f"{label} is not valid JSON: {e}") from None
+
+
+# --------------------------------------------------------------------------- writing
+class RunWriter:
+    """Write a run directory as the run happens.
+
+    ``resume=False`` (a new run) refuses a directory that already holds run files, so nothing
+    is overwritten by mistake; ``resume=True`` appends to the existing files (``hrc run --resume``)
+    and keeps the curve's columns.
+
+    Args:
+        directory: the run directory (created if needed).
+        extra_columns: curve columns after probes, training_probes, success (e.g. "eval_probes").
+    """
+
+    def __init__(self, directory: str | os.PathLike, extra_columns: Sequence[str] = (), resume: bool = False) -> None:
+        self.dir = Path(directory)
+        if self.dir.exists() and not self.dir.is_dir():
+            raise RunError(f"run directory {str(self.dir)!r} exists and is not a directory")
+        existing = [f for f in (EVENTS_FILE, CURVE_FILE, SUMMARY_FILE) if (self.dir / f).exists()]
+        if existing and not resume:
+            raise RunError(f"{str(self.dir)!r} already holds a run ({', '.join(existing)}); "
+                           "choose another output directory or resume it")
+        self.dir.mkdir(parents=True, exist_ok=True)
+        extra = tuple(extra_columns)
+        if resume and (self.dir / CURVE_FILE).exists():
+            header = _read_curve_header(self.dir / CURVE_FILE)
+            if extra and tuple(header[len(CURVE_COLUMNS):]) != extra:
+                raise RunError(f"{CURVE_FILE} has columns {header}; cannot resume with extra columns {list(extra)}")
+            extra = tuple(header[len(CURVE_COLUMNS):])
+        bad = [c for c in extra if c in CURVE_COLUMNS or not c or "," in c or "\n" in c]
+        if bad or len(set(extra)) != len(extra):
+            raise RunError(f"invalid extra curve column names {list(extra)}")
+        self.columns = CURVE_COLUMNS + extra
+        self._events = open(self.dir / EVENTS_FILE, "a", encoding="utf-8")
+        new_curve = not (self.dir / CURVE_FILE).exists()
+        self._curve = open(self.dir / CURVE_FILE, "a", encoding="utf-8", newline="")
+        self._csv = csv.writer(self._curve, lineterminator="\n")
+        if new_curve:
+            self._csv.writerow(self.columns)
+            self._curve.flush()
+
+    # events ---------------------------------------------------------------
+    def event(self, event: Any) -> dict:
+        """Append one event (a dict, or an object with ``to_dict()``); returns the dict written."""
+        data = to_jsonable(event.to_dict() if hasattr(event, "to_dict") else event)
+        if not isinstance(data, dict) or not isinstance(data.get("kind"), str):
+            raise RunError("an event must be a JSON object with a string 'kind'")
+        self._events.write(json.dumps(data, allow_nan=False, ensure_ascii=False) + "\n")
+        self._events.flush()
+        return data
+
+    # curve ----------------------------------------------------------------
+    def curve_point(self, probes: float, training_probes: float, success: float, **extra: float) -> None:
+        """Append one evaluation point (success ratio in [0, 1])."""
+        unknown = sorted(set(extra) - set(self.columns))
+        if unknown:
+            raise RunError(f"unknown curve column(s) {unknown}; this run has {list(self.columns)}")
+        row = {"probes": probes, "training_probes": training_probes, "success": success, **extra}
+        _check_point(row)
+        self._csv.writerow(["" if row.get(c) is None else _num(row[c]) for c in self.columns])
+        self._curve.flush()
+
+    def write_curve(self, rows: Iterable[Mapping[str, float]] | pd.DataFrame) -> None:
+        """Append many points at once (baselines that log the whole curve at the end)."""
+        if isinstance(rows, pd.DataFrame):
+            rows = rows.to_dict("records")
+        for row in rows:
+            row = dict(row)
+            self.curve_point(row.pop("probes"), row.pop("training_probes"), row.pop("success"), **row)
+
+    # summary --------------------------------------------------------------
+    def write_summary(self, summary: Mapping[str, Any]) -> None:
+        """Write summary.json atomically (a reader never sees half a file)."""
+        text = dumps(dict(summary))
+        tmp = self.dir / (SUMMARY_FILE + ".tmp")
+        tmp.write_text(text + "\n", encoding="utf-8")
+        os.replace(tmp, self.dir / SUMMARY_FILE)
+
+    def close(self) -> None:
+        for f in (self._events, self._curve):
+            if not f.closed:
+                f.close()
+
+    def __enter__(self) -> "RunWriter":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+def _num(v: Any) -> Any:
+    v = float(v)
+    return int(v) if v.is_integer() else repr(v)
+
+
+def _check_point(row: Mapping[str, Any]) -> None:
+    for k, v in row.items():
+        if v is None and k not in CURVE_COLUMNS:
+            continue
+        if not isinstance(v, (int, float, np.integer, np.floating)) or isinstance(v, bool) or not math.isfinite(v):
+            raise RunError(f"curve value {k}={v!r} must be a finite number")
+    if row["probes"] < 0 or row["training_probes"] < 0:
+        raise RunError("curve probes must be ≥ 0")
+    if not 0 <= row["success"] <= 1:
+        raise RunError(f"curve success must lie in [0, 1], got {row['success']!r}")
+
+
+# --------------------------------------------------------------------------- reading
+@dataclass(frozen=True)
+class RecordedRun:
+    """A run directory, read and validated."""
+
+    path: Path
+    events: list[dict]
+    curve: pd.DataFrame
+    summary: dict
+    notes: list[str] = field(default_factory=list)   # what a partial load skipped
+
+    @property
+    def name(self) -> str:
+        return self.path.name
+
+
+def load_run(directory: str | os.PathLike, allow_partial: bool = False) -> RecordedRun:
+    """Read and validate a run directory.
+
+    ``allow_partial=True`` is for a run still being written (the app's live view): a missing
+    summary.json reads as ``{}``, a missing curve as an empty one, and a last events line
+    without its newline (being written) is skipped, with a note. Anything else malformed is
+    an error either way.
+    """
+    d = Path(directory)
+    if not d.is_dir():
+        raise RunError(f"run directory {str(d)!r} does not exist" if not d.exists()
+                       else f"{str(d)!r} is not a directory")
+    notes: list[str] = []
+    present = {f: (d / f).is_file() for f in (EVENTS_FILE, CURVE_FILE, SUMMARY_FILE)}
+    missing = [f for f, ok in present.items() if not ok]
+    if missing and not allow_partial:
+        raise RunError(f"{str(d)!r} is not a complete run directory: missing {', '.join(missing)}")
+    events = _read_events(d / EVENTS_FILE, allow_partial, notes) if present[EVENTS_FILE] else []
+    curve = _read_curve(d / CURVE_FILE) if present[CURVE_FILE] else pd.DataFrame(
+        {c: pd.Series(dtype=float) for c in CURVE_COLUMNS})
+    summary = _read_summary(d / SUMMARY_FILE) if present[SUMMARY_FILE] else {}
+    notes += [f"{f} not written yet" for f in missing]
+    return RecordedRun(d, events, curve, summary, notes)
+
+
+def _read_bytes(path: Path, limit: int) -> bytes:
+    size = path.stat().st_size
+    if size > limit:
+        raise RunError(f"{str(path)!r} is too large ({size:,} bytes; the limit is {limit:,})")
+    return path.read_bytes()
+
+
+def _decode(raw: bytes, path: Path) -> str:
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise RunError(f"{str(path)!r} is not UTF-8 text (byte {e.start})") from None
+
+
+def _read_events(path: Path, allow_partial: bool, notes: list[str]) -> list[dict]:
+    text = _decode(_read_bytes(path, MAX_EVENTS_BYTES), path)
+    lines = text.split("\n")
+    unterminated = lines.pop() if lines else ""      # "" when the file ends with a newline
+    open_tail = bool(unterminated.strip())          # a last line without its newline
+    if open_tail:
+        lines.append(unterminated)
+    events = []
+    for k, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        if len(line) > MAX_EVENT_LINE_BYTES:
+            raise RunError(f"{str(path)!r} line {k} is longer than {MAX_EVENT_LINE_BYTES:,} characters")
+        if allow_partial and open_tail and k == len(lines):
+            try:
+                ev = _loads(line, "")
+            except RunError:
+                notes.append(f"{EVENTS_FILE}: skipped a last line still being written")
+                continue
+        else:
+            ev = _loads(line, f"{str(path)!r} line {k}")
+        if not isinstance(ev, dict) or not isinstance(ev.get("kind"), str):
+            raise RunError(f"{str(path)!r} line {k}: an event must be a JSON object with a string 'kind'")
+        events.append(ev)
+    return events
+
+
+def _read_curve_header(path: Path) -> list[str]:
+    with open(path, encoding="utf-8", newline="") as f:
+        header = next(csv.reader(f), None)
+    if header is None or tuple(header[:len(CURVE_COLUMNS)]) != CURVE_COLUMNS:
+        raise RunError(f"{str(path)!r} must start with the columns {','.join(CURVE_COLUMNS)}, got {header}")
+    return header
+
+
+def _read_curve(path: Path) -> pd.DataFrame:
+    text = _decode(_read_bytes(path, MAX_CURVE_BYTES), path)
+    if not text.strip():
+        raise RunError(f"{str(path)!r} is empty (it needs at least the header {','.join(CURVE_COLUMNS)})")
+    try:
+        df = pd.read_csv(io.StringIO(text), dtype=str, keep_default_na=False)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError) as e:
+        raise RunError(f"{str(path)!r} is not a valid CSV file: {str(e).strip()}") from None
+    missing = [c for c in CURVE_COLUMNS if c not in df.columns]
+    if missing:
+        raise RunError(f"{str(path)!r} lacks the column(s) {', '.join(missing)} "
+                       f"(needs {','.join(CURVE_COLUMNS)}, has {','.join(map(str, df.columns))})")
+    out = pd.DataFrame(index=df.index)
+    for col in df.columns:
+        values = pd.to_numeric(df[col].replace("", np.nan), errors="coerce")
+        bad = df[col][values.isna() & (df[col] != "")]
+        if len(bad):
+            row = int(bad.index[0]) + 2        # +1 header, +1 one-based
+            raise RunError(f"{str(path)!r} line {row}: column {col!r} is not a number ({bad.iloc[0]!r})")
+        if col in CURVE_COLUMNS and values.isna().any():
+            row = int(values.index[values.isna()][0]) + 2
+            raise RunError(f"{str(path)!r} line {row}: column {col!r} is empty")
+        if not np.isfinite(values.dropna()).all():
+            raise RunError(f"{str(path)!r}: column {col!r} holds a non-finite number")
+        out[col] = values
+    if (out["probes"] < 0).any() or (out["training_probes"] < 0).any():
+        raise RunError(f"{str(path)!r}: probes must be ≥ 0")
+    if not out["success"].between(0, 1).all():
+        raise RunError(f"{str(path)!r}: success must lie in [0, 1]")
+    if (out["probes"].diff().dropna() < 0).any():
+        raise RunError(f"{str(path)!r}: probes must not decrease from one row to the next")
+    return out.reset_index(drop=True)
+
+
+def _read_summary(path: Path) -> dict:
+    text = _decode(_read_bytes(path, MAX_SUMMARY_BYTES), path)
+    data = _loads(text, repr(str(path)))
+    if not isinstance(data, dict):
+        raise RunError(f"{str(path)!r} must hold a JSON object")
+    return data
+
+
+# --------------------------------------------------------------------------- summary helpers
+SUCCESS_THRESHOLD = 0.5
+"""The success ratio whose first crossing every comparison reports (HRC.md §8)."""
+
+
+def probes_to_success(curve: pd.DataFrame, threshold: float = SUCCESS_THRESHOLD, x: str = "probes") -> float | int | None:
+    """The first ``x`` (system probes by default) at which success ≥ threshold, else None."""
+    for col in (x, "success"):
+        if col not in curve.columns:
+            raise RunError(f"the curve has no column {col!r} (has {', '.join(map(str, curve.columns))})")
+    hit = curve.index[curve["success"] >= threshold]
+    if len(hit) == 0:
+        return None
+    v = float(curve.loc[hit[0], x])
+    return int(v) if v.is_integer() else v
+
+
+def curve_summary(curve: pd.DataFrame, threshold: float = SUCCESS_THRESHOLD) -> dict:
+    """The curve's share of summary.json: probes (and training probes) to first success ≥
+    threshold or None, final success, and the totals at the last evaluation."""
+    empty = len(curve) == 0
+    return {
+        "threshold": threshold,
+        "probes_to_success": probes_to_success(curve, threshold),
+        "training_probes_to_success": probes_to_success(curve, threshold, x="training_probes"),
+        "final_success": None if empty else float(curve["success"].iloc[-1]),
+        "total_probes": None if empty else _int_or_float(curve["probes"].iloc[-1]),
+        "total_training_probes": None if empty else _int_or_float(curve["training_probes"].iloc[-1]),
+    }
+
+
+def _int_or_float(v: Any) -> float | int:
+    v = float(v)
+    return int(v) if v.is_integer() else v
