@@ -1,0 +1,55 @@
+"""``hrc envs`` (list the environments) and ``hrc graph`` (write a ground-truth subgoal graph)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from hrc.graphs import save_graph
+from hrc.envs.gym_envs import ENV_IDS
+from hrc.envs.specs import ENV_SPECS, ground_truth_graph
+
+_SPEC_IDS = {"minecraft": ENV_IDS["minecraft"], "minicraft": ENV_IDS["minicraft"],
+             "recipes": ENV_IDS["recipes"]}
+
+
+def _env_id(spec: str) -> str:
+    return _SPEC_IDS.get(spec.split(":")[0], ENV_IDS["synthetic"])
+
+
+def cmd_envs(args: argparse.Namespace) -> int:
+    rows = [{"spec": s, "id": _env_id(s), "description": d, "goals": list(g)} for s, d, g in ENV_SPECS]
+    if args.json:
+        print(json.dumps(rows, indent=1))
+        return 0
+    print("Environments (use the spec with --env; add ,goal=NAME to pick the final goal):\n")
+    for r in rows:
+        print(f"  {r['spec']:<22} {r['id']}")
+        print(f"  {'':<22} {r['description']}")
+        print(f"  {'':<22} goals: {', '.join(r['goals'])}\n")
+    print("Spec syntax: KIND[:key=value,...] or KIND:PATH[,key=value,...]; kinds: minecraft, minicraft, "
+          "recipes, tree, semi-er, graph.")
+    return 0
+
+
+def cmd_graph(args: argparse.Namespace) -> int:
+    graph = ground_truth_graph(args.env, goal=args.goal)
+    path = save_graph(graph, args.out)
+    print(f"wrote the ground-truth subgoal graph of {args.env!r} ({graph.n} subgoals, {len(graph.edges)} edges "
+          f"between subgoals, {len(graph.roots)} root subgoal(s), goal {graph.goal_name!r}) to {path}")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("envs", help="list the environments, their spec strings and goals",
+                       description="List the environments, their Gymnasium ids, spec strings and goals.")
+    p.add_argument("--json", action="store_true", help="print the list as JSON")
+    p.set_defaults(func=cmd_envs)
+
+    p = sub.add_parser("graph", help="write the ground-truth subgoal graph of an environment",
+                       description="Write an environment's ground-truth subgoal graph as node-link JSON, "
+                                   "GraphML or DOT (chosen by the extension of --out).")
+    p.add_argument("--env", required=True, help="environment spec, e.g. minecraft, tree:b=3,d=4, recipes:PATH")
+    p.add_argument("--goal", default=None, help="final goal (item or node name; default: the environment's)")
+    p.add_argument("--out", required=True, help="output file: .json, .graphml or .dot")
+    p.set_defaults(func=cmd_graph)
