@@ -1,0 +1,144 @@
+"""What every discovery method returns: the estimated graph, edge scores and mechanisms."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Iterable
+
+import numpy as np
+
+from hrc.graphs import ACTION, AND, OR, SubgoalGraph, compare_graphs, discoverable_parents
+
+
+@dataclass(frozen=True)
+class Mechanisms:
+    """Fitted per-node mechanisms of the estimated graph (for ECE Monte-Carlo rollouts).
+
+    Decision: every method's mechanism is the same two-level model refitted on its chosen
+    parents and type: P(X_i(t+1)=1 | X(t), a random action) = ``q_true[i]`` when the node's
+    AND/OR condition over its estimated parents holds (always, for a child of A), else
+    ``q_false[i]``. Persistence is respected (an on node stays on) and a node that was not
+    found has probability 0 (the data never showed it turning on from IS ∪ {A}).
+    """
+
+    parents: tuple[tuple[int, ...], ...]
+    is_and: np.ndarray        # (n,) bool
+    q_true: np.ndarray        # (n,) float
+    q_false: np.ndarray       # (n,) float
+    found: np.ndarray         # (n,) bool
+
+    @property
+    def n(self) -> int:
+        return len(self.parents)
+
+    def _matrix(self) -> np.ndarray:
+        m = np.zeros((self.n, self.n), dtype=np.float32)
+        for i, ps in enumerate(self.parents):
+            m[list(ps), i] = 1.0
+        return m
+
+    def prob_on(self, x: np.ndarray) -> np.ndarray:
+        """(B, n) probabilities that each subgoal is on after one random step from states x (B, n)."""
+        x = np.asarray(x)
+        if x.ndim != 2 or x.shape[1] != self.n:
+            raise ValueError(f"prob_on expects states of shape (B, {self.n}), got {x.shape}")
+        xb = x.astype(bool)
+        m = self._matrix()
+        k = np.array([len(p) for p in self.parents])
+        cnt = xb.astype(np.float32) @ m                      # on-parents per node
+        cond = np.where(self.is_and, cnt >= k, cnt > 0) | (k == 0)
+        p = np.where(cond, self.q_true, self.q_false) * self.found
+        return np.where(xb, 1.0, p)
+
+    def step(self, x: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Sample X(t+1) given X(t) (B, n) with the seeded generator ``rng``."""
+        p = self.prob_on(x)
+        return (rng.random(p.shape) < p).astype(np.uint8)
+
+    def to_dict(self, names: Iterable[str]) -> dict:
+        names = list(names)
+        return {nm: {"parents": [names[j] for j in self.parents[i]], "type": AND if self.is_and[i] else OR,
+                     "p_on_if_condition": float(self.q_true[i]), "p_on_otherwise": float(self.q_false[i]),
+                     "found": bool(self.found[i])} for i, nm in enumerate(names)}
+
+
+@dataclass(frozen=True)
+class DiscoveryResult:
+    """An estimated subgoal structure.
+
+    ``graph`` holds the accepted subgoal edges (sources in the intervention set only).
+    Because a parentless node of a :class:`SubgoalGraph` reads as a child of ``A``, use
+    ``found`` (or :meth:`edges`, :meth:`reachable`) to tell a found root from a node the
+    data never showed turning on: only found nodes get an ``A`` edge.
+    """
+
+    method: str
+    graph: SubgoalGraph
+    found: frozenset[int]
+    edge_scores: dict[tuple[str, str], float]
+    mechanisms: Mechanisms
+    intervened: frozenset[int]
+    fit_seconds: float
+    n_transitions: int
+    n_clean: int
+    params: dict = field(default_factory=dict)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return self.graph.names
+
+    def edges(self) -> list[tuple[str, str]]:
+        """Estimated edges by name, ``A -> i`` only for found parentless nodes; sorted."""
+        out = [(self.names[p], self.names[i]) for p, i in self.graph.edges]
+        out += [(ACTION, self.names[i]) for i in self.found if not self.graph.parents[i]]
+        return sorted(out)
+
+    def reachable(self, intervened: Iterable[int] | None = None, controllable: Iterable[int] = ()) -> frozenset[int]:
+        """HRC.md §3's R: found nodes outside IS ∪ CS whose estimated parents all lie in IS."""
+        iv = set(self.intervened if intervened is None else intervened)
+        skip = iv | set(controllable)
+        return frozenset(i for i in self.found if i not in skip and set(self.graph.parents[i]) <= iv)
+
+    def levels(self) -> dict[str, int]:
+        """Hierarchy level of every found node (HRC.md §2); nodes not found are left out."""
+        lv = self.graph.levels()
+        return {self.names[i]: lv[i] for i in sorted(self.found)}
+
+    def compare(self, truth: SubgoalGraph) -> dict:
+        """SHD/missing/extra against the true graph and its discoverable-parent graph.
+
+        ``subgoal_edges`` counts edges between subgoals (the published metric); the
+        ``with_action`` variant also scores the ``A -> root`` edges.
+        """
+        if tuple(truth.names) != self.names:
+            raise ValueError("the reference graph is over different subgoal names than the data")
+        disc = discoverable_parents(truth)
+        est_all = set(self.edges())
+        out = {}
+        for label, ref in (("true", truth), ("discoverable", disc)):
+            sub = compare_graphs(self.graph, ref, include_action=False).to_dict()
+            ref_all = set(ref.edge_names(include_action=True))
+            act = compare_graphs(est_all, ref_all, include_action=True)
+            sub["with_action"] = {"shd": act.shd, "missing": act.missing, "extra": act.extra}
+            out[label] = sub
+        return out
+
+    def to_dict(self) -> dict:
+        n = self.graph.n
+        return {
+            "method": self.method,
+            "names": list(self.names),
+            "goal": self.graph.goal_name,
+            "intervened": [self.names[i] for i in sorted(self.intervened)],
+            "found": [self.names[i] for i in sorted(self.found)],
+            "not_found": [self.names[i] for i in range(n) if i not in self.found],
+            "edges": [{"source": s, "target": t, "score": float(self.edge_scores.get((s, t), float("nan")))}
+                      for s, t in self.edges()],
+            "types": {self.names[i]: self.graph.types[i] for i in sorted(self.found)},
+            "levels": self.levels(),
+            "mechanisms": self.mechanisms.to_dict(self.names),
+            "fit_seconds": self.fit_seconds,
+            "n_transitions": self.n_transitions,
+            "n_clean_transitions": self.n_clean,
+            "params": self.params,
+        }
