@@ -1,1 +1,24 @@
-"""The training-cost study of HRC.md §5 (placeholder exports; completed below)."""
+"""The training-cost study of HRC.md §5.
+
+Public API (what the app's Cost-study page and the CLI use):
+
+* :class:`SweepConfig`, :func:`run_sweep` (→ tidy pandas DataFrame, one row per run;
+  resumable via an output folder; local process pool or Ray);
+* :func:`summarize` (mean, 95 % CI per size), :func:`exponents` (fitted log–log slopes),
+  :func:`cost_figure` (plotly figure with the HRC.md §5 bound curves), :func:`write_outputs`;
+* :func:`simulate_cost` (one run on a :class:`CostGraph`) and :func:`exact_expected_cost`
+  (Markov chain over intervention sets, small graphs).
+"""
+
+from hrc.cost.graph import CostGraph
+from hrc.cost.rules import ERROR_MODELS, ERRORS, NO_ERRORS, RULES
+from hrc.cost.simulate import RunResult, simulate_cost
+from hrc.cost.exact import EXACT_MAX_NODES, exact_expected_cost
+from hrc.cost.sweep import SEMI_ER, TREE, SweepConfig, run_sweep
+from hrc.cost.analysis import cost_figure, exponents, summarize, write_outputs
+
+__all__ = [
+    "CostGraph", "RULES", "ERROR_MODELS", "ERRORS", "NO_ERRORS", "RunResult", "simulate_cost",
+    "EXACT_MAX_NODES", "exact_expected_cost", "TREE", "SEMI_ER", "SweepConfig", "run_sweep",
+    "summarize", "exponents", "cost_figure", "write_outputs",
+]
