@@ -177,7 +177,7 @@ def test_hybrid_worked_example_picks_the_subset_with_h_3():
     assert by["a"].subset == by["c"].subset == (graph.index("a"), graph.index("c"))
     assert (by["b"].score, by["a"].score, by["d"].score) == (4, 6, 9)
     assert "lowest g(S) + h(S) picked b (4)" in res.tie_break
-    assert "enumerated all 15 non-empty subsets" in res.notes[0]  # 2^4 − 1
+    assert res.notes[0].startswith("15 non-empty subsets")  # 2^4 − 1
     sp = rank("shortest-path", cs, [], graph, "goal", {x: 1.0 for x in cs}, rng())
     assert graph.names[sp.chosen] in ("a", "c")
 
@@ -269,3 +269,47 @@ def test_estimate_does_not_depend_on_the_batch_chunking():
     big = rank("hybrid", cs, [], model, "goal", g, rng(), **HYBRID_OPTS)
     small = rank("hybrid", cs, [], model, "goal", g, rng(), max_batch_elements=1, **HYBRID_OPTS)
     assert big == small
+
+
+def test_lazy_hybrid_search_finds_the_brute_force_optimum_on_random_graphs():
+    # With p_act = 1 and ρ = 0 the model is deterministic, so ECE(S, CS∖S) is exactly 0 or 1 and
+    # the optimum over every subset can be computed by hand-written brute force.
+    import itertools
+
+    from hrc.graphs import semi_er_graph
+    from hrc.ranking import PathCounter
+    checked = 0
+    for seed in range(12):
+        graph = semi_er_graph(14, 1.0, node_types="mixed", seed=seed)
+        model = TrueModel(graph, activation_prob=1.0, noise=0.0)
+        intervened = [0]
+        cs = [i for i in range(1, graph.n) if set(graph.parents[i]) <= {0}][:6]
+        if not cs:
+            continue
+        g = {x: float(1 + (x * 7) % 3) for x in cs}
+        res = rank("hybrid", cs, intervened, model, graph.goal, g, rng(seed), n_rollouts=4, horizon=graph.n)
+        counter = PathCounter(graph, graph.goal)
+
+        def goal_reached(s):
+            """The goal is on after enough steps with IS ∪ s on and the rest of CS off (AND/OR closure)."""
+            on = np.zeros(graph.n, bool)
+            on[[*intervened, *s]] = True
+            blocked = set(cs) - set(s)
+            for i in graph.topological_order:
+                if not on[i] and i not in blocked and graph.can_activate(i, on):
+                    on[i] = True
+            return on[graph.goal]
+
+        best = math.inf
+        if not goal_reached(()):              # otherwise ECE(S, CS∖S) = 1 − 1 = 0 for every S
+            for k in range(1, len(cs) + 1):
+                for s in itertools.combinations(cs, k):
+                    if goal_reached(s):
+                        best = min(best, max(g[x] for x in s) + counter.h(s))
+        chosen_score = min(c.score for c in res.candidates)
+        if math.isfinite(best):
+            assert chosen_score == best and set(res.plan) in [set(c.subset) for c in res.candidates if c.score == best]
+            checked += 1
+        else:
+            assert res.tie_break.startswith("no subset S of CS")
+    assert checked >= 4          # the check ran on enough graphs to mean something

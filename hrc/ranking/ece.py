@@ -53,10 +53,16 @@ def estimate_effects(
     treatments: Sequence[tuple[frozenset[int], frozenset[int]]],
     n_rollouts: int,
     horizon: int,
-    rng: np.random.Generator,
+    rng: np.random.Generator | None,
     max_batch_elements: int = MAX_BATCH_ELEMENTS,
+    uniforms: np.ndarray | None = None,
 ) -> EffectEstimates:
-    """ECE(A, B) for every treatment (A, B) in one batched, seeded Monte-Carlo estimate."""
+    """ECE(A, B) for every treatment (A, B) in one batched, seeded Monte-Carlo estimate.
+
+    ``uniforms`` (from :func:`draw_uniforms`) lets several calls share one set of draws, so
+    that treatments estimated in separate batches are still paired by common random numbers;
+    without it they are drawn from ``rng``.
+    """
     n = model.graph.n
     if not treatments:
         empty = np.zeros(0)
@@ -74,8 +80,10 @@ def estimate_effects(
     for (on, off), k in branch_index.items():
         clamp_on[k, list(on)] = True
         clamp_off[k, list(off)] = True
-    # Common random numbers: one uniform per (step, rollout, node), shared by every branch.
-    uniforms = rng.random((horizon, n_rollouts, n), dtype=np.float32)
+    if uniforms is None:
+        uniforms = draw_uniforms(rng, horizon, n_rollouts, n)
+    if uniforms.shape != (horizon, n_rollouts, n):
+        raise ValueError(f"uniforms must have shape {(horizon, n_rollouts, n)}, got {uniforms.shape}")
     goal_on = np.zeros((len(branch_index), n_rollouts), dtype=bool)
     chunk = max(1, max_batch_elements // (n_rollouts * n))
     for start in range(0, len(branch_index), chunk):
@@ -88,20 +96,37 @@ def estimate_effects(
     return EffectEstimates(diff.mean(axis=1), se, goal_on[idx_on].mean(axis=1), goal_on[idx_off].mean(axis=1))
 
 
+def draw_uniforms(rng: np.random.Generator, horizon: int, n_rollouts: int, n: int) -> np.ndarray:
+    """Common random numbers: one uniform per (step, rollout, node), shared by every branch."""
+    return rng.random((horizon, n_rollouts, n), dtype=np.float32)
+
+
 def _roll(model: Any, clamp_on: np.ndarray, clamp_off: np.ndarray, uniforms: np.ndarray, goal: int) -> np.ndarray:
-    """Roll C branches × R rollouts for Δ steps; return whether the goal is on at t* + Δ, (C, R)."""
+    """Roll C branches × R rollouts for Δ steps; return whether the goal is on at t* + Δ, (C, R).
+
+    Rows are dropped as soon as their outcome is decided: the goal is on (persistence keeps
+    it on) or no unclamped off node can turn on any more (the state is then fixed forever).
+    Dropping decided rows changes nothing in the result, only the work.
+    """
     horizon, n_rollouts, n = uniforms.shape
     c = clamp_on.shape[0]
-    x = np.broadcast_to(clamp_on[:, None, :], (c, n_rollouts, n)).copy()
-    keep_on, keep_off = clamp_on[:, None, :], ~clamp_off[:, None, :]
+    on_rows = np.repeat(clamp_on, n_rollouts, axis=0)          # (C·R, n)
+    free_rows = ~np.repeat(clamp_off, n_rollouts, axis=0)
+    rollout = np.tile(np.arange(n_rollouts), c)
+    x = on_rows.copy()
+    active = np.flatnonzero(~x[:, goal])
     for t in range(horizon):
-        p = _checked_prob_on(model, x.reshape(c * n_rollouts, n)).reshape(c, n_rollouts, n)
-        x |= uniforms[t][None, :, :] < p          # persistence: on stays on
-        x |= keep_on
-        x &= keep_off
-        if x[:, :, goal].all():                    # persistence: nothing left to learn about the goal
+        if active.size == 0:
             break
-    return x[:, :, goal].copy()
+        xa, free = x[active], free_rows[active]
+        p = _checked_prob_on(model, xa)
+        movable = ((p > 0) & ~xa & free).any(axis=1)
+        xa |= uniforms[t, rollout[active]] < p                    # persistence: on stays on
+        xa |= on_rows[active]
+        xa &= free
+        x[active] = xa
+        active = active[movable & ~xa[:, goal]]
+    return x[:, goal].reshape(c, n_rollouts)
 
 
 def _checked_prob_on(model: Any, x: np.ndarray) -> np.ndarray:

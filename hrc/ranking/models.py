@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+import scipy.sparse as sp
 
 from hrc.graphs import SubgoalGraph
 
@@ -68,12 +69,14 @@ class TrueModel:
         self.activation_prob = p
         self.noise = float(noise)
         self._parent_counts = graph.parent_matrix.sum(axis=0)          # (n,)
-        self._parents = graph.parent_matrix.astype(np.float32)         # (n, n), M[j, i]
+        # Sparse (child, parent) incidence: counting on parents is a sparse product, far cheaper
+        # than a dense (n × n) BLAS product for the few parents a subgoal has.
+        self._child_parent = sp.csr_matrix(graph.parent_matrix.T.astype(np.int32))
         self._p_due = (1.0 - self.noise) * p                           # (n,)
 
     def prob_on(self, x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=bool)
-        on_parents = x.astype(np.float32) @ self._parents              # (B, n): parents that are on
+        on_parents = (self._child_parent @ x.T.astype(np.int32)).T     # (B, n): parents that are on
         condition = np.where(self.graph.is_and, on_parents >= self._parent_counts, on_parents >= 1)
         condition |= self._parent_counts == 0                          # roots: children of A
         return np.where(x, 1.0, np.where(condition, self._p_due, 0.0))

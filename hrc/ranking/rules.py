@@ -51,7 +51,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 
 from hrc.graphs import SubgoalGraph
-from hrc.ranking.ece import DEFAULT_HORIZON, DEFAULT_N_ROLLOUTS, MAX_BATCH_ELEMENTS, estimate_effects
+from hrc.ranking.ece import DEFAULT_HORIZON, DEFAULT_N_ROLLOUTS, MAX_BATCH_ELEMENTS, draw_uniforms, estimate_effects
 from hrc.ranking.models import check_model
 from hrc.ranking.paths import PathCounter, weighted_distance_to_goal
 from hrc.ranking.ties import Criterion, break_ties
@@ -66,6 +66,8 @@ DEFAULT_MAX_ENUMERATE = 10
 to the goal (2^10 − 1 = 1023 subsets); beyond, the greedy search of :func:`_greedy_chain`."""
 MAX_ENUMERATE_LIMIT = 16
 """Largest accepted ``max_enumerate``: 2^16 subsets × rollouts is already minutes of numpy."""
+HYBRID_BATCH = 32
+"""Hybrid: subsets estimated per batch while searching in increasing g(S) + h(S)."""
 MAX_ROLLOUTS = 100_000
 MAX_HORIZON = 10_000
 
@@ -252,51 +254,86 @@ def _rank_ece(ctx: _Context) -> RankResult:
     else:
         chain = ctx.shortest_path_chain(h)
         prefix = (f"all ECE = 0 (no controllable subgoal changes the goal within Δ = {ctx.opts.horizon} "
-                  "model steps: the goal is not yet connected); fell back to shortest-path")
+                  "model steps: the goal is not connected in the model yet, or farther than Δ); "
+                  "fell back to shortest-path")
     chosen, steps = break_ties(ctx.cs, chain, ctx.rng, ctx.name)
     return RankResult(ctx.rule, chosen, cands, _sentence(prefix, steps, ctx.name(chosen)), [chosen])
 
 
 def _rank_hybrid(ctx: _Context) -> RankResult:
+    """HRC_h. The score g(S) + h(S) needs no rollouts, so subsets are estimated lazily in
+    increasing score, in batches, until the best one with a non-zero effect is certain (every
+    subset scoring no more than it has been estimated) and each member's best subset is known.
+
+    Decision: the subset of *all* relevant members is estimated first; if even it has no
+    effect, no other subset is searched. In a monotone model (AND/OR mechanisms with
+    persistence, as the true and the SSD models are) switching more subgoals on can only
+    raise the goal's probability, so then no subset can have an effect.
+    """
     counter = PathCounter(ctx.graph, ctx.goal)
     relevant = [x for x in ctx.cs if counter.reaches_goal(x)]
     notes: list[str] = []
     if len(relevant) <= ctx.opts.max_enumerate:
         subsets = [c for k in range(1, len(relevant) + 1) for c in itertools.combinations(relevant, k)]
         greedy = False
-        notes.append(f"enumerated all {len(subsets)} non-empty subsets of the {len(relevant)} controllable "
-                     "subgoal(s) with an estimated path to the goal")
+        notes.append(f"{len(subsets)} non-empty subsets of the {len(relevant)} controllable subgoal(s) with an "
+                     "estimated path to the goal")
     else:
         subsets = _greedy_chain(relevant, counter, ctx.g)
         greedy = True
         notes.append(f"greedy search: {len(relevant)} controllable subgoals with a path to the goal exceed the "
-                     f"enumeration bound {ctx.opts.max_enumerate}; evaluated every singleton and a chain of "
+                     f"enumeration bound {ctx.opts.max_enumerate}; searched every singleton and a chain of "
                      f"{len(subsets)} nested subsets, each adding the member that raises g(S) + h(S) least, "
                      f"instead of all {2 ** len(relevant) - 1}")
     if len(relevant) < len(ctx.cs):
         notes.append("controllable subgoals without an estimated path to the goal enter subsets only as "
                      "singletons: in the model's graph they cannot change ECE and would only enlarge h(S)")
-    # Every singleton too (pathless members included), for the candidate table and the fallback.
     seen = set(subsets)
-    subsets += [(x,) for x in ctx.cs if (x,) not in seen]
+    subsets += [(x,) for x in ctx.cs if (x,) not in seen]     # singletons of every member, for the table
+    base = {s: (max(ctx.g[x] for x in s) + counter.h(s)) for s in subsets}
+    order = sorted(subsets, key=lambda s: (base[s], len(s), s))
     cs_set = frozenset(ctx.cs)
-    est = ctx.effects([(frozenset(s), cs_set - frozenset(s)) for s in subsets])
-    info = {}
-    for k, s in enumerate(subsets):
-        g_s = max(ctx.g[x] for x in s)
-        h_s = counter.h(s)
-        valid = est.ece[k] > ctx.opts.min_effect
-        info[s] = (float(est.ece[k]), float(est.se[k]), g_s, h_s, g_s + h_s if valid else math.inf)
-    valid_sets = [s for s in subsets if math.isfinite(info[s][4])]
+    uniforms = draw_uniforms(ctx.rng, ctx.opts.horizon, ctx.opts.n_rollouts, ctx.graph.n)
+    info: dict[tuple[int, ...], tuple[float, float, float, int, float]] = {}
 
-    def order(s):     # deterministic preference among subsets containing a member, for display
+    def estimate(batch):
+        est = estimate_effects(ctx.model, ctx.goal, ctx.intervened, [(frozenset(s), cs_set - frozenset(s)) for s in batch],
+                               ctx.opts.n_rollouts, ctx.opts.horizon, None, ctx.opts.max_batch_elements, uniforms)
+        for k, s in enumerate(batch):
+            valid = est.ece[k] > ctx.opts.min_effect
+            info[s] = (float(est.ece[k]), float(est.se[k]), max(ctx.g[x] for x in s), counter.h(s),
+                       base[s] if valid else math.inf)
+
+    full = tuple(relevant)
+    estimate(([full] if relevant else []) + [(x,) for x in ctx.cs if (x,) != full])
+    if relevant and not math.isfinite(info[full][4]):
+        notes.append(f"switching on all {len(relevant)} relevant member(s) together has no effect on the goal "
+                     f"within Δ = {ctx.opts.horizon} model steps, so no subset was searched further")
+    else:
+        while True:
+            pending = [s for s in order if s not in info]
+            if not pending:
+                break
+            frontier = base[pending[0]]
+            best = min((v[4] for v in info.values()), default=math.inf)
+            members_known = all(
+                min((v[4] for s, v in info.items() if x in s), default=math.inf) < frontier
+                or not any(x in s for s in pending) for x in ctx.cs)
+            if best < frontier and members_known:
+                break
+            estimate(pending[:HYBRID_BATCH])
+    notes.append(f"estimated ECE(S, CS∖S) for {len(info)} of the {len(subsets)} subsets, in increasing "
+                 "g(S) + h(S), until the best one with a non-zero effect was certain")
+    valid_sets = [s for s in info if math.isfinite(info[s][4])]
+
+    def preference(s):     # deterministic preference among subsets containing a member, for the table
         return (info[s][4], -info[s][0], len(s), s)
 
     cands = []
     for x in ctx.cs:
-        s = min((s for s in subsets if x in s and math.isfinite(info[s][4])), key=order, default=(x,))
+        s = min((s for s in valid_sets if x in s), key=preference, default=(x,))
         e, se, g_s, h_s, score = info[s]
-        cands.append(CandidateScore(x, e, se, g_s, h_s, s, score))
+        cands.append(CandidateScore(x, e, se, g_s, float(h_s), s, score))
 
     if valid_sets:
         chain = [Criterion("lowest g(S) + h(S)", lambda s: info[s][4]),
@@ -304,18 +341,18 @@ def _rank_hybrid(ctx: _Context) -> RankResult:
                  Criterion("fewer members", lambda s: len(s))]
         best, steps = break_ties(sorted(valid_sets, key=lambda s: (len(s), s)), chain, ctx.rng, ctx.set_name)
         plan = [i for i in ctx.graph.topological_order if i in best]
-        prefix = (f"hybrid over the {len(valid_sets)} subset(s) S with non-zero ECE(S, CS∖S); "
+        prefix = (f"hybrid over the subsets S with non-zero ECE(S, CS∖S) ({len(valid_sets)} found); "
                   "g(S) = max member g, h(S) = nodes on the estimated paths from S to the goal")
         if greedy:
             prefix += " (greedy subset search, see notes)"
-        why = _sentence(prefix, steps, ctx.set_name(best))
-        return RankResult(ctx.rule, plan[0], cands, why, plan, notes)
+        return RankResult(ctx.rule, plan[0], cands, _sentence(prefix, steps, ctx.set_name(best)), plan, notes)
 
     dist = weighted_distance_to_goal(ctx.graph, ctx.goal)
     h = {x: dist[x] for x in ctx.cs}
     chosen, steps = break_ties(ctx.cs, ctx.shortest_path_chain(h), ctx.rng, ctx.name)
     prefix = (f"no subset S of CS has a non-zero ECE(S, CS∖S) within Δ = {ctx.opts.horizon} model steps "
-              "(the goal is not yet connected); fell back to shortest-path over single subgoals")
+              "(the goal is not connected in the model, or farther than Δ); "
+              "fell back to shortest-path over single subgoals")
     if greedy:
         prefix += " (greedy subset search, see notes)"
     return RankResult(ctx.rule, chosen, cands, _sentence(prefix, steps, ctx.name(chosen)), [chosen], notes)
