@@ -4,6 +4,7 @@ import argparse
 import re
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from hrc.engine.cli_compare import register
@@ -77,3 +78,12 @@ def test_compare_bad_input(runs, tmp_path):
         write_comparison([runs[0], runs[0]], tmp_path / "c.html")
     with pytest.raises(RunError, match="does not exist"):
         write_comparison([tmp_path / "missing"], tmp_path / "c.html")
+
+
+def test_a_run_without_evaluations_yet_is_tabulated_not_drawn(runs, tmp_path):
+    empty = make_run(tmp_path / "fresh", [], {"config": {"rule": "random", "discovery": "sdi", "seed": 0}})
+    per_run, per_group, _ = write_comparison([*runs, empty], tmp_path / "c.html")
+    row = per_run.set_index("run").loc["fresh"]
+    assert row["group"] == "random+sdi" and pd.isna(row["final_success"]) and pd.isna(row["probes_to_0.5"])
+    assert per_group.set_index("group").loc["random+sdi", "reached"] == "0/1"
+    assert '"name":"random+sdi' not in (tmp_path / "c.html").read_text()

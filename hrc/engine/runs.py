@@ -21,6 +21,7 @@ refuses the non-standard ``NaN``/``Infinity`` tokens, so every file is valid JSO
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 import math
@@ -74,6 +75,8 @@ def to_jsonable(value: Any) -> Any:
         return os.fspath(value)
     if hasattr(value, "to_dict"):
         return to_jsonable(value.to_dict())
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return to_jsonable(dataclasses.asdict(value))
     raise TypeError(f"cannot write a {type(value).__name__} to a run file (expected JSON-like data)")
 
 
@@ -205,15 +208,16 @@ def _check_point(row: Mapping[str, Any]) -> None:
 class RecordedRun:
     """A run directory, read and validated."""
 
-    path: Path
     events: list[dict]
     curve: pd.DataFrame
     summary: dict
+    path: Path | None = None
     notes: list[str] = field(default_factory=list)   # what a partial load skipped
 
     @property
     def name(self) -> str:
-        return self.path.name
+        """The run directory's name (how tables and legends call the run)."""
+        return self.path.name if self.path is not None else "run"
 
 
 def load_run(directory: str | os.PathLike, allow_partial: bool = False) -> RecordedRun:
@@ -238,7 +242,7 @@ def load_run(directory: str | os.PathLike, allow_partial: bool = False) -> Recor
         {c: pd.Series(dtype=float) for c in CURVE_COLUMNS})
     summary = _read_summary(d / SUMMARY_FILE) if present[SUMMARY_FILE] else {}
     notes += [f"{f} not written yet" for f in missing]
-    return RecordedRun(d, events, curve, summary, notes)
+    return RecordedRun(events, curve, summary, d, notes)
 
 
 def _read_bytes(path: Path, limit: int) -> bytes:
@@ -315,6 +319,7 @@ def _read_curve(path: Path) -> pd.DataFrame:
         if not np.isfinite(values.dropna()).all():
             raise RunError(f"{str(path)!r}: column {col!r} holds a non-finite number")
         out[col] = values
+    out["success"] = out["success"].astype(float)
     if (out["probes"] < 0).any() or (out["training_probes"] < 0).any():
         raise RunError(f"{str(path)!r}: probes must be ≥ 0")
     if not out["success"].between(0, 1).all():
