@@ -53,6 +53,10 @@ DIRECTION_FLAGS = ("right", "left", "below", "above", "under")
 WALL_FLAGS = ("wall_up", "wall_down", "wall_left", "wall_right")
 LAYOUTS = ("full", "task")
 _MOVES = ((-1, 0), (1, 0), (0, -1), (0, 1))  # (d_row, d_col) for up, down, left, right
+_NO_KEY = np.int32(2**31 - 1)  # packed nearest-object key of an empty slot
+_TABLE_CHUNK_ELEMENTS = 1 << 23  # bound on the temporary (worlds, types, slots, cells) arrays
+_KEY_SHIFT = 21  # (C + 1)·C < 2**21 for grids up to 32×32
+_KEY_MASK = np.int32((1 << _KEY_SHIFT) - 1)
 _ABSENT = 255  # stored distance when the layout has no object of a type (grids are ≤ 32×32: distances ≤ 60)
 
 
@@ -103,9 +107,10 @@ class BatchedCraftingWorld:
         self._build_static_tables()
         B = self.num_envs
         self._obj = np.full((B, self.n_cells), -1, dtype=np.int8)
+        # per world and cell: the 5·K direction flags and 4 wall flags (the observation's first part)
         self._feat = np.zeros((B, self.n_cells, self.n_features), dtype=np.uint8)
-        # shortest-path length from every cell to the nearest object of each type (oracle)
-        self._dist = np.full((B, self.n_cells, self.n_objects), _ABSENT, dtype=np.uint8)
+        # per world and type, the cells of its objects (-1 padded): used by the oracle's distances
+        self._cells = np.full((B, self.n_objects, self._slot_index.shape[1]), -1, dtype=np.int64)
         self._pos = np.zeros(B, dtype=np.int64)
         self._bits = np.zeros(B, dtype=np.int64)
         self._t = np.zeros(B, dtype=np.int64)
@@ -162,8 +167,31 @@ class BatchedCraftingWorld:
         self._slot_types = np.concatenate(
             [np.full(self.counts[o], k, dtype=np.int8) for k, o in enumerate(self.object_names)]
             + [np.zeros(0, dtype=np.int8)])
-        ends = np.cumsum([self.counts[o] for o in self.object_names])
-        self._slot_ranges = list(zip(np.concatenate([[0], ends[:-1]]).tolist(), ends.tolist()))
+        # (K, M) slot numbers of each type's objects in a fresh layout, -1 padded (M = largest count)
+        counts = [self.counts[o] for o in self.object_names]
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+        m = max(1, max(counts))
+        j = np.arange(m)[None, :]
+        self._slot_index = np.where(j < np.array(counts)[:, None], starts[:, None] + j, -1)
+        # Packed key of "one object at cell o, agent at cell a": (distance << 21) | (o·C + a).
+        # The minimum over a type's objects is the nearest one (ties: lower cell o, i.e.
+        # row-major order) and its low 21 bits index that object's flag record for cell a.
+        # Row o = C stands for "no object": distance _ABSENT and the all-zero record row.
+        rec_index = np.arange((C + 1) * C, dtype=np.int64).reshape(C + 1, C)
+        key = np.empty((C + 1, C), dtype=np.int64)
+        key[:C] = (self._cell_dist.astype(np.int64) << _KEY_SHIFT) | rec_index[:C]
+        key[C] = (_ABSENT << _KEY_SHIFT) | rec_index[C]
+        self._packed_key = key.astype(np.int32)
+        # the 5 flags of "nearest object at cell o, agent at cell a" (right, left, below, above,
+        # under) as one 5-byte record, so a whole table is one np.take; row C (none) is all 0
+        flags = np.zeros((C + 1, C, 5), dtype=np.uint8)
+        flags[:C, :, 0] = cols[:, None] > cols[None, :]
+        flags[:C, :, 1] = cols[:, None] < cols[None, :]
+        flags[:C, :, 2] = rows[:, None] > rows[None, :]
+        flags[:C, :, 3] = rows[:, None] < rows[None, :]
+        flags[:C, :, 4] = np.eye(C, dtype=bool)
+        self._flag_records = flags.view("V5").reshape(-1)
+        self._dist_ext = np.concatenate([self._cell_dist, np.full((1, C), _ABSENT, np.uint8)])
         # recipe tables keyed by (object under agent, action): key 0 = nothing happens
         index = {name: i for i, name in enumerate(self.book.items)}
         obj_index = {name: k for k, name in enumerate(self.object_names)}
@@ -202,56 +230,65 @@ class BatchedCraftingWorld:
             grid[np.arange(R)[:, None], cells[:, :S]] = self._slot_types[None, :]
         self._obj[idx] = grid
         self._pos[idx] = cells[:, S]
-        per_type = [cells[:, a:b] for a, b in self._slot_ranges]
-        self._build_tables(idx, grid, per_type)
+        slots = self._slot_index
+        per_type = np.where(slots[None] >= 0, cells[:, np.maximum(slots, 0)], -1)
+        self._build_tables(idx, per_type)
 
-    def _cells_by_type(self, grid: np.ndarray) -> list[np.ndarray]:
-        """Per object type, (R, m) cells holding it (padded with -1) — for grids set from outside."""
-        out = []
-        for k in range(self.n_objects):
-            mask = grid == k
-            m = int(mask.sum(axis=1).max()) if len(grid) else 0
-            order = np.argsort(~mask, axis=1, kind="stable")[:, :m]
-            out.append(np.where(np.take_along_axis(mask, order, axis=1), order, -1))
+    def _cells_by_type(self, grid: np.ndarray) -> np.ndarray:
+        """(R, K, M) cells holding each object type (-1 padded) — for grids set from outside."""
+        R = len(grid)
+        lists = [[np.flatnonzero(grid[r] == k) for k in range(self.n_objects)] for r in range(R)]
+        m = max(1, max((len(c) for row in lists for c in row), default=1))
+        out = np.full((R, self.n_objects, m), -1, dtype=np.int64)
+        for r, row in enumerate(lists):
+            for k, c in enumerate(row):
+                out[r, k, : len(c)] = c
         return out
 
-    def _build_tables(self, idx: np.ndarray, grid: np.ndarray, per_type: list[np.ndarray]) -> None:
-        """Direction features and nearest distances of every cell for worlds ``idx``.
+    def _build_tables(self, idx: np.ndarray, per_type: np.ndarray) -> None:
+        """Direction-flag codes of every cell for worlds ``idx``.
 
-        ``per_type[k]`` holds the cells of the type-k objects per world (-1 = no object).
-        A running minimum over the (few) objects of each type keeps this a handful of
-        (R, cells) gathers from the static cell-to-cell distance matrix.
+        ``per_type`` (R, K, M) holds the cells of each type's objects per world (-1 = none).
+        For every (world, type, agent cell) the nearest object is the minimum of M packed
+        keys; its flags are one gather from the static flag-code table.
         """
-        R, C = grid.shape
-        K = self.n_objects
-        feat = np.empty((R, C, self.n_features), dtype=np.uint8)
-        feat[:, :, 5 * K:] = self._wall_feat[None]
-        near = np.full((R, C, K), _ABSENT, dtype=np.uint8)
-        rows, cols = self._cell_row[None, :], self._cell_col[None, :]
-        D = self._cell_dist
-        for k in range(K):
-            best_d = np.full((R, C), _ABSENT, dtype=np.uint8)
-            best_c = np.zeros((R, C), dtype=np.int64)
-            for cell in per_type[k].T:  # one object slot at a time, (R,)
-                d = np.where((cell >= 0)[:, None], D[np.maximum(cell, 0)], _ABSENT)
-                better = (d < best_d) | ((d == best_d) & (cell[:, None] < best_c) & (cell >= 0)[:, None])
-                best_d = np.where(better, d, best_d)
-                best_c = np.where(better, cell[:, None], best_c)
-            present = best_d < _ABSENT
-            nr, nc = self._cell_row[best_c], self._cell_col[best_c]
-            feat[:, :, 5 * k] = present & (nc > cols)
-            feat[:, :, 5 * k + 1] = present & (nc < cols)
-            feat[:, :, 5 * k + 2] = present & (nr > rows)
-            feat[:, :, 5 * k + 3] = present & (nr < rows)
-            feat[:, :, 5 * k + 4] = grid == k
-            near[:, :, k] = best_d
-        self._feat[idx] = feat
-        self._dist[idx] = near
-        self._dist_flat = self._dist.reshape(-1, K)
+        R, K, M = per_type.shape
+        if M != self._cells.shape[2]:  # a state set from outside may hold more objects of a type
+            width = max(M, self._cells.shape[2])
+            grown = np.full((self.num_envs, K, width), -1, dtype=np.int64)
+            grown[:, :, : self._cells.shape[2]] = self._cells
+            self._cells = grown
+            per_type = np.concatenate([per_type, np.full((R, K, width - M), -1, np.int64)], axis=2)
+            M = width
+        self._cells[idx] = per_type
+        C, K5 = self.n_cells, 5 * K
+        rows = np.where(per_type >= 0, per_type, C)
+        chunk = max(1, _TABLE_CHUNK_ELEMENTS // max(1, K * C))
+        for lo in range(0, R, chunk):
+            r = rows[lo: lo + chunk]
+            n = len(r)
+            best = self._packed_key[r[:, :, 0]]                         # (n, K, C)
+            for j in range(1, M):
+                np.minimum(best, self._packed_key[r[:, :, j]], out=best)
+            rec = np.take(self._flag_records, (best & _KEY_MASK).transpose(0, 2, 1))  # (n, C, K)
+            sel = idx[lo: lo + n]
+            self._feat[sel, :, :K5] = rec.view(np.uint8).reshape(n, C, K5)
+            self._feat[sel, :, K5:] = self._wall_feat
         self._feat_flat = self._feat.reshape(-1, self.n_features)
         self._obj_flat = self._obj.reshape(-1)
         if self.num_envs == 1:
             self._refresh_fast_path()
+
+    def features(self, flat: np.ndarray) -> np.ndarray:
+        """(R, 5·K + 4) float32 direction and wall flags at flat indices world·C + cell."""
+        return np.take(self._feat_flat, flat, axis=0).astype(np.float32)
+
+    def nearest_distance(self, idx: np.ndarray) -> np.ndarray:
+        """(R, K) shortest-path length from each agent in ``idx`` to the nearest object of each type
+        (:data:`_ABSENT` = 255 when the layout has none)."""
+        cells = self._cells[idx]
+        rows = np.where(cells >= 0, cells, self.n_cells)
+        return self._dist_ext[rows, self._pos[idx][:, None, None]].min(axis=2)
 
     # ------------------------------------------------------------- API
     def seed(self, seed: int | None) -> None:
@@ -288,16 +325,16 @@ class BatchedCraftingWorld:
         key = self._act_key[under.astype(np.int64) + 1, a]
         req = self._key_req[key]
         bits = self._bits
-        ok = (bits[:, None] & req) == req
-        gained = np.bitwise_or.reduce(np.where(ok, self._key_bit[key], 0), axis=1)
-        bits |= gained
+        got = np.where((bits[:, None] & req) == req, self._key_bit[key], 0)
+        for j in range(got.shape[1]):  # a few recipes per object: columns, not a slow small-axis reduce
+            bits |= got[:, j]
         self._pos = pos
         self._t += 1
         self._last_action = a.copy()
         self._acted = self._is_op[a] & (under >= 0)
-        items = ((bits[:, None] >> self._shifts) & 1).astype(bool)
+        items = self._unpack(bits)
         obs = np.empty((self.num_envs, self.obs_dim), dtype=np.float32)
-        obs[:, : self.n_features] = self._feat_flat[flat]
+        obs[:, : self.n_features] = np.take(self._feat_flat, flat, axis=0)
         obs[:, self.n_features:] = items
         if self.num_envs == 1:
             self._sync_fast_path()
@@ -305,14 +342,19 @@ class BatchedCraftingWorld:
 
     def obs(self) -> np.ndarray:
         obs = np.empty((self.num_envs, self.obs_dim), dtype=np.float32)
-        obs[:, : self.n_features] = self._feat_flat[self._base + self._pos]
+        obs[:, : self.n_features] = self.features(self._base + self._pos)
         obs[:, self.n_features:] = self.items
         return obs
+
+    def _unpack(self, bits: np.ndarray) -> np.ndarray:
+        """(B,) int64 item bits -> (B, n) bool (little-endian bytes, so bit i is item i)."""
+        raw = np.ascontiguousarray(bits, dtype="<i8").view(np.uint8).reshape(len(bits), 8)
+        return np.unpackbits(raw, axis=1, count=self.n_subgoals, bitorder="little").view(bool)
 
     @property
     def items(self) -> np.ndarray:
         """(B, n) bool backpack contents (a copy)."""
-        return ((self._bits[:, None] >> self._shifts) & 1).astype(bool)
+        return self._unpack(self._bits)
 
     @property
     def t(self) -> np.ndarray:
@@ -371,12 +413,12 @@ class BatchedCraftingWorld:
         self._t = t.copy()
         self._last_action = last.copy()
         self._acted = np.zeros(B, dtype=bool)
-        self._build_tables(np.arange(B), self._obj, self._cells_by_type(self._obj))
+        self._build_tables(np.arange(B), self._cells_by_type(self._obj))
 
     # ------------------------------------------------------------- single-world fast path
     def _refresh_fast_path(self) -> None:
         self._py_obj0 = self._obj[0].tolist()
-        self._feat0 = self._feat[0].astype(np.float32)
+        self._feat0 = self.features(np.arange(self.n_cells))
         self._sync_fast_path()
 
     def _sync_fast_path(self) -> None:

@@ -128,15 +128,14 @@ class CraftingOracle:
         held = ((bits[:, None] >> np.arange(self._n)) & 1).astype(bool)
         ready = ~held & ((bits[:, None] & self._req[None, :]) == self._req[None, :])
         flat = w._base[idx] + w._pos[idx]
-        dist = w._dist_flat[flat][:, self._obj].astype(np.int64)  # (R, n) distance to each item's object
+        dist = w.nearest_distance(idx)[:, self._obj].astype(np.int64)  # (R, n) distance to each item's object
         rank = self._rank[tg]
         cost = np.where(ready & (rank < _NOT_IN_PLAN), dist * (self._n + 1) + rank, _NOT_IN_PLAN)
         item = np.argmin(cost, axis=1)
         done = cost[rows, item] >= _NOT_IN_PLAN
         item = np.where(done, tg, item)
         k = self._obj[item]
-        f = w._feat_flat[flat[:, None], 5 * k[:, None] + np.arange(5)[None, :]]
-        # flags: right, left, below, above, under
+        f = w._feat_flat[flat[:, None], 5 * k[:, None] + np.arange(4)[None, :]]  # right, left, below, above
         action = np.where(f[:, 3] == 1, UP,
                  np.where(f[:, 2] == 1, DOWN,
                  np.where(f[:, 1] == 1, LEFT,
