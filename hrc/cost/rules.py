@@ -259,10 +259,10 @@ def hybrid_plan(g: CostGraph, is_mask: int, cs_mask: int, g_cost: Sequence[float
     through another controllable node needs that node, not S. Decision: g(S) = max over
     S of g(x) (the cost accumulated until the last member became controllable).
 
-    Exact search: every subset of the candidates, skipping supersets of sufficient sets (the
-    objective grows strictly with S, so they cannot win). Ties: the members of all optimal
-    subsets are preferred. Decision (bound): exact only while 2^candidates · (region edges
-    + 1) ≤ ``exact_work``; above it a greedy plan: the minimum-cost AND/OR proof of the goal
+    Exact search: every subset of the candidates that contains the necessary ones, skipping
+    supersets of sufficient sets (the objective grows strictly with S, so they cannot win).
+    Ties: the members of all optimal subsets are preferred. Decision (bound): exact only
+    while 2^(candidates not necessary) · (region edges + 1) ≤ ``exact_work``; above it a greedy plan: the minimum-cost AND/OR proof of the goal
     inside W (cost 1 per node, a controllable node is a leaf of cost 1, an intervened node
     costs 0; AND adds its parents' costs, OR takes the cheapest parent, ties by index) —
     the standard tree-cost relaxation, which counts a shared node once per use. The plan's
@@ -271,35 +271,39 @@ def hybrid_plan(g: CostGraph, is_mask: int, cs_mask: int, g_cost: Sequence[float
     region, cand = _search_region(g, is_mask, cs_mask)
     order = _region_order(g, region)
     cands = bits(cand)
+    # Every sufficient S contains the necessary controllable nodes (with one of them off
+    # the goal cannot turn on), so only the other candidates are enumerated.
+    forced = cand & necessary_for_goal(g, is_mask)
+    free = bits(cand & ~forced)
     region_edges = sum(len(g.parents[v]) for v in order)
-    if (1 << len(cands)) * (region_edges + 1) <= exact_work:
-        return _hybrid_exact(g, is_mask, cands, region, order, g_cost)
+    if (1 << len(free)) * (region_edges + 1) <= exact_work:
+        return _hybrid_exact(g, is_mask, forced, free, region, order, g_cost, len(cands))
     return _hybrid_greedy(g, is_mask, cs_mask, cands, region, order, g_cost)
 
 
-def _hybrid_exact(g, is_mask, cands, region, order, g_cost) -> HybridPlan:
-    reach = [_reach_in_region(g, x, region) for x in cands]
-    m = len(cands)
+def _hybrid_exact(g, is_mask, forced, free, region, order, g_cost, n_cands) -> HybridPlan:
+    reach = {x: _reach_in_region(g, x, region) for x in bits(forced) + free}
+    m = len(free)
     sufficient: list[int] = []
     best = INF
     winners: list[tuple[int, float, int]] = []
-    for subset in sorted(range(1, 1 << m), key=lambda s: (bin(s).count("1"), s)):
+    start = 0 if forced else 1          # the empty extension is a candidate only with forced members
+    for subset in sorted(range(start, 1 << m), key=lambda s: (bin(s).count("1"), s)):
         if any(subset & s == s for s in sufficient):
             continue
-        on = is_mask
-        for k in range(m):
-            if subset >> k & 1:
-                on |= 1 << cands[k]
+        members = bits(forced) + [free[k] for k in range(m) if subset >> k & 1]
+        on = is_mask | forced
+        for x in members:
+            on |= 1 << x
         if not _goal_on(g, order, on):
             continue
         sufficient.append(subset)
-        covered = 0
+        covered = 1 << g.goal
         gs = -INF
-        for k in range(m):
-            if subset >> k & 1:
-                covered |= reach[k] | 1 << cands[k]
-                gs = max(gs, g_cost[cands[k]])
-        h = bin(covered | 1 << g.goal).count("1")
+        for x in members:
+            covered |= reach[x] | 1 << x
+            gs = max(gs, g_cost[x])
+        h = bin(covered).count("1")
         score = gs + h
         if score < best:
             best, winners = score, [(subset, gs, h)]
@@ -308,9 +312,9 @@ def _hybrid_exact(g, is_mask, cands, region, order, g_cost) -> HybridPlan:
     union = 0
     for subset, _, _ in winners:
         union |= subset
-    members = tuple(cands[k] for k in range(m) if union >> k & 1)
+    members = tuple(sorted(bits(forced) + [free[k] for k in range(m) if union >> k & 1]))
     _, gs, h = winners[0]
-    return HybridPlan(members, True, gs, h, m)
+    return HybridPlan(members, True, gs, h, n_cands)
 
 
 def _hybrid_greedy(g, is_mask, cs_mask, cands, region, order, g_cost) -> HybridPlan:
