@@ -1,0 +1,151 @@
+"""HRCConfig: every hyperparameter of a run, in one typed place (HRC.md §3).
+
+Reference values of the public code are quoted; where we chose differently, the field's
+docstring line says why ("Decision:").
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+from hrc.policies.config import PolicyConfig
+
+ORACLE_DISCOVERY = "oracle"
+"""Discovery name meaning "use the true graph" (tests, upper bounds)."""
+
+
+def discovery_names() -> tuple[str, ...]:
+    """Valid ``discovery`` values: the discovery package's methods plus ``oracle``."""
+    try:
+        from hrc.discovery import METHOD_NAMES
+        names = tuple(METHOD_NAMES)
+    except ImportError:
+        names = ("ssd", "ssd-l0", "sdi")
+    return names + (ORACLE_DISCOVERY,)
+
+
+def rule_names() -> tuple[str, ...]:
+    from hrc.ranking import RULES
+    return tuple(RULES)
+
+
+@dataclass
+class HRCConfig:
+    """One HRC run (Algorithm 1 of HRC.md §3)."""
+
+    env: str = "minicraft"
+    """Environment spec, as every CLI ``--env`` (``minecraft``, ``minicraft``, ``tree:b=3,d=4``, ...)."""
+    env_options: dict = field(default_factory=dict)
+    """Extra keyword options of the world (e.g. {"layout": "task"} for 2D-Minecraft)."""
+    goal: str | None = None
+    """Final goal subgoal name (None: the environment's default goal)."""
+    rule: str = "hybrid"
+    """Ranking rule (HRC.md §4): random, ece, shortest-path, hybrid, or oracle-<rule>."""
+    discovery: str = "ssd"
+    """Causal discovery method: ssd, ssd-l0, sdi, or oracle (the true graph)."""
+    seed: int = 0
+    """Seed of every random choice of the run (worlds, policies, ranking ties)."""
+    budget: int = 2_000_000
+    """System probes (sampling + exploration + training env steps) after which the run stops; evaluation probes are counted apart."""
+    num_envs: int = 64
+    """Worlds stepped in parallel (one batched forward pass per step across all of them)."""
+    samples_per_iteration: int = 128
+    """Intervention-sampling trajectories per iteration (reference: 128 samples per intervened variable). Decision: 128 per iteration, each achieving every IS member; data accumulates over iterations (D = D ∪ ...)."""
+    delta: int = 50
+    """Δ: random primitive steps after the interventions are achieved (reference: up to 50)."""
+    attempts_per_iteration: int = 1000
+    """Subgoal-training budget per iteration in goal attempts (reference 1000); stops early once every candidate is controllable."""
+    train_chunk_attempts: int = 200
+    """Attempts per training step of the engine (one SubgoalsTrained + one Evaluated event each)."""
+    success_window: int = 50
+    """A candidate's success ratio is over its last this-many attempts."""
+    min_attempts: int = 16
+    """Attempts a candidate needs before it can be accepted (a ratio over fewer is noise)."""
+    controllable_threshold: float = 0.5
+    """Success ratio at which a candidate joins the controllable set (reference 0.5)."""
+    keep_threshold: float = 0.4
+    """At the end of an iteration's training a candidate above this keeps training; at or below it is set aside until its estimated parents change (reference 0.4)."""
+    max_stall_rounds: int = 3
+    """When CS is empty, extra training rounds on the reachable candidates before the run ends with "controllable set empty"."""
+    eval_episodes: int = 64
+    """Episodes per evaluation of the final goal (evaluation probes are counted separately)."""
+    goal_target_success: float = 0.9
+    """Decision: once the goal is controllable, keep training it until evaluation success reaches this (or goal_extra_attempts run out), so the final policy is good, not just at 0.5."""
+    goal_extra_attempts: int = 3000
+    """Cap on the goal-training attempts after the goal became controllable."""
+    rank_rollouts: int = 256
+    """Monte-Carlo rollouts per ECE estimate of the ranking rules."""
+    rank_max_enumerate: int = 10
+    """Hybrid rule: exhaustive subset search up to this many relevant controllable subgoals, greedy beyond."""
+    oracle_activation_prob: float = 0.05
+    """oracle-* rules in crafting worlds: probability that a random action performs a due activation in the true model's ECE rollouts."""
+    n_replay: int = 3
+    """Intervention-sampling trajectories kept in full per InterventionSampled event (for the app's replay)."""
+    torch_threads: int = 1
+    """torch intra-op threads (small MLPs: one thread avoids sync overhead on 2 cores)."""
+    policy: PolicyConfig = field(default_factory=PolicyConfig)
+    """Hierarchical DQN settings (hrc.policies.config.PolicyConfig)."""
+
+    # ------------------------------------------------------------------ checks
+    def validate(self) -> None:
+        """Raise ValueError naming the first bad setting (names that can be checked without building the world)."""
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+        if not isinstance(self.budget, int) or self.budget <= 0:
+            raise ValueError(f"budget must be a positive number of system probes, got {self.budget!r}")
+        rules = rule_names()
+        if self.rule not in rules:
+            raise ValueError(f"unknown rule {self.rule!r}; valid: {', '.join(rules)}")
+        methods = discovery_names()
+        if self.discovery not in methods:
+            raise ValueError(f"unknown discovery method {self.discovery!r}; valid: {', '.join(methods)}")
+        if not isinstance(self.env, str) or not self.env:
+            raise ValueError(f"env must be a non-empty spec string, got {self.env!r}")
+        if not isinstance(self.env_options, dict):
+            raise ValueError(f"env_options must be a dict, got {self.env_options!r}")
+        for name in ("num_envs", "samples_per_iteration", "delta", "attempts_per_iteration", "train_chunk_attempts",
+                     "success_window", "eval_episodes", "rank_rollouts", "rank_max_enumerate", "torch_threads"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v <= 0:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        for name in ("min_attempts", "goal_extra_attempts", "n_replay", "max_stall_rounds"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 0:
+                raise ValueError(f"{name} must be a non-negative integer, got {v!r}")
+        for name in ("controllable_threshold", "keep_threshold", "goal_target_success", "oracle_activation_prob"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or not 0 <= v <= 1:
+                raise ValueError(f"{name} must lie in [0, 1], got {v!r}")
+        if self.keep_threshold > self.controllable_threshold:
+            raise ValueError(f"keep_threshold ({self.keep_threshold}) must not exceed controllable_threshold "
+                             f"({self.controllable_threshold})")
+        if not isinstance(self.policy, PolicyConfig):
+            raise ValueError("policy must be a PolicyConfig")
+        self.policy.validate()
+
+    # ------------------------------------------------------------------ files
+    def to_dict(self) -> dict:
+        d: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(self)}
+        d["policy"] = self.policy.to_dict()
+        d["env_options"] = dict(self.env_options)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "HRCConfig":
+        if not isinstance(d, dict):
+            raise ValueError(f"a configuration must be a JSON object, got {type(d).__name__}")
+        known = {f.name for f in fields(cls)}
+        unknown = set(d) - known
+        if unknown:
+            raise ValueError(f"unknown setting(s) {sorted(unknown)}; valid: {sorted(known)}")
+        d = dict(d)
+        if "policy" in d and isinstance(d["policy"], dict):
+            d["policy"] = PolicyConfig.from_dict(d["policy"])
+        cfg = cls(**d)
+        cfg.validate()
+        return cfg
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), sort_keys=True)

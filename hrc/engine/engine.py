@@ -1,0 +1,459 @@
+"""HRCEngine: Algorithm 1 of HRC.md §3 as a seeded, steppable state machine.
+
+    IS, CS = [], []                                     # intervention / controllable sets
+    iteration 0: sample with IS = {} (random actions) -> discover the roots -> train them
+    repeat:
+        choose     x = RANK(CS, model, goal); IS += x; CS -= x        -> InterventionChosen
+        sample     D += intervention_sampling(policies, IS)           -> InterventionSampled
+        discover   G = discovery(D, IS); R = reachable; update H      -> GraphUpdated
+        train      train policies for R (chunks); accepted join CS    -> SubgoalsTrained
+        evaluate   success of the final goal                          -> Evaluated
+    until goal ∈ CS (trained to target) | CS empty | budget spent     -> Finished
+
+``step()`` runs one phase and returns its event; ``run(until=...)`` loops. All randomness
+comes from generators spawned from ``config.seed``; ``save``/``load`` checkpoint every
+piece of state (JSON + torch state dicts + numpy arrays) so a resumed run continues
+exactly as the uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import torch
+
+from hrc.engine.config import ORACLE_DISCOVERY, HRCConfig
+from hrc.engine.events import (Evaluated, Event, Finished, GraphUpdated, InterventionChosen, InterventionSampled,
+                               SubgoalsTrained, event_from_dict)
+from hrc.engine.oracle_discovery import OracleDiscovery
+from hrc.graphs import ACTION, discoverable_parents
+from hrc.policies.hdqn import HierarchicalDQN
+from hrc.policies.runner import HierarchicalRunner
+
+CHECKPOINT_VERSION = 1
+UNTIL = ("intervention", "iteration", "end")
+
+
+class HRCEngine:
+    """One HRC run. See the module docstring for the loop."""
+
+    def __init__(self, config: HRCConfig):
+        from hrc.envs import make_batched
+
+        config.validate()
+        self.config = cfg = config
+        torch.set_num_threads(cfg.torch_threads)
+        seq = np.random.SeedSequence(cfg.seed)
+        s_engine, s_world, s_policy, s_torch = seq.spawn(4)
+        self.rng = np.random.default_rng(s_engine)          # attempt scheduling, ranking ties
+        self.world_rng = np.random.default_rng(s_world)     # layouts, start cells, world noise
+        self.policy_rng = np.random.default_rng(s_policy)   # exploration, replay sampling
+        options = dict(cfg.env_options)
+        if cfg.goal is not None:
+            options["goal"] = cfg.goal
+        self.world = make_batched(cfg.env, cfg.num_envs, None, rng=self.world_rng, **options)
+        self.true_graph = self.world.subgoal_graph
+        self.discoverable_graph = discoverable_parents(self.true_graph)
+        self.names = tuple(self.true_graph.names)
+        self.n = len(self.names)
+        self.goal = int(self.true_graph.goal)
+        self._check_goal_reachable()
+        self.learner = HierarchicalDQN(self.world.obs_dim, self.n, self.world.n_actions, cfg.policy,
+                                       seed=int(s_torch.generate_state(1)[0]))
+        self.runner = HierarchicalRunner(self.world, self.learner, cfg.policy, self.policy_rng)
+        self.method = None
+        if cfg.discovery != ORACLE_DISCOVERY:
+            from hrc.discovery import get_method
+            self.method = get_method(cfg.discovery, **({"seed": cfg.seed} if cfg.discovery == "sdi" else {}))
+        # ---- state (everything below is checkpointed)
+        self.phase = "sample"            # iteration 0 intervenes on nothing
+        self.iteration = 0
+        self.intervened: list[int] = []  # IS, in the order chosen
+        self.controllable: list[int] = []  # CS
+        self.hierarchy: dict[int, tuple[int, ...]] = {}  # H: subgoal -> hierarchy parents (levels derive)
+        self.candidates: list[int] = []  # reachable subgoals being trained
+        self.set_aside: dict[int, tuple[int, ...]] = {}  # failed candidates and the parents they failed with
+        self.stats: dict[int, dict] = {}  # per subgoal: window, attempts, probes, round_attempts, round_probes
+        self.g_costs: dict[int, float] = {}
+        self.cum_cost = 0.0
+        self.plan: list[int] = []        # hybrid: remaining members of the chosen subset
+        self.probes = {"sampling": 0, "exploration": 0, "training": 0, "evaluation": 0}
+        self.round_attempts = 0
+        self.stall_rounds = 0
+        self.goal_extra_used = 0
+        self.success = 0.0
+        self.finish_reason: str | None = None
+        self.edges: list[tuple[str, str]] = []
+        self.trained_order: list[str] = []
+        self.data_x = np.zeros((0, self.n), dtype=np.uint8)
+        self.data_xn = np.zeros((0, self.n), dtype=np.uint8)
+        self.data_a = np.zeros(0, dtype=np.int64)
+        self.result = None               # last discovery result (refit from D after a load)
+        self.events: list[Event] = []
+        self._wall_offset = 0.0
+        self._t0 = time.perf_counter()
+
+    def _check_goal_reachable(self) -> None:
+        """Refuse, before any training, a goal that no sequence of activations can turn on."""
+        if not self.true_graph.achievable()[self.goal]:
+            missing = [self.names[i] for i in sorted(self.true_graph.ancestors(self.goal) | {self.goal})
+                       if not self.true_graph.achievable()[i]]
+            raise ValueError(f"goal {self.names[self.goal]!r} is unreachable in {self.config.env}: "
+                             f"no sequence of actions can achieve {', '.join(missing)}")
+
+    # ================================================================== the loop
+    def step(self) -> Event:
+        """Advance one phase of Algorithm 1; returns its event."""
+        if self.phase == "done":
+            raise RuntimeError(f"the run has finished ({self.finish_reason}); nothing left to step")
+        handler = {"choose": self._choose, "sample": self._sample, "discover": self._discover,
+                   "train": self._train, "evaluate": self._evaluate, "finish": self._finish}[self.phase]
+        event = handler()
+        self.events.append(event)
+        return event
+
+    def run(self, until: str | int = "end", max_probes: int | None = None,
+            callback: Callable[[Event], None] | None = None) -> list[Event]:
+        """Step until the next intervention is chosen, the iteration ends, the run ends, or
+        ``max_probes`` total system probes (an int ``until`` means the same)."""
+        if isinstance(until, int) and not isinstance(until, bool):
+            max_probes, until = until, "end"
+        if until not in UNTIL:
+            raise ValueError(f"until must be one of {', '.join(UNTIL)} or a probe count, got {until!r}")
+        out: list[Event] = []
+        while not self.finished:
+            if max_probes is not None and self.total_probes >= max_probes:
+                break
+            ev = self.step()
+            out.append(ev)
+            if callback is not None:
+                callback(ev)
+            if until == "intervention" and isinstance(ev, InterventionChosen):
+                break
+            if until == "iteration" and self.phase in ("choose", "finish"):
+                break
+        return out
+
+    # ------------------------------------------------------------------ choose (RANK)
+    def _choose(self) -> Event:
+        from hrc.ranking import rank
+
+        cfg, names = self.config, self.names
+        if self.plan and self.plan[0] in self.controllable:
+            x = self.plan.pop(0)
+            ev_rule, candidates, plan = cfg.rule, [], [names[p] for p in self.plan]
+            tie_break = f"following the hybrid plan: {names[x]} is the next member of the chosen subset"
+        else:
+            res = rank(cfg.rule, self.controllable, self.intervened, self._ranking_model(), self.goal,
+                       {i: self.g_costs[i] for i in self.controllable}, self.rng,
+                       n_rollouts=cfg.rank_rollouts, horizon=cfg.delta, max_enumerate=cfg.rank_max_enumerate)
+            x = int(res.chosen)
+            self.plan = [int(p) for p in res.plan if int(p) != x and int(p) in self.controllable]
+            ev_rule, tie_break, plan = res.rule, res.tie_break, [names[p] for p in res.plan]
+            candidates = [c.to_dict(names) for c in res.candidates]
+        self.intervened.append(x)
+        self.controllable.remove(x)
+        self.phase = "sample"
+        return InterventionChosen(**self._common(), rule=ev_rule, candidates=candidates, tie_break=tie_break,
+                                  chosen=names[x], plan=plan)
+
+    def _ranking_model(self):
+        from hrc.ranking import LearnedModel, TrueModel
+
+        if self.config.rule.startswith("oracle-"):
+            return self._true_model()
+        if isinstance(self.result, OracleDiscovery):
+            return self.result.mechanisms
+        return LearnedModel(self.result.graph, self.result.mechanisms)
+
+    def _true_model(self):
+        from hrc.ranking import TrueModel
+
+        if hasattr(self.world, "noise"):  # synthetic A-SCM: every due node activates each step w.p. 1 - ρ
+            return TrueModel(self.true_graph, 1.0, noise=float(self.world.noise))
+        return TrueModel(self.true_graph, self.config.oracle_activation_prob, noise=0.0)
+
+    # ------------------------------------------------------------------ sample
+    def _sample(self) -> Event:
+        cfg = self.config
+        targets = sorted(self.intervened, key=lambda i: (self.level(i), i))
+        describe = getattr(self.world, "describe_layout", None)
+        out = self.runner.sample(targets, cfg.samples_per_iteration, cfg.delta, learn=True,
+                                 n_replay=cfg.n_replay, describe=describe)
+        self.data_x = np.concatenate([self.data_x, out.x_t])
+        self.data_xn = np.concatenate([self.data_xn, out.x_next])
+        self.data_a = np.concatenate([self.data_a, out.action])
+        self.probes["sampling"] += out.reach_probes
+        self.probes["exploration"] += out.explore_probes
+        self.phase = "discover"
+        replay = [{"layout": r["layout"],
+                   "steps": [dict(s, items=[self.names[i] for i in s["items"]]) for s in r["steps"]]}
+                  for r in out.replay]
+        return InterventionSampled(**self._common(), intervention_set=[self.names[i] for i in self.intervened],
+                                   trajectories=out.trajectories, transitions=int(len(out.action)),
+                                   total_transitions=int(len(self.data_a)),
+                                   probes_spent=out.reach_probes + out.explore_probes,
+                                   reach_probes=out.reach_probes, explore_probes=out.explore_probes,
+                                   reached_all=out.reached_all, replay=replay)
+
+    # ------------------------------------------------------------------ discover
+    def _fit(self):
+        if self.method is None:
+            return OracleDiscovery(self.true_graph, self.intervened, self._true_model())
+        from hrc.discovery import TransitionData
+
+        if len(self.data_a) == 0:
+            return None
+        data = TransitionData(self.data_x, self.data_xn, self.data_a, frozenset(self.intervened), self.names)
+        return self.method.fit(data, goal=self.goal)
+
+    def _discover(self) -> Event:
+        self.result = res = self._fit()
+        names = self.names
+        edges = sorted(res.edges()) if res is not None else []
+        old, new = set(self.edges), set(edges)
+        self.edges = edges
+        reachable = sorted(res.reachable(self.intervened, self.controllable)) if res is not None else []
+        # update H: a reachable subgoal's hierarchy parents are its estimated parents (all in IS)
+        self.candidates = []
+        for i in reachable:
+            parents = tuple(res.graph.parents[i])
+            if self.set_aside.get(i) == parents:
+                continue  # failed with exactly these parents before; wait for the estimate to change
+            self.set_aside.pop(i, None)
+            self.hierarchy[i] = parents
+            self.candidates.append(i)
+        self._install_hierarchy(res)
+        cmp = res.compare(self.true_graph) if res is not None else None
+        pick = (lambda d: {"shd": int(d["shd"]), "missing": int(d["missing"]), "extra": int(d["extra"])})
+        self.phase = "train"
+        return GraphUpdated(**self._common(), method=self.config.discovery, edges=[list(e) for e in edges],
+                            added=[list(e) for e in sorted(new - old)], removed=[list(e) for e in sorted(old - new)],
+                            edge_scores={f"{s}->{t}": float(v) for (s, t), v in sorted(res.edge_scores.items())}
+                            if res is not None else {},
+                            shd_true=pick(cmp["true"]) if cmp else {}, shd_discoverable=pick(cmp["discoverable"])
+                            if cmp else {}, reachable=[names[i] for i in reachable],
+                            levels={names[i]: self.level(i) for i in sorted(self.hierarchy)},
+                            fit_seconds=float(getattr(res, "fit_seconds", 0.0)) if res is not None else 0.0)
+
+    def level(self, i: int) -> int:
+        """Hierarchy level (HRC.md §2): 0 without parents, else 1 + the max level of the parents; -1 outside H."""
+        if i not in self.hierarchy:
+            return -1
+        ps = self.hierarchy[i]
+        return 0 if not ps else 1 + max(self.level(p) for p in ps)
+
+    def _install_hierarchy(self, res) -> None:
+        parents = [self.hierarchy.get(i, ()) for i in range(self.n)]
+        levels = np.array([self.level(i) for i in range(self.n)], dtype=np.int64)
+        types = res.graph.types if res is not None else self.true_graph.types
+        self.learner.set_hierarchy(parents, levels, np.array([t == "and" for t in types]))
+
+    # ------------------------------------------------------------------ train
+    def _training_goals(self) -> list[int]:
+        goals = [i for i in self.candidates if i not in self.controllable]
+        if self.goal in self.controllable and self.goal_extra_used < self.config.goal_extra_attempts:
+            goals.append(self.goal)  # keep improving the goal policy toward goal_target_success
+        return goals
+
+    def _train(self) -> Event:
+        cfg = self.config
+        goals = self._training_goals()
+        chunk = min(cfg.train_chunk_attempts, max(cfg.attempts_per_iteration - self.round_attempts, 0))
+        if self.goal in self.controllable:  # improving the goal policy is not bound to an iteration's budget
+            chunk = min(cfg.train_chunk_attempts, cfg.goal_extra_attempts - self.goal_extra_used)
+        active = list(goals)
+        assigned = {"n": 0, "rr": 0}
+        for i in goals:
+            st = self.stats.setdefault(i, {"window": [], "attempts": 0, "probes": 0})
+            st.setdefault("round_attempts", 0)
+            st.setdefault("round_probes", 0)
+
+        def pick(k: int) -> np.ndarray:
+            out = []
+            while len(out) < k and assigned["n"] < chunk and active:
+                out.append(active[assigned["rr"] % len(active)])
+                assigned["rr"] += 1
+                assigned["n"] += 1
+            return np.array(out, dtype=np.int64)
+
+        def report(g: np.ndarray, ok: np.ndarray, steps: np.ndarray) -> None:
+            for gi, oi, si in zip(g.tolist(), ok.tolist(), steps.tolist()):
+                st = self.stats[gi]
+                st["probes"] += int(si)
+                st["round_probes"] += int(si)
+                if gi in self.controllable and gi != self.goal:
+                    continue  # accepted while this attempt was in flight: its ratio is settled
+                st["window"] = (st["window"] + [bool(oi)])[-cfg.success_window:]
+                st["attempts"] += 1
+                st["round_attempts"] += 1
+                if gi == self.goal and gi in self.controllable:
+                    self.goal_extra_used += 1
+                if gi not in self.controllable and self._ratio(gi) >= cfg.controllable_threshold \
+                        and len(st["window"]) >= cfg.min_attempts:
+                    self._accept(gi)
+                    if gi in active and gi != self.goal:
+                        active.remove(gi)
+
+        spent = 0
+        if goals and chunk > 0:
+            explore = np.zeros(self.n, dtype=bool)
+            explore[goals] = True
+            cap = cfg.budget - self.training_probes
+            spent = self.runner.run_attempts(pick, report, learn=True, explore_goals=explore, probe_cap=cap)
+        self.probes["training"] += spent
+        self.round_attempts += max(assigned["n"], chunk if not goals else 0)
+        self.phase = "evaluate"
+        results = [{"subgoal": self.names[i], "attempts": self.stats[i]["round_attempts"],
+                    "success": self._ratio(i), "probes": self.stats[i]["round_probes"],
+                    "accepted": i in self.controllable or i in self.intervened} for i in goals]
+        return SubgoalsTrained(**self._common(), results=results, controllable=[self.names[i] for i in self.controllable],
+                               round_attempts=self.round_attempts)
+
+    def _ratio(self, i: int) -> float:
+        w = self.stats.get(i, {}).get("window", [])
+        return float(np.mean(w)) if w else 0.0
+
+    def _accept(self, i: int) -> None:
+        """Candidate i joins CS; g(i) = the HRC.md §5 cost accumulated so far (|IS| + 1 per subgoal)."""
+        self.controllable.append(i)
+        self.cum_cost += len(self.intervened) + 1
+        self.g_costs[i] = self.cum_cost
+        self.trained_order.append(self.names[i])
+        self.stall_rounds = 0
+
+    # ------------------------------------------------------------------ evaluate
+    def _evaluate(self) -> Event:
+        cfg = self.config
+        if self.learner.level_of[self.goal] >= 0:
+            results: list[bool] = []
+            left = {"n": cfg.eval_episodes}
+
+            def pick(k: int) -> np.ndarray:
+                m = min(k, left["n"])
+                left["n"] -= m
+                return np.full(m, self.goal, dtype=np.int64)
+
+            def report(g, ok, steps) -> None:
+                results.extend(bool(v) for v in ok)
+
+            none = np.zeros(self.n, dtype=bool)
+            spent = self.runner.run_attempts(pick, report, learn=False, explore_goals=none, evaluation=True)
+            self.probes["evaluation"] += spent
+            self.success, episodes, note = float(np.mean(results)), len(results), ""
+        else:
+            spent, episodes, self.success = 0, 0, 0.0
+            note = "the goal has no policy yet (not reachable in the estimated graph): success 0 by definition"
+        self.phase = self._after_evaluation()
+        return Evaluated(**self._common(), goal=self.names[self.goal], episodes=episodes, success=self.success,
+                         eval_probes=spent, training_probes=self.training_probes, note=note)
+
+    def _after_evaluation(self) -> str:
+        """Where the loop goes after a training chunk and its evaluation."""
+        cfg = self.config
+        if self.goal in self.controllable and (self.success >= cfg.goal_target_success
+                                               or self.goal_extra_used >= cfg.goal_extra_attempts):
+            return self._end("goal controllable")
+        if self.training_probes >= cfg.budget:
+            return self._end("budget")
+        pending = [i for i in self.candidates if i not in self.controllable]
+        if self.goal in self.controllable:
+            return "train"  # the goal trains on (capped by goal_extra_attempts)
+        if pending and self.round_attempts < cfg.attempts_per_iteration:
+            return "train"
+        # the iteration's training budget is spent (or every candidate is controllable)
+        for i in pending:
+            if self._ratio(i) <= cfg.keep_threshold:
+                self.set_aside[i] = self.hierarchy.get(i, ())
+        self.candidates = [i for i in pending if i not in self.set_aside]
+        self.round_attempts = 0
+        for st in self.stats.values():
+            st["round_attempts"] = st["round_probes"] = 0
+        if self.controllable:
+            self.iteration += 1
+            return "choose"
+        if self.stall_rounds < cfg.max_stall_rounds and (pending or self.set_aside):
+            # nothing to intervene on: give every reachable candidate (set-aside ones too) another round
+            self.stall_rounds += 1
+            self.candidates = sorted(set(pending) | {i for i in self.set_aside if i in self.hierarchy})
+            self.set_aside.clear()
+            return "train"
+        return self._end("controllable set empty")
+
+    def _end(self, reason: str) -> str:
+        self.finish_reason = reason
+        return "finish"
+
+    def _finish(self) -> Event:
+        self.phase = "done"
+        return Finished(**self._common(), reason=self.finish_reason or "budget")
+
+    # ================================================================== state
+    @property
+    def finished(self) -> bool:
+        return self.phase == "done"
+
+    @property
+    def training_probes(self) -> int:
+        """Probes that count toward the budget and the learning curve's x-axis (evaluation excluded)."""
+        p = self.probes
+        return p["sampling"] + p["exploration"] + p["training"]
+
+    @property
+    def total_probes(self) -> int:
+        return sum(self.probes.values())
+
+    @property
+    def reference_probes(self) -> int:
+        """Published-code style count: exploration + training (reaching the interventions left out)."""
+        return self.probes["exploration"] + self.probes["training"]
+
+    @property
+    def wall(self) -> float:
+        return self._wall_offset + time.perf_counter() - self._t0
+
+    def _common(self) -> dict:
+        return {"iteration": self.iteration, "probes": self.total_probes, "probes_by_phase": dict(self.probes),
+                "reference_probes": self.reference_probes, "wall": round(self.wall, 3)}
+
+    @property
+    def state(self) -> dict:
+        """Inspectable, JSON-able view of the run (names, not indices)."""
+        nm = self.names
+        return {
+            "phase": self.phase, "iteration": self.iteration, "finished": self.finished,
+            "finish_reason": self.finish_reason, "goal": nm[self.goal],
+            "intervention_set": [nm[i] for i in self.intervened],
+            "controllable_set": [nm[i] for i in self.controllable],
+            "reachable": [nm[i] for i in self.candidates],
+            "hierarchy": {nm[i]: {"parents": [nm[p] for p in ps], "level": self.level(i)}
+                          for i, ps in sorted(self.hierarchy.items())},
+            "levels": {nm[i]: self.level(i) for i in sorted(self.hierarchy)},
+            "estimated_edges": [list(e) for e in self.edges],
+            "probes_by_phase": dict(self.probes), "probes": self.total_probes,
+            "training_probes": self.training_probes, "reference_probes": self.reference_probes,
+            "success": self.success, "subgoals_trained": list(self.trained_order),
+            "success_ratios": {nm[i]: self._ratio(i) for i in sorted(self.stats)},
+        }
+
+    def render(self):
+        """RGB image of world 0, or None when the world cannot draw."""
+        try:
+            return self.world.render(0)
+        except Exception:  # rendering is optional decoration; never break a run over it
+            return None
+
+    # ================================================================== checkpoints
+    def save(self, directory: str | Path) -> Path:
+        """Write the checkpoint: state.json, torch.pt (state dicts), arrays.npz, events.jsonl."""
+        from hrc.engine.checkpoint import save_engine
+        return save_engine(self, Path(directory))
+
+    @classmethod
+    def load(cls, directory: str | Path) -> "HRCEngine":
+        from hrc.engine.checkpoint import load_engine
+        return load_engine(cls, Path(directory))

@@ -1,0 +1,113 @@
+"""Typed events of an HRC run: one per engine step (HRC.md §3, one phase of Algorithm 1).
+
+Every event carries the common counters (system probes in total and by phase, the
+reference-style count, wall seconds since the run started). ``to_dict()`` is JSON-able:
+it is the line written to ``events.jsonl`` and what the app renders.
+
+``reference_probes`` counts like the published code: exploration + training steps,
+leaving out the steps the policies took to reach the intervened subgoals while
+sampling (and evaluation), so figures compare like for like with the published curves.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any, ClassVar
+
+PHASES = ("sampling", "exploration", "training", "evaluation")
+"""Probe counters: sampling = reaching the interventions, exploration = the Δ random steps,
+training = subgoal training attempts, evaluation = evaluation episodes of the final goal."""
+
+FINISH_REASONS = ("goal controllable", "controllable set empty", "budget")
+
+
+@dataclass
+class Event:
+    iteration: int
+    probes: int
+    probes_by_phase: dict[str, int]
+    reference_probes: int
+    wall: float
+    kind: ClassVar[str] = "event"
+
+    def to_dict(self) -> dict[str, Any]:
+        d = {"kind": self.kind}
+        d.update(asdict(self))
+        return d
+
+
+@dataclass
+class InterventionChosen(Event):
+    rule: str = ""
+    candidates: list[dict] = field(default_factory=list)   # {subgoal, ece, ece_se, g, h, subset, score}
+    tie_break: str = ""
+    chosen: str = ""
+    plan: list[str] = field(default_factory=list)
+    kind: ClassVar[str] = "InterventionChosen"
+
+
+@dataclass
+class InterventionSampled(Event):
+    intervention_set: list[str] = field(default_factory=list)
+    trajectories: int = 0
+    transitions: int = 0            # kept this iteration (acted on an object)
+    total_transitions: int = 0      # in D so far
+    probes_spent: int = 0
+    reach_probes: int = 0
+    explore_probes: int = 0
+    reached_all: int = 0            # trajectories that held every IS member before exploring
+    replay: list[dict] = field(default_factory=list)
+    kind: ClassVar[str] = "InterventionSampled"
+
+
+@dataclass
+class GraphUpdated(Event):
+    method: str = ""
+    edges: list[list[str]] = field(default_factory=list)
+    added: list[list[str]] = field(default_factory=list)
+    removed: list[list[str]] = field(default_factory=list)
+    edge_scores: dict[str, float] = field(default_factory=dict)
+    shd_true: dict[str, int] = field(default_factory=dict)
+    shd_discoverable: dict[str, int] = field(default_factory=dict)
+    reachable: list[str] = field(default_factory=list)
+    levels: dict[str, int] = field(default_factory=dict)
+    fit_seconds: float = 0.0
+    kind: ClassVar[str] = "GraphUpdated"
+
+
+@dataclass
+class SubgoalsTrained(Event):
+    results: list[dict] = field(default_factory=list)  # {subgoal, attempts, success, probes, accepted}
+    controllable: list[str] = field(default_factory=list)
+    round_attempts: int = 0
+    kind: ClassVar[str] = "SubgoalsTrained"
+
+
+@dataclass
+class Evaluated(Event):
+    goal: str = ""
+    episodes: int = 0
+    success: float = 0.0
+    eval_probes: int = 0
+    training_probes: int = 0
+    note: str = ""
+    kind: ClassVar[str] = "Evaluated"
+
+
+@dataclass
+class Finished(Event):
+    reason: str = ""
+    kind: ClassVar[str] = "Finished"
+
+
+EVENT_TYPES = {cls.kind: cls for cls in (InterventionChosen, InterventionSampled, GraphUpdated, SubgoalsTrained,
+                                         Evaluated, Finished)}
+
+
+def event_from_dict(d: dict) -> Event:
+    """Rebuild a typed event from its dict (checkpoints, the app)."""
+    d = dict(d)
+    kind = d.pop("kind", None)
+    if kind not in EVENT_TYPES:
+        raise ValueError(f"unknown event kind {kind!r}; valid: {', '.join(EVENT_TYPES)}")
+    return EVENT_TYPES[kind](**d)
