@@ -237,3 +237,29 @@ def test_cli_envs_and_graph(tmp_path, capsys):
     assert g == builtin_book("mining").subgoal_graph("diamond")
     with pytest.raises(ValueError, match="unknown goal"):
         _run_cli(["graph", "--env", "minecraft", "--goal", "gem", "--out", str(tmp_path / "x.json")])
+
+
+def test_oracle_uses_an_or_recipe(tmp_path):
+    # "plank" can come from wood at the bench or from stone at the bench: an OR node.
+    book = {"name": "or-book", "grid": {"height": 7, "width": 7}, "max_steps": 60, "goal": "box",
+            "objects": [{"name": "tree", "kind": "resource", "count": 1},
+                        {"name": "rock", "kind": "resource", "count": 1},
+                        {"name": "bench", "kind": "station", "count": 1}],
+            "items": ["wood", "stone", "plank", "box"],
+            "recipes": [{"item": "wood", "op": "pickup", "at": "tree", "requires": []},
+                        {"item": "stone", "op": "pickup", "at": "rock", "requires": []},
+                        {"item": "plank", "op": "transform", "at": "bench", "requires": ["wood"]},
+                        {"item": "plank", "op": "transform", "at": "bench", "requires": ["stone"]},
+                        {"item": "box", "op": "transform", "at": "bench", "requires": ["plank"]}]}
+    path = tmp_path / "or.json"
+    path.write_text(json.dumps(book), encoding="utf-8")
+    w = make_batched(f"recipes:{path}", 64, seed=0)
+    g = w.subgoal_graph
+    assert g.types[g.index("plank")] == "or"
+    oracle = oracle_controller(w)
+    assert oracle.plans[g.index("box")].sum() == 3  # box, plank and one of wood/stone (not both)
+    for _ in range(w.max_steps):
+        w.step(oracle.act(np.arange(64), g.goal))
+    assert w.items[:, g.goal].all()
+    assert make_batched("semi-er:n=20,c=0.5", 1, graph_seed=3).subgoal_graph == \
+        make_batched("semi-er:n=20,c=0.5,seed=3", 1).subgoal_graph

@@ -230,3 +230,29 @@ def test_synthetic_specs_and_defaults():
     w.step(np.array([0, 0]))
     w.set_state(state)
     assert not w.items.any()
+
+
+def test_synthetic_fast_path_agrees_with_batched_step():
+    fast = make_batched("semi-er:n=30,c=0.5,noise=0.3,false=0.1", 1, seed=5)
+    slow = make_batched("semi-er:n=30,c=0.5,noise=0.3,false=0.1", 1, seed=5)
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        a = int(rng.integers(0, 30))
+        obs, on, t = fast.step_one(a)
+        obs_b, items, tb = slow.step(np.array([a]))
+        np.testing.assert_array_equal(obs, obs_b[0])
+        assert on == items[0, a] and t == tb[0]
+
+
+def test_replay_frame_matches_the_live_render():
+    from hrc.envs.render import render_replay_frame
+    w = make_batched("minecraft", 2, seed=4)
+    rng = np.random.default_rng(4)
+    for _ in range(40):
+        w.step(rng.integers(0, 6, 2))
+    layout = w.describe_layout(1)
+    frame = render_replay_frame(layout, w.agent_pos[1].tolist(),
+                                [n for n, h in zip(w.ev_names, w.items[1]) if h], int(w.t[1]))
+    np.testing.assert_array_equal(frame, w.render(1))
+    with pytest.raises(ValueError, match="outside the grid interior"):
+        render_replay_frame(layout, [0, 0], [], 0)

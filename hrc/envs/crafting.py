@@ -461,10 +461,13 @@ class BatchedCraftingWorld:
 
     # ------------------------------------------------------------- misc
     def describe_layout(self, i: int = 0) -> dict:
-        """JSON-able layout of world i for replays: grid size and [row, col, object name] triples."""
+        """JSON-able layout of world i for replays (see :func:`hrc.envs.render.render_replay_frame`):
+        grid size, object and item names, goal, step limit and [row, col, object name] triples."""
         grid = self.object_grid(i)
         rs, cs = np.nonzero(grid >= 0)
         return {"height": self.height, "width": self.width, "object_names": list(self.object_names),
+                "item_names": list(self.ev_names), "goal": self.subgoal_graph.goal_name,
+                "max_steps": self.max_steps,
                 "objects": [[int(r), int(c), self.object_names[grid[r, c]]] for r, c in zip(rs, cs)]}
 
     def render(self, i: int = 0) -> np.ndarray:

@@ -226,8 +226,10 @@ class SubgoalGraphEnv(gym.Env):
         self._finished = True
 
     def _info(self) -> dict[str, Any]:
-        items = self.world._state[0, : self.world.n_subgoals].copy()
-        ev = np.append(items.astype(np.int64), self.world._last_action[0])
+        items = np.array(self.world._py_on, dtype=bool)
+        ev = np.empty(items.size + 1, dtype=np.int64)
+        ev[:-1] = items
+        ev[-1] = self.world._last_action[0]
         return {"ev": ev, "items": items}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -246,11 +248,11 @@ class SubgoalGraphEnv(gym.Env):
         a = int(action)
         if not 0 <= a < self.n_actions:
             raise ValueError(f"action {action!r} is outside Discrete({self.n_actions})")
-        obs, items, t = self.world.step(np.array([a], dtype=np.int64))
-        terminated = bool(items[0, self.goal])
-        truncated = not terminated and int(t[0]) >= self.max_steps
+        obs, _, t = self.world.step_one(a)
+        terminated = bool(self.world._py_on[self.goal])
+        truncated = not terminated and t >= self.max_steps
         self._finished = terminated or truncated
-        return obs[0], (1.0 if terminated else 0.0), terminated, truncated, self._info()
+        return obs, (1.0 if terminated else 0.0), terminated, truncated, self._info()
 
     def render(self):
         if self.render_mode == "rgb_array":

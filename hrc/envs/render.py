@@ -138,6 +138,33 @@ def render_crafting(world, i: int = 0) -> np.ndarray:
                                   world.max_steps)
 
 
+def render_replay_frame(layout: dict, agent, items, t: int) -> np.ndarray:
+    """Draw one replay step: ``layout`` from ``BatchedCraftingWorld.describe_layout``, the agent's
+    [row, col], the held items (names or a bool vector over ``layout["item_names"]``) and t."""
+    try:
+        H, W = int(layout["height"]), int(layout["width"])
+        object_names = tuple(layout["object_names"])
+        item_names = tuple(layout["item_names"])
+        goal = item_names.index(layout["goal"])
+        cells = np.full(H * W, -1, dtype=np.int64)
+        for r, c, name in layout["objects"]:
+            cells[int(r) * W + int(c)] = object_names.index(name)
+        r, c = (int(v) for v in agent)
+    except (KeyError, ValueError, TypeError) as e:
+        raise ValueError(f"not a crafting-world replay layout: {e}") from None
+    if not (0 < r < H - 1 and 0 < c < W - 1):
+        raise ValueError(f"agent cell {[r, c]} is outside the grid interior")
+    if isinstance(items, (list, tuple, set, frozenset)) and all(isinstance(n, str) for n in items):
+        unknown = [n for n in items if n not in item_names]
+        if unknown:
+            raise ValueError(f"replay step holds unknown item {unknown[0]!r}")
+        held = np.array([n in set(items) for n in item_names], dtype=bool)
+    else:
+        held = np.asarray(items, dtype=bool).reshape(len(item_names))
+    return render_crafting_arrays(object_names, item_names, goal, H, W, cells, r * W + c, held, t,
+                                  int(layout.get("max_steps", 0)))
+
+
 def render_synthetic_arrays(items: np.ndarray, goal: int, last_action: int, t: int, max_steps: int) -> np.ndarray:
     items = np.asarray(items, dtype=bool)
     n = items.size

@@ -14,8 +14,8 @@ graph      synthetic world over a graph file: ``graph:PATH`` (noise=, false=, go
 
 Keyword options given to :func:`make_batched` / ``make_env`` override the spec's values
 (``counts={"workspace": 3}`` for crafting worlds is accepted as an option only).
-In a synthetic spec ``seed=`` seeds the graph generator (default 0); the world's own
-seed is the ``seed`` argument of the factory.
+In a synthetic spec ``seed=`` seeds the graph generator (default 0; as a keyword option
+``graph_seed=``); the world's own seed is the ``seed`` argument of the factory.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ SYNTHETIC_KINDS = ("tree", "semi-er", "graph")
 KINDS = CRAFTING_KINDS + SYNTHETIC_KINDS
 PATH_KINDS = ("recipes", "graph")
 _CRAFT_KEYS = ("goal", "layout", "max_steps", "counts")
-_SYN_KEYS = ("goal", "noise", "false", "false_rate", "max_steps")
+_SYN_KEYS = ("goal", "noise", "false", "false_rate", "max_steps", "graph_seed")
 VALID_KEYS = {
     "minecraft": _CRAFT_KEYS, "minicraft": _CRAFT_KEYS, "recipes": ("path",) + _CRAFT_KEYS,
     "tree": ("b", "d", "types", "seed") + _SYN_KEYS,
@@ -107,7 +107,7 @@ def parse_env_spec(spec: str | EnvSpec) -> EnvSpec:
         if not eq or not key or not val.strip():
             raise ValueError(f"spec {spec!r}: expected key=value, got {tok!r}")
         if key not in VALID_KEYS[kind] or key in ("path", "counts"):
-            valid = [k for k in VALID_KEYS[kind] if k not in ("path", "counts", "false_rate")]
+            valid = [k for k in VALID_KEYS[kind] if k not in ("path", "counts", "false_rate", "graph_seed")]
             raise ValueError(f"spec {spec!r}: unknown option {key!r} for {kind}; valid: {', '.join(valid)}")
         if key in params:
             raise ValueError(f"spec {spec!r}: option {key!r} given twice")
@@ -127,6 +127,8 @@ def _merged(spec: str | EnvSpec, options: dict[str, Any]) -> EnvSpec:
         params[key] = val
     if "false" in params:
         params["false_rate"] = params.pop("false")
+    if "graph_seed" in params:  # keyword form of the spec's seed= (the factory's seed is the world's)
+        params["seed"] = params.pop("graph_seed")
     missing = [k for k in REQUIRED_KEYS.get(es.kind, ()) if k not in params]
     if missing:
         raise ValueError(f"environment {es.kind} needs {', '.join(missing)} (e.g. "

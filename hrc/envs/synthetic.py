@@ -78,6 +78,9 @@ class BatchedSyntheticWorld:
         self._t = np.zeros(B, dtype=np.int64)
         self._last_action = np.full(B, -1, dtype=np.int64)
         self._rows = np.arange(B)
+        # plain-Python copies for the single-world fast path (step_one)
+        self._py_parents = [list(ps) for ps in graph.parents]
+        self._py_and = [bool(x) for x in self._is_and]
         self.reset()
 
     def seed(self, seed: int | None) -> None:
@@ -91,7 +94,41 @@ class BatchedSyntheticWorld:
         self._state[sel, :n] = False
         self._t[sel] = 0
         self._last_action[sel] = -1
+        if self.num_envs == 1:
+            self._sync_fast_path()
         return self.obs()
+
+    def _sync_fast_path(self) -> None:
+        self._py_on = self._state[0, : self.n_subgoals].tolist()
+        self._obs0 = self._state[0, : self.n_subgoals].astype(np.float32)
+        self._py_t = int(self._t[0])
+
+    def step_one(self, action: int) -> tuple[np.ndarray, bool, int]:
+        """World 0 of a B = 1 world in plain Python (the single Gymnasium env's lean path).
+
+        Same mechanism and the same generator draws (one uniform per step) as :meth:`step`;
+        returns (obs (n,) float32, whether node ``action`` is now on, t).
+        """
+        if self.num_envs != 1:
+            raise RuntimeError("step_one is the B = 1 fast path; use step() for batches")
+        a = int(action)
+        on = self._py_on
+        ps = self._py_parents[a]
+        if not ps:
+            cond = True
+        elif self._py_and[a]:
+            cond = all(on[p] for p in ps)
+        else:
+            cond = any(on[p] for p in ps)
+        u = self._rng.random(1)[0]
+        if not on[a] and (u < 1.0 - self.noise if cond else u < self.false_rate):
+            on[a] = True
+            self._state[0, a] = True
+            self._obs0[a] = 1.0
+        self._py_t += 1
+        self._t[0] = self._py_t
+        self._last_action[0] = a
+        return self._obs0.copy(), on[a], self._py_t
 
     def activatable(self, nodes: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """Whether node ``nodes[b]``'s AND/OR condition holds in world ``rows[b]``."""
@@ -111,6 +148,8 @@ class BatchedSyntheticWorld:
         self._state[self._rows, a] |= turns_on
         self._t += 1
         self._last_action = a.copy()
+        if self.num_envs == 1:
+            self._sync_fast_path()
         items = self.items
         return items.astype(np.float32), items, self._t.copy()
 
@@ -149,6 +188,8 @@ class BatchedSyntheticWorld:
             raise ValueError(f"state does not fit this world ({B} worlds, {n} nodes): {e}") from None
         self._state[:, :n] = items
         self._t, self._last_action = t.copy(), last.copy()
+        if self.num_envs == 1:
+            self._sync_fast_path()
 
     def render(self, i: int = 0) -> np.ndarray:
         from hrc.envs.render import render_synthetic
