@@ -232,7 +232,7 @@ class BatchedCraftingWorld:
         self._pos[idx] = cells[:, S]
         slots = self._slot_index
         per_type = np.where(slots[None] >= 0, cells[:, np.maximum(slots, 0)], -1)
-        self._build_tables(idx, per_type)
+        self._build_tables(idx, per_type, refresh=False)  # reset() refreshes once the backpacks are cleared
 
     def _cells_by_type(self, grid: np.ndarray) -> np.ndarray:
         """(R, K, M) cells holding each object type (-1 padded) — for grids set from outside."""
@@ -245,12 +245,12 @@ class BatchedCraftingWorld:
                 out[r, k, : len(c)] = c
         return out
 
-    def _build_tables(self, idx: np.ndarray, per_type: np.ndarray) -> None:
-        """Direction-flag codes of every cell for worlds ``idx``.
+    def _build_tables(self, idx: np.ndarray, per_type: np.ndarray, refresh: bool = True) -> None:
+        """Direction and wall features of every cell for worlds ``idx``.
 
         ``per_type`` (R, K, M) holds the cells of each type's objects per world (-1 = none).
         For every (world, type, agent cell) the nearest object is the minimum of M packed
-        keys; its flags are one gather from the static flag-code table.
+        keys, and its flags are one gather from the static 5-byte flag-record table.
         """
         R, K, M = per_type.shape
         if M != self._cells.shape[2]:  # a state set from outside may hold more objects of a type
@@ -276,7 +276,7 @@ class BatchedCraftingWorld:
             self._feat[sel, :, K5:] = self._wall_feat
         self._feat_flat = self._feat.reshape(-1, self.n_features)
         self._obj_flat = self._obj.reshape(-1)
-        if self.num_envs == 1:
+        if refresh and self.num_envs == 1:
             self._refresh_fast_path()
 
     def features(self, flat: np.ndarray) -> np.ndarray:
@@ -418,7 +418,7 @@ class BatchedCraftingWorld:
     # ------------------------------------------------------------- single-world fast path
     def _refresh_fast_path(self) -> None:
         self._py_obj0 = self._obj[0].tolist()
-        self._feat0 = self.features(np.arange(self.n_cells))
+        self._feat0 = self._feat[0].astype(np.float32)
         self._sync_fast_path()
 
     def _sync_fast_path(self) -> None:
