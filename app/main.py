@@ -28,9 +28,9 @@ with st.sidebar:
                "what it discovers, and what it costs.")
 
 pages = [
-    st.Page(explore.render, title="Explore", icon="🔎", url_path="explore", default=True),
-    st.Page(compare.render, title="Compare", icon="📈", url_path="compare"),
-    st.Page(cost_study.render, title="Cost study", icon="🧮", url_path="cost-study"),
-    st.Page(play.render, title="Play", icon="🎮", url_path="play"),
+    st.Page(explore.render, title="Explore", icon=":material/travel_explore:", url_path="explore", default=True),
+    st.Page(compare.render, title="Compare", icon=":material/stacked_line_chart:", url_path="compare"),
+    st.Page(cost_study.render, title="Cost study", icon=":material/functions:", url_path="cost-study"),
+    st.Page(play.render, title="Play", icon=":material/sports_esports:", url_path="play"),
 ]
 st.navigation(pages, position="top").run()

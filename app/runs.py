@@ -28,7 +28,7 @@ MAX_ZIP_BYTES = 50 * 1024 * 1024
 """Largest accepted run zip (a recorded run is a few MB; checkpoints are not needed to view)."""
 MAX_ZIP_MEMBERS = 2000
 MAX_MEMBER_BYTES = 40 * 1024 * 1024
-DEFAULT_RUN_PREFERENCE = ("minicraft-hybrid", "minicraft", "tree", "sample")
+DEFAULT_RUN_PREFERENCE = ("minecraft-iron-hybrid", "tree-hybrid", "minicraft", "tree", "semi-er")
 """Which shipped run the Explore page opens on (first folder whose name starts with one of these)."""
 
 
@@ -74,17 +74,23 @@ def _local_load(directory: Path) -> tuple[list[dict], pd.DataFrame, dict]:
     return events, curve, summary
 
 
-def load_run_dir(directory: str | Path, name: str | None = None) -> LoadedRun:
-    """Load a run directory through the engine's reader (or the stand-in); RunError on bad data."""
+def load_run_dir(directory: str | Path, name: str | None = None, strict: bool = True) -> LoadedRun:
+    """Load a run directory; RunError on bad data.
+
+    ``strict=True`` (uploads, Compare) reads through the engine's ``load_run`` with its full
+    validation. ``strict=False`` is for the runs shipped with the app: a light reader of the same
+    files, because importing ``hrc.engine`` pulls in torch (seconds) and the Explore page must open
+    in under 3 s.
+
+    Decision: shipped runs are trusted data made by this project, so the cold path skips the
+    engine's reader; every user-supplied run still goes through it.
+    """
     d = Path(directory)
     if not (d / "events.jsonl").is_file():
         raise RunError(f"{d.name!r} is not a run folder: events.jsonl is missing")
     try:
-        from hrc.engine.runs import load_run
-    except ImportError:
-        load_run = None
-    try:
-        if load_run is not None:
+        if strict:
+            from hrc.engine.runs import load_run
             rec = load_run(d)
             events, curve, summary = list(rec.events), rec.curve, dict(rec.summary)
         else:
@@ -118,7 +124,7 @@ def shipped_runs() -> list[str]:
 def load_shipped(name: str) -> LoadedRun:
     if name not in shipped_runs():
         raise RunError(f"no recorded run named {name!r}")
-    return load_run_dir(RUNS_DIR / name, name)
+    return load_run_dir(RUNS_DIR / name, name, strict=False)
 
 
 def load_default_run() -> LoadedRun:
@@ -194,7 +200,8 @@ def extract_run_zip(data: bytes, label: str = "upload") -> Path:
                 wanted[p.name] = info
         if "events.jsonl" not in wanted:
             raise RunError(f"{label} is not a run folder: events.jsonl is missing")
-        out = Path(tempfile.mkdtemp(prefix="hrc-upload-"))
+        out = Path(tempfile.mkdtemp(prefix="hrc-upload-")) / _slug(PurePosixPath(label).stem)
+        out.mkdir()
         for fname, info in wanted.items():
             raw = zf.read(info)
             try:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import threading
 import time
+from pathlib import Path
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -80,9 +81,9 @@ class LiveRun:
 
     @property
     def finished(self) -> bool:
-        state = getattr(self.engine, "state", None)
-        if state is not None and getattr(state, "finished", False):
-            return True
+        done = getattr(self.engine, "finished", None)
+        if isinstance(done, bool):
+            return done
         with self.lock:
             return bool(self._events) and self._events[-1].get("kind") == "Finished"
 
@@ -172,5 +173,23 @@ class LiveRun:
                 self.progress.running = False
 
     # ------------------------------------------------------------------ save
-    def save(self, directory) -> None:
-        self.engine.save(directory)
+    def save(self, directory) -> Path:
+        """Write the engine's run directory: events.jsonl, curve.csv, summary.json and checkpoint/."""
+        from hrc.engine.runs import RunWriter, curve_summary
+
+        out = Path(directory)
+        events = self.events
+        with RunWriter(out) as writer:
+            for ev in events:
+                writer.event(ev)
+                if ev.get("kind") == "Evaluated":
+                    writer.curve_point(ev["probes"], ev.get("training_probes", ev["probes"]), ev["success"])
+            import pandas as pd
+            curve = pd.read_csv(out / "curve.csv")
+            true = getattr(self.engine, "true_graph", None)
+            writer.write_summary({"name": out.name, "config": dict(self.settings), "events": len(events),
+                                  **({"true_graph": true.to_dict()} if true is not None else {}),
+                                  **curve_summary(curve)})
+        if hasattr(self.engine, "save"):
+            self.engine.save(out / "checkpoint")
+        return out

@@ -1,6 +1,109 @@
-"""Placeholder page."""
+"""Compare: overlay the goal-success curves of several runs and tabulate probes to success 0.5.
+
+Runs come from the shipped recorded runs and from uploaded run folders (zip; validated member by
+member, only JSON / CSV read). Curves and tables are the engine's own (``hrc.engine.compare``), so
+the page and ``hrc compare`` agree: colour = rule, dash = discovery method, mean ± 1 s.d. over seeds.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
 import streamlit as st
+
+from app import runs as R
+
+K_UPLOADED = "compare_uploaded"   # {file name: run folder path}
+K_ERRORS = "compare_errors"
+THRESHOLD = 0.5
+
+
+def _init() -> None:
+    ss = st.session_state
+    if K_UPLOADED not in ss:
+        ss[K_UPLOADED] = {}
+    if K_ERRORS not in ss:
+        ss[K_ERRORS] = []
+
+
+def add_run_zip(name: str, raw: bytes) -> bool:
+    """Validate an uploaded run zip and add it to the comparison; errors are shown on the page."""
+    _init()
+    ss = st.session_state
+    if name in ss[K_UPLOADED]:
+        return True
+    try:
+        folder = R.extract_run_zip(raw, name)
+        _recorded(folder)  # validate now with the engine's reader, so the message names the file
+    except Exception as e:  # RunError and friends: the upload's fault, say why
+        ss[K_ERRORS].append(f"{name}: {e}")
+        return False
+    ss[K_UPLOADED][name] = str(folder)
+    return True
+
+
+def _on_upload() -> None:
+    st.session_state[K_ERRORS] = []
+    for f in st.session_state.get("compare_files") or []:
+        add_run_zip(f.name, f.getvalue())
+
+
+def _recorded(path: Path):
+    from hrc.engine.compare import describe_run
+    from hrc.engine.runs import load_run
+    return describe_run(load_run(path))
 
 
 def render() -> None:
-    st.markdown("## compare")
+    _init()
+    ss = st.session_state
+    st.markdown("## Compare runs")
+    st.caption("Overlay the final-goal success of several runs (rules × seeds). Colour = ranking rule, "
+               "dash = discovery method; several seeds of one group are drawn as mean ± 1 s.d.")
+    shipped = R.shipped_runs()
+    with st.sidebar:
+        st.markdown("#### Runs")
+        picked = st.multiselect("Recorded runs", shipped, default=shipped, key="compare_pick")
+        st.file_uploader("Add run folders (.zip)", type=["zip"], accept_multiple_files=True, key="compare_files",
+                         on_change=_on_upload)
+        x = st.radio("x axis", ["probes", "training_probes"], key="compare_x", horizontal=True,
+                     format_func=lambda v: {"probes": "system probes", "training_probes": "training probes"}[v])
+    for msg in ss[K_ERRORS]:
+        st.error(msg)
+    folders = [R.RUNS_DIR / n for n in picked] + [Path(p) for p in ss[K_UPLOADED].values()]
+    if not folders:
+        st.info("Pick recorded runs in the sidebar or upload run folders (zip of events.jsonl, curve.csv, summary.json).")
+        return
+    try:
+        from hrc.engine.compare import comparison_figure, success_tables
+    except ImportError as e:
+        st.warning(f"The engine's comparison module is not available: {e}")
+        return
+    infos, bad = [], []
+    for folder in folders:
+        try:
+            infos.append(_recorded(folder))
+        except Exception as e:  # one unreadable run must not hide the others
+            bad.append(f"{folder.name}: {e}")
+    for msg in bad:
+        st.error(msg)
+    if not infos:
+        return
+    fig = comparison_figure(infos, x=x, threshold=THRESHOLD)
+    fig.update_layout(height=460, margin=dict(l=10, r=10, t=50, b=10),
+                      font=dict(family="Source Sans Pro, sans-serif", size=12))
+    st.plotly_chart(fig, key="compare_fig", config={"displayModeBar": False})
+    per_run, per_group = success_tables(infos, x=x, threshold=THRESHOLD)
+    col = f"{x}_to_{THRESHOLD:g}"
+    st.markdown(f"##### Probes to success {THRESHOLD:g}")
+    st.caption("The first evaluation at which the final goal's success ratio reached 0.5 (empty: never).")
+    show = per_run.drop(columns=["path"], errors="ignore")
+    st.dataframe(show, hide_index=True, width="stretch", key="compare_table",
+                 column_config={col: st.column_config.NumberColumn(format="%d"),
+                                "final_success": st.column_config.NumberColumn(format="%.2f")})
+    if len(per_group) and (per_group["runs"] > 1).any():
+        st.markdown("##### Per group")
+        st.dataframe(per_group, hide_index=True, width="stretch", key="compare_groups")
+    st.download_button("Table (CSV)", pd.concat([per_run.assign(level="run"), per_group.assign(level="group")])
+                       .to_csv(index=False), file_name="comparison.csv", mime="text/csv", on_click="ignore")

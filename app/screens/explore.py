@@ -19,6 +19,7 @@ import streamlit as st
 from app import runs as R
 from app.screens import explore_settings as ES
 from app.session import LiveRun
+from app.warmup import start_engine_warmup
 from app.views import curves as C
 from app.views import graph_view as G
 from app.views import snapshot as S
@@ -228,39 +229,53 @@ def _on_timeline() -> None:
         ss[K_FOLLOW] = False
 
 
-def _on_upload() -> None:
+def handle_world_upload(name: str, raw: bytes) -> bool:
+    """Validate an uploaded graph / recipe file; on failure the page shows the loader's message."""
     ss = st.session_state
-    f = ss.get("ex_upload_file")
     ss[K_UPLOAD_ERR] = None
-    if f is None:
-        ss[K_UPLOAD] = None
-        return
     try:
-        spec, kind, desc = ES.validate_upload(f.name, f.getvalue(), str(Path(ss[K_TMP]) / "worlds"))
-        ss[K_UPLOAD] = (f.name, spec, desc)
-        ss.ex_world = "Uploaded file"
+        spec, kind, desc = ES.validate_upload(name, raw, str(Path(ss[K_TMP]) / "worlds"))
     except ES.UploadError as e:
         ss[K_UPLOAD] = None
-        ss[K_UPLOAD_ERR] = f"{f.name}: {e}" if f.name not in str(e) else str(e)
+        ss[K_UPLOAD_ERR] = str(e) if name in str(e) else f"{name}: {e}"
+        return False
+    ss[K_UPLOAD] = (name, spec, desc)
+    ss.ex_world = "Uploaded file"
+    return True
+
+
+def _on_upload() -> None:
+    f = st.session_state.get("ex_upload_file")
+    if f is None:
+        st.session_state[K_UPLOAD] = None
+        st.session_state[K_UPLOAD_ERR] = None
+        return
+    handle_world_upload(f.name, f.getvalue())
+
+
+def handle_run_upload(name: str, raw: bytes) -> bool:
+    """Validate and show an uploaded run zip; on failure the page shows why."""
+    ss = st.session_state
+    ss[K_ERROR] = None
+    try:
+        run = R.load_run_zip(raw, name)
+        from hrc.graphs import discoverable_parents
+        true = R.true_graph_of(run)
+    except Exception as e:  # RunError, GraphError, env errors: all are the upload's fault
+        ss[K_ERROR] = f"Could not load {name}: {e}"
+        return False
+    ss[K_RECORDED] = run
+    ss[K_TRUTH] = (true, discoverable_parents(true))
+    ss[K_SOURCE] = "recorded"
+    ss[K_FOLLOW] = True
+    ss[K_NOTICE] = f"Loaded run {run.name!r} ({len(run.events)} events)."
+    return True
 
 
 def _on_run_upload() -> None:
-    ss = st.session_state
-    f = ss.get("ex_run_zip")
-    if f is None:
-        return
-    ss[K_ERROR] = None
-    try:
-        run = R.load_run_zip(f.getvalue(), f.name)
-        from hrc.graphs import discoverable_parents
-        true = R.true_graph_of(run)
-        ss[K_RECORDED] = run
-        ss[K_TRUTH] = (true, discoverable_parents(true))
-        ss[K_SOURCE] = "recorded"
-        ss[K_FOLLOW] = True
-        ss[K_NOTICE] = f"Loaded run {run.name!r} ({len(run.events)} events)."
-    except Exception as e:  # RunError, GraphError, env errors: all are the upload's fault
-        ss[K_ERROR] = f"Could not load {f.name}: {e}"
+    f = st.session_state.get("ex_run_zip")
+    if f is not None:
+        handle_run_upload(f.name, f.getvalue())
 
 
 def _on_pick_recorded() -> None:
@@ -320,15 +335,15 @@ def _sidebar(view: RunView) -> None:
         c2.number_input("Budget (probes)", 1_000, 50_000_000, step=50_000, key="ex_budget", disabled=running)
         st.markdown("#### Run")
         b1, b2 = st.columns(2)
-        b1.button("▶ Step", key="btn_step", on_click=_guarded(_do_step), disabled=running, width="stretch",
-                  help="Advance the live engine by one event.")
-        b2.button("⏭ Next intervention", key="btn_next", on_click=_guarded(_do_next), disabled=running,
-                  width="stretch", help="Step until the next intervention has been sampled.")
-        b3, b4 = st.columns(2)
-        b3.button("⏩ Run to end", key="btn_run", on_click=_guarded(_do_run), disabled=running, width="stretch",
+        b1.button("Step", icon=":material/skip_next:", key="btn_step", on_click=_guarded(_do_step),
+                  disabled=running, width="stretch", help="Advance the live engine by one event.")
+        b2.button("Reset", icon=":material/restart_alt:", key="btn_reset", on_click=_guarded(_do_reset),
+                  width="stretch", help="Drop the live run and show the recorded run.")
+        st.button("Next intervention", icon=":material/fast_forward:", key="btn_next", on_click=_guarded(_do_next),
+                  disabled=running, width="stretch", help="Step until the next intervention has been sampled.")
+        st.button("Run to end", icon=":material/play_arrow:", key="btn_run", on_click=_guarded(_do_run),
+                  disabled=running, width="stretch", type="primary",
                   help="Run in the background until the goal is controllable or the budget is spent.")
-        b4.button("↺ Reset", key="btn_reset", on_click=_guarded(_do_reset), width="stretch",
-                  help="Drop the live run and show the recorded run.")
         st.markdown("#### Recorded runs")
         names = R.shipped_runs()
         if names:
@@ -341,16 +356,18 @@ def _sidebar(view: RunView) -> None:
 def _status_strip(view: RunView, snap: S.Snapshot) -> None:
     goal = view.true_graph.goal_name if view.true_graph is not None else None
     status = snap.goal_status(goal)
-    icon = {"reached": "✅", "controllable": "🟢", "reachable": "🟠", "not yet": "✗"}[status]
+    icon = {"reached": "✔", "controllable": "●", "reachable": "◐", "not yet": "✗"}[status]
     ph = snap.probes_by_phase
     phases = " · ".join(f"{p} {fmt_int(ph.get(p, 0))}" for p in S.PHASES if ph.get(p))
     succ = "" if snap.goal_success is None else f"success {snap.goal_success:.2f}"
+    sets = ('<div class="hrc-sets">'
+            f'<div><span class="lbl">intervention set IS</span> {set_chips(snap.intervened, "intervened")}</div>'
+            f'<div><span class="lbl">controllable CS</span> {set_chips(snap.controllable, "controllable")}</div>'
+            f'<div><span class="lbl">reachable</span> {set_chips(snap.reachable, "reachable")}</div></div>')
     cards = [
         card("iteration", str(snap.iteration), f"event {snap.index + 1} of {snap.n_events}"),
         card("system probes", fmt_int(snap.probes), phases or "none yet"),
-        card("intervention set IS", set_chips(snap.intervened, "intervened"), "", grow=2),
-        card("controllable CS", set_chips(snap.controllable, "controllable"), "", grow=2),
-        card("reachable", set_chips(snap.reachable, "reachable"), "", grow=1),
+        f'<div class="hrc-card" style="flex:3 1 380px">{sets}</div>',
         card(f"goal · {goal}", f"{icon} {status}", succ),
     ]
     st.markdown('<div class="hrc-strip">' + "".join(cards) + "</div>", unsafe_allow_html=True)
@@ -399,6 +416,12 @@ def _world_panel(view: RunView, snap: S.Snapshot) -> None:
     t = c2.slider("step", 0, len(steps) - 1, len(steps) - 1, key=f"ex_step_{snap.index}_{k}")
     step = steps[t]
     layout = trajs[k].get("layout")
+    if layout is None and "agent" not in step:
+        # A synthetic (A-SCM) world has no grid: its state is the subgoal bits, shown as chips.
+        st.caption(f"step {t + 1}/{len(steps)} · action a = {step.get('action')} · "
+                   "a synthetic world's state is its subgoal bits:")
+        st.markdown(W.backpack_html(names, step.get("items", []), goal), unsafe_allow_html=True)
+        return
     frame = None
     if layout:
         world = _replay_world(view.env_spec)
@@ -461,16 +484,24 @@ def _ranking_panel(view: RunView, snap: S.Snapshot) -> None:
         st.markdown(f"Rule **{choice.get('rule', view.rule)}** chose **{chosen}** at iteration "
                     f"{choice.get('iteration', snap.iteration)}.")
         if len(df):
+            def num(fmt):
+                return lambda v: "—" if v is None or pd.isna(v) else format(v, fmt)
             styled = df.style.apply(lambda r: ["background-color:#EFE6F5;font-weight:600"
                                                if r["candidate"] == chosen else "" for _ in r], axis=1) \
-                .format({"ECE": "{:.3f}", "± se": "{:.3f}", "score": "{:.3f}"}, na_rep="—")
+                .format({"ECE": num(".3f"), "± se": num(".3f"), "g": num(",.0f"), "h": num(",.0f"),
+                         "g + h": num(",.0f"), "score": num(".3f")})
             st.dataframe(styled, hide_index=True, width="stretch", key="ex_ranking_table")
         tie = choice.get("tie_break")
         if tie:
             st.markdown(f'<div class="hrc-tie">⚖️ <b>Tie-break:</b> {tie}</div>', unsafe_allow_html=True)
     with c2:
-        if len(df):
+        if len(df) and any(float(c.get("ece") or 0) > 0 for c in choice.get("candidates") or []):
             st.plotly_chart(C.ranking_figure(choice), key="ex_ranking_fig", config={"displayModeBar": False})
+        elif len(df):
+            st.markdown('<div class="hrc-explain" style="margin-top:2.2rem">Every candidate has ECE 0 here: '
+                        "the goal is not yet connected to the estimated graph, so no intervention is known to "
+                        "raise its chance. The rule falls back to path costs g + h and the tie-break.</div>",
+                        unsafe_allow_html=True)
 
 
 def _curves_panel(view: RunView, snap: S.Snapshot) -> None:
@@ -494,14 +525,14 @@ def _curves_panel(view: RunView, snap: S.Snapshot) -> None:
 def _timeline_panel(view: RunView, snap: S.Snapshot) -> None:
     st.markdown("##### Timeline")
     st.caption("Select an event to see the whole page as it was then.")
-    rows = [{"#": k + 1, "it": e.get("iteration"), " ": S.KIND_ICONS.get(e.get("kind"), "•"),
-             "event": S.describe_event(e), "probes": fmt_int(e.get("probes"))}
+    rows = [{"#": k + 1, "event": f"{S.KIND_ICONS.get(e.get('kind'), '•')} {S.describe_event(e)}",
+             "it": e.get("iteration"), "probes": fmt_int(e.get("probes"))}
             for k, e in enumerate(view.events)]
     st.dataframe(pd.DataFrame(rows), hide_index=True, width="stretch", height=TIMELINE_HEIGHT_PX,
                  key="explore_timeline", on_select=_on_timeline, selection_mode="single-row",
-                 column_config={"#": st.column_config.NumberColumn(width="small"),
-                                "it": st.column_config.NumberColumn(width="small"),
-                                " ": st.column_config.TextColumn(width="small"),
+                 column_config={"#": st.column_config.NumberColumn(width=40),
+                                "it": st.column_config.NumberColumn("iter.", width=45),
+                                "probes": st.column_config.TextColumn(width=70),
                                 "event": st.column_config.TextColumn(width="large")})
 
 
@@ -546,7 +577,7 @@ def _progress_fragment() -> None:
         frac = min(1.0, p["probes"] / max(1, p["budget"]))
         st.progress(frac, text=f"Running… {p['steps']} events · {fmt_int(p['probes'])} of {fmt_int(p['budget'])} "
                                f"probes · last: {p['last_event']}")
-        st.button("⏹ Stop", key="btn_stop", on_click=_do_stop, type="primary")
+        st.button("Stop", icon=":material/stop:", key="btn_stop", on_click=_do_stop, type="primary")
         st.session_state["explore_was_running"] = True
     elif st.session_state.get("explore_was_running"):
         st.session_state["explore_was_running"] = False
@@ -573,18 +604,20 @@ def render() -> None:
                 f"<b>{view.rule}</b></span>{badge}", unsafe_allow_html=True)
     if ss[K_ERROR]:
         st.error(ss[K_ERROR])
+    if ss[K_UPLOAD_ERR]:
+        st.error(f"The uploaded world file was refused: {ss[K_UPLOAD_ERR]}")
     if ss[K_NOTICE]:
         st.toast(ss[K_NOTICE])
         ss[K_NOTICE] = None
     if view.live is None:
         st.caption("A recorded run is loaded: scrub the moment slider or the timeline to replay it. "
-                   "▶ Step starts a live run with the sidebar settings.")
+                   "Step starts a live run with the sidebar settings.")
     if view.live is not None and view.live.running:
         _progress_fragment()
 
     n = len(view.events)
     if n == 0:
-        st.info("The live run has no events yet: press ▶ Step.")
+        st.info("The live run has no events yet: press Step.")
         return
     if ss[K_FOLLOW] or not 1 <= ss.get(K_MOMENT, 0) <= n:
         ss[K_MOMENT] = n
@@ -602,9 +635,10 @@ def render() -> None:
     with right:
         _graph_panel(view, snap)
     _ranking_panel(view, snap)
-    c1, c2 = st.columns([3, 2], gap="medium")
+    c1, c2 = st.columns([1, 1], gap="medium")
     with c1:
         _curves_panel(view, snap)
     with c2:
         _timeline_panel(view, snap)
     _save_panel(view, snap)
+    start_engine_warmup()  # after the first render: the first Step then finds torch imported

@@ -47,28 +47,36 @@ PHASE_COLORS = {
     "evaluation": "#E69F00",
 }
 
-_FALLBACK_RULE_COLORS = {
-    "random": "#7F7F7F",
-    "ece": "#0072B2",
-    "shortest-path": "#D55E00",
-    "hybrid": "#009E73",
-    "oracle-ece": "#56B4E9",
-    "oracle-shortest-path": "#E69F00",
-    "oracle-hybrid": "#CC79A7",
-    "oracle-random": "#BBBBBB",
+# The engine's RULE_COLORS (hrc.engine.compare), repeated here because importing hrc.engine pulls
+# in torch and the Explore page must open fast; tests/test_app_views.py checks they stay equal.
+ENGINE_RULE_COLORS = {
+    "random": "#1f77b4",
+    "ece": "#ff7f0e",
+    "shortest-path": "#2ca02c",
+    "hybrid": "#d62728",
+    "oracle-random": "#aec7e8",
+    "oracle-ece": "#ffbb78",
+    "oracle-shortest-path": "#98df8a",
+    "oracle-hybrid": "#000000",
+    "cdhrl": "#9467bd",
+    "ppo": "#8c564b",
+    "dqn-her": "#e377c2",
+    "her": "#e377c2",
+    "hac": "#7f7f7f",
 }
-_EXTRA_PALETTE = ("#332288", "#88CCEE", "#44AA99", "#117733", "#999933", "#DDCC77", "#CC6677", "#882255")
+_EXTRA_PALETTE = ("#17becf", "#bcbd22", "#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173")
+"""The engine's FALLBACK_COLORS, picked the same way (crc32 of the name) for rules it does not list."""
 
 
 def rule_colors() -> dict[str, str]:
-    """The project's rule → colour map (the engine's when available, else the app's fallback)."""
-    try:
-        from hrc.engine.compare import RULE_COLORS  # the single source of truth once it exists
-        merged = dict(_FALLBACK_RULE_COLORS)
-        merged.update(RULE_COLORS)
-        return merged
-    except Exception:  # the engine package is not built yet, or failed to import
-        return dict(_FALLBACK_RULE_COLORS)
+    """The project's rule → colour map: the engine's own once hrc.engine is imported, else the copy."""
+    import sys
+
+    compare = sys.modules.get("hrc.engine.compare")
+    merged = dict(ENGINE_RULE_COLORS)
+    if compare is not None:
+        merged.update(getattr(compare, "RULE_COLORS", {}))
+    return merged
 
 
 def rule_color(rule: str | None) -> str:

@@ -160,7 +160,7 @@ _EXTERNAL_TAGS = re.compile(
 )
 
 _EXTRA_CSS = """<style>
-html, body { margin: 0; padding: 0; background: #ffffff; font-family: "Source Sans Pro", sans-serif; }
+html, body { margin: 0; padding: 0; background: #ffffff; font-family: Helvetica, Arial, sans-serif; }
 .card { border: none !important; }
 #mynetwork { border: 1px solid #e6e9ef !important; border-radius: 10px; }
 div.vis-tooltip { font-family: "Source Sans Pro", sans-serif; font-size: 13px; border-radius: 6px; }
@@ -184,7 +184,7 @@ def _node_dict(n: ViewNode, x: float, y: float, big: bool) -> dict:
          "borderWidth": 5 if n.goal else 1, "borderWidthSelected": 6 if n.goal else 2,
          "color": {"background": fill, "border": border,
                    "highlight": {"background": fill, "border": "#111111"}},
-         "font": {"color": ROLE_FONT.get(n.role, "#1B1B1B"), "size": 11 if big else 15, "face": "Source Sans Pro"},
+         "font": {"color": ROLE_FONT.get(n.role, "#1B1B1B"), "size": 11 if big else 15, "face": "Source Sans Pro, Helvetica, Arial, sans-serif"},
          "margin": 6 if big else 9}
     if n.goal:
         d["shadow"] = {"enabled": True, "color": "rgba(240,196,25,0.55)", "size": 14, "x": 0, "y": 0}
@@ -228,7 +228,7 @@ def graph_to_html(view: GraphView) -> str:
                   "arrows": {"to": {"scaleFactor": 0.6}}},
         "interaction": {"hover": True, "tooltipDelay": 80, "navigationButtons": False,
                         "hideEdgesOnDrag": big, "zoomView": True, "dragView": True},
-        "nodes": {"font": {"face": "Source Sans Pro"}},
+        "nodes": {"font": {"face": "Source Sans Pro, Helvetica, Arial, sans-serif"}},
     }
     net.set_options(json.dumps(options))
     html = strip_external(net.generate_html())

@@ -16,6 +16,10 @@ CSS = """
 .hrc-card .lbl { font-size: 0.72rem; color: #6B7280; text-transform: uppercase; letter-spacing: .04em; }
 .hrc-card .val { font-size: 1.15rem; font-weight: 600; color: #1F2937; line-height: 1.35; }
 .hrc-card .sub { font-size: 0.75rem; color: #6B7280; }
+.hrc-sets > div { margin: 1px 0 3px 0; }
+.hrc-sets .lbl { display: inline-block; min-width: 150px; font-size: 0.72rem; color: #6B7280; text-transform: uppercase;
+                 letter-spacing: .04em; }
+.hrc-card { flex: 1 1 130px; }
 .hrc-chip { display: inline-flex; align-items: center; gap: 5px; font-size: 0.8rem; margin: 2px 8px 2px 0;
             color: #374151; }
 .hrc-dot { width: 12px; height: 12px; border-radius: 3px; display: inline-block; }

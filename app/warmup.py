@@ -1,0 +1,32 @@
+"""Warm the engine's imports (torch, the policies) in the background, once per server process.
+
+The Explore page opens on a recorded run and needs no engine, so it renders first; right after the
+first render a daemon thread imports ``hrc.engine`` so that the first Step does not wait for torch.
+The thread makes no Streamlit calls and changes no shared state besides Python's module cache.
+"""
+
+from __future__ import annotations
+
+import threading
+
+_lock = threading.Lock()
+_started = False
+
+
+def start_engine_warmup() -> bool:
+    """Start the import thread unless it already ran in this process; True if started now."""
+    global _started
+    with _lock:
+        if _started:
+            return False
+        _started = True
+    threading.Thread(target=_import_engine, name="hrc-engine-warmup", daemon=True).start()
+    return True
+
+
+def _import_engine() -> None:
+    try:
+        import hrc.engine  # noqa: F401  (the import is the work)
+        import hrc.engine.compare  # noqa: F401
+    except Exception:  # a broken engine shows its error when the user steps, not here
+        pass

@@ -1,0 +1,195 @@
+"""Every page of the app through streamlit.testing.v1.AppTest: it renders without exceptions, Step
+changes what is shown, bad uploads give their message, sessions do not share state.
+
+AppTest runs no JavaScript: the pyvis graph is checked through the iframe's srcdoc, figures through
+their proto. Caches are cleared before each test so one test's cached runs cannot leak into another.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+import streamlit as st
+from streamlit.testing.v1 import AppTest
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+MAIN = str(REPO / "app" / "main.py")
+TIMEOUT = 90  # seconds: the first Step imports torch and builds the engine
+SMALL_TREE = {"ex_world": "Synthetic tree", "ex_tree_b": 2, "ex_tree_d": 3}
+
+
+@pytest.fixture(autouse=True)
+def _clear_caches():
+    st.cache_data.clear()
+    st.cache_resource.clear()
+    yield
+
+
+def _page(module: str, before: str = "") -> AppTest:
+    """An AppTest of one page module (with the router's stylesheet), optional setup code first."""
+    script = f"""
+import sys
+sys.path.insert(0, {str(REPO)!r})
+import streamlit as st
+from app.screens import {module} as page
+{before}
+page.render()
+"""
+    return AppTest.from_string(script, default_timeout=TIMEOUT)
+
+
+def _markdown(at: AppTest) -> str:
+    return "\n".join(m.value for m in at.markdown)
+
+
+def _status(at: AppTest) -> str:
+    return next(m.value for m in at.markdown if m.value.startswith('<div class="hrc-strip">'))
+
+
+# ------------------------------------------------------------------ Explore
+def test_explore_opens_on_the_recorded_run():
+    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    assert not at.exception
+    text = _markdown(at)
+    assert "recorded" in text and "Why this intervention?" in text
+    # The graph: one iframe whose srcdoc is the in-line pyvis page with the run's nodes.
+    frames = at.get("iframe")
+    assert len(frames) == 1
+    html = frames[0].proto.srcdoc
+    assert "vis.DataSet" in html and "cdn.jsdelivr" not in html
+    # The whole story of the recorded run is shown: the final event is a Finished one.
+    assert "finished" in text
+    assert len(at.get("plotly_chart")) >= 4  # goal success, training, phases, SHD
+    assert len(at.dataframe) >= 2            # ranking table and timeline
+
+
+def test_step_changes_the_shown_state():
+    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    for k, v in SMALL_TREE.items():
+        at.session_state[k] = v
+    at.run()
+    at.button(key="btn_step").click().run()
+    assert not at.exception, at.exception
+    assert not at.error, [e.value for e in at.error]
+    assert "live" in _markdown(at)
+    assert "event 1 of 1" in _status(at)
+    at.button(key="btn_step").click().run()
+    assert "event 2 of 2" in _status(at)
+    live = at.session_state["explore_live"]
+    assert [e["kind"] for e in live.events][:2] == ["InterventionSampled", "GraphUpdated"]
+    # After discovery the roots of the tree are reachable: the strip names x0 (the tree's root).
+    assert "x0" in _status(at)
+    at.button(key="btn_next").click().run()
+    assert live.events[-1]["kind"] in ("InterventionSampled", "Finished")
+    at.button(key="btn_reset").click().run()
+    assert "recorded" in _markdown(at) and at.session_state["explore_live"] is None
+
+
+def test_run_to_end_in_the_background():
+    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    for k, v in SMALL_TREE.items():
+        at.session_state[k] = v
+    at.run()
+    at.button(key="btn_run").click().run()
+    live = at.session_state["explore_live"]
+    live.join(TIMEOUT)  # the fragment's run_every does not tick in AppTest: wait for the thread
+    assert not live.running and live.progress.read()["error"] is None
+    at.run()
+    assert not at.exception
+    assert live.events[-1]["kind"] == "Finished"
+    assert "finished" in _markdown(at)
+
+
+def test_moment_slider_shows_the_past():
+    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    n = at.slider(key="explore_moment").value
+    assert n > 5
+    at.slider(key="explore_moment").set_value(2).run()
+    assert f"event 2 of {n}" in _status(at)
+    assert at.session_state["explore_follow"] is False
+
+
+def test_bad_world_upload_gives_the_message():
+    at = _page("explore", "page._init_state(); page.handle_world_upload('broken.json', b'{\"nodes\": 3')").run()
+    assert not at.exception
+    errors = " ".join(e.value for e in at.error)
+    assert "broken.json" in errors and "not valid JSON" in errors
+
+
+def test_cyclic_graph_upload_names_the_cycle():
+    bad = {"nodes": [{"id": "A"}, {"id": "x"}, {"id": "y"}],
+           "edges": [{"source": "A", "target": "x"}, {"source": "x", "target": "y"}, {"source": "y", "target": "x"}],
+           "graph": {"goal": "y"}}
+    at = _page("explore", f"page._init_state(); page.handle_world_upload('loop.json', {json.dumps(bad).encode()!r})")
+    at.run()
+    assert "cycle" in " ".join(e.value for e in at.error)
+
+
+def test_valid_graph_upload_becomes_the_world():
+    from app.sample_run import sample_graph
+    raw = json.dumps(sample_graph().to_dict()).encode()
+    at = _page("explore", f"page._init_state(); page.handle_world_upload('mine.json', {raw!r})").run()
+    assert not at.exception and not at.error
+    assert at.session_state["ex_world"] == "Uploaded file"
+    assert at.session_state["explore_upload"][1].startswith("graph:")
+
+
+def test_bad_run_zip_gives_the_message():
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        zf.writestr("run/curve.csv", "probes,training_probes,success\n")
+    at = _page("explore", f"page._init_state(); page.handle_run_upload('run.zip', {buf.getvalue()!r})").run()
+    assert "events.jsonl is missing" in " ".join(e.value for e in at.error)
+
+
+def test_sessions_do_not_share_state():
+    a = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    b = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    for k, v in SMALL_TREE.items():
+        a.session_state[k] = v
+    a.run()
+    a.button(key="btn_step").click().run()
+    b.run()
+    assert a.session_state["explore_live"] is not None
+    assert b.session_state["explore_live"] is None  # b never stepped: it still shows the recorded run
+    assert "recorded" in _markdown(b) and "live" not in _markdown(b).split("Explore", 1)[1][:300]
+
+
+# ------------------------------------------------------------------ other pages
+def test_compare_overlays_the_shipped_runs():
+    at = _page("compare").run()
+    assert not at.exception, at.exception
+    assert len(at.get("plotly_chart")) == 1
+    table = at.dataframe[0].value
+    assert "probes_to_0.5" in table.columns and len(table) >= 2
+
+
+def test_compare_refuses_a_bad_zip():
+    at = _page("compare", "page.add_run_zip('junk.zip', b'not a zip')").run()
+    assert "junk.zip" in " ".join(e.value for e in at.error)
+
+
+def test_play_moves_the_agent_and_the_oracle_reaches_the_goal():
+    at = _page("play").run()
+    assert not at.exception
+    world = at.session_state["play_world"]
+    t0 = int(world.t[0])
+    at.button(key="play_Right").click().run()
+    assert int(at.session_state["play_world"].t[0]) == t0 + 1  # one button, one environment step
+    at.button(key="play_oracle").click().run()
+    # Mini-Craft's goal is gold ore; the oracle's planner always gets there within the 60-step limit.
+    assert "reached gold ore" in " ".join(i.value for i in at.info)
+    html = at.get("iframe")[0].proto.srcdoc
+    assert "gold ore" in html
+
+
+def test_cost_study_page_renders():
+    at = _page("cost_study").run()
+    assert not at.exception, at.exception

@@ -1,0 +1,219 @@
+"""The app's UI-free building blocks: snapshots of event dicts, graph views and HTML, run zips,
+world uploads and the background worker (no Streamlit needed)."""
+
+from __future__ import annotations
+
+import io
+import json
+import sys
+import threading
+import zipfile
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from app import runs as R  # noqa: E402
+from app.sample_run import sample_events, sample_graph, write_sample_run  # noqa: E402
+from app.screens import explore_settings as ES  # noqa: E402
+from app.session import LiveRun  # noqa: E402
+from app.views import graph_view as G  # noqa: E402
+from app.views import snapshot as S  # noqa: E402
+from hrc.graphs import SubgoalGraph, discoverable_parents, semi_er_graph  # noqa: E402
+
+
+# ------------------------------------------------------------------ snapshots
+def test_snapshot_folds_events_into_sets():
+    events = sample_events()
+    first_graph = next(k for k, e in enumerate(events) if e["kind"] == "GraphUpdated")
+    snap = S.build_snapshot(events, first_graph)
+    # Iteration 0 intervenes on nothing; discovery finds the roots wood and stone (children of A).
+    assert snap.intervened == []
+    assert set(snap.reachable) == {"wood", "stone"}
+    assert ("A", "wood") in snap.edges
+    final = S.build_snapshot(events)
+    # The sample intervenes on the six ancestors of iron in order, and iron ends controllable.
+    assert final.intervened == ["wood", "stone", "stick", "stone pickaxe", "coal", "iron ore"]
+    assert "iron" in final.controllable and "wood" not in final.controllable  # CS excludes IS
+    assert final.goal_status("iron") == "reached"
+    assert final.finished["reason"] == "goal controllable"
+
+
+def test_snapshot_before_any_event_is_empty():
+    snap = S.build_snapshot([], None)
+    assert snap.index == -1 and snap.event is None and snap.probes == 0
+
+
+def test_probes_to_success_is_first_crossing():
+    pts = [(100, 0.0), (200, 0.49), (300, 0.5), (400, 0.9)]
+    assert S.probes_to_success(pts) == 300  # 0.5 counts as reached (>=)
+    assert S.probes_to_success(pts[:2]) is None
+
+
+def test_every_event_kind_has_a_sentence():
+    for e in sample_events():
+        text = S.describe_event(e)
+        assert text and text != e["kind"], e["kind"]
+
+
+# ------------------------------------------------------------------ graph views
+def _chain_with_undiscoverable_edge() -> SubgoalGraph:
+    # c is AND over {a, b} and b needs a: b can never be on with a off, so a -> c is not discoverable.
+    return SubgoalGraph.from_edges(["a", "b", "c"], [("a", "b"), ("a", "c"), ("b", "c")], "c", "and")
+
+
+def test_edge_statuses_cover_the_four_cases():
+    g = _chain_with_undiscoverable_edge()
+    d = discoverable_parents(g)
+    assert ("a", "c") not in d.edge_names()
+    est = [("A", "a"), ("b", "c"), ("c", "a")]  # ("c","a") is wrong
+    st = G.edge_statuses(est, g.edge_names(), d.edge_names())
+    assert st[("A", "a")] == "correct"
+    assert st[("b", "c")] == "correct"
+    assert st[("c", "a")] == "extra"
+    assert st[("a", "b")] == "missing"
+    assert st[("a", "c")] == "undiscoverable"
+
+
+def test_roles_are_exclusive_with_intervened_first():
+    roles = G.node_roles(["x", "y", "z", "w"], ["x"], ["x", "y"], ["y", "z"])
+    assert roles == {"x": "intervened", "y": "controllable", "z": "reachable", "w": "untouched"}
+
+
+def test_graph_html_is_self_contained_and_shaped():
+    g = sample_graph()
+    view = G.overlay_view(g, discoverable_parents(g), [("A", "wood")], ["wood"], ["stone"], [])
+    html = G.graph_to_html(view)
+    assert "cdn.jsdelivr" not in html and "<link" not in html and "node_modules" not in html
+    assert "vis.DataSet" in html and '"physics": {"enabled": false}' in html.replace("False", "false")
+    assert '"shape": "box"' in html  # the sample graph is all AND: boxes
+    assert "stone pickaxe" in html
+    # The key round-trips, so the HTML cache can take a plain string.
+    assert G.view_from_key(view.key()).key() == view.key()
+
+
+def test_layout_handles_500_nodes_with_distinct_positions():
+    g = semi_er_graph(500, 0.5, seed=1)
+    view = G.overlay_view(g, discoverable_parents(g), [], [], [], [])
+    pos = G.layered_positions(view)
+    assert len(pos) == 501  # 500 subgoals + A
+    assert len(set(pos.values())) == 501  # no two nodes drawn on top of each other
+    html = G.graph_to_html(view)
+    assert html.count('"x": ') >= 501
+
+
+# ------------------------------------------------------------------ runs and zips
+def _zip(files: dict[str, bytes]) -> bytes:
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        for name, data in files.items():
+            zf.writestr(name, data)
+    return buf.getvalue()
+
+
+def test_run_zip_round_trip(tmp_path):
+    run = R.load_run_dir(write_sample_run(tmp_path / "sample"), "sample")
+    back = R.load_run_zip(R.run_to_zip(run), "sample.zip")
+    assert back.events == run.events
+    assert R.true_graph_of(back).edge_names() == sample_graph().edge_names()
+
+
+@pytest.mark.parametrize("files, message", [
+    ({"../evil/events.jsonl": b"{}"}, "unsafe path"),
+    ({"run/curve.csv": b"probes\n"}, "events.jsonl is missing"),
+    ({"a/events.jsonl": b'{"kind": "Finished"}\n', "b/events.jsonl": b'{"kind": "Finished"}\n'}, "more than one"),
+    ({"events.jsonl": b"\xff\xfe"}, "not UTF-8"),
+])
+def test_bad_run_zips_are_refused_with_a_reason(files, message):
+    with pytest.raises(R.RunError, match=message):
+        R.load_run_zip(_zip(files), "bad.zip")
+
+
+def test_not_a_zip_is_refused():
+    with pytest.raises(R.RunError, match="not a zip"):
+        R.load_run_zip(b"hello", "x.zip")
+
+
+# ------------------------------------------------------------------ world uploads
+def test_upload_of_a_valid_graph_gives_a_graph_spec(tmp_path):
+    g = sample_graph()
+    spec, kind, desc = ES.validate_upload("mine.json", json.dumps(g.to_dict()).encode(), str(tmp_path))
+    assert kind == "graph" and spec.startswith("graph:") and "8 subgoals" in desc
+
+
+@pytest.mark.parametrize("name, raw, message", [
+    ("g.json", b"{not json", "not valid JSON"),
+    ("g.json", json.dumps({"nodes": [{"id": "A"}, {"id": "x"}, {"id": "y"}],
+                           "edges": [{"source": "x", "target": "y"}, {"source": "y", "target": "x"}],
+                           "graph": {"goal": "y"}}).encode(), "cycle"),
+    ("g.txt", b"{}", "use a .json"),
+    ("book.json", json.dumps({"format": "hrc-recipe-book", "recipes": "nope"}).encode(), "missing required key"),
+])
+def test_bad_world_uploads_give_the_loaders_message(tmp_path, name, raw, message):
+    with pytest.raises(ES.UploadError, match=message):
+        ES.validate_upload(name, raw, str(tmp_path))
+
+
+def test_env_specs_follow_the_contract_grammar():
+    assert ES.env_spec("Synthetic tree", tree_b=2, tree_d=3, noise=0.1, seed=4) == "tree:b=2,d=3,noise=0.1,seed=4"
+    assert ES.env_spec("Synthetic semi-ER", er_n=20, er_c=0.5, noise=0.0, seed=0) == \
+        "semi-er:n=20,c=0.5,noise=0,seed=0"
+    with pytest.raises(ES.UploadError):
+        ES.env_spec("Uploaded file")
+
+
+# ------------------------------------------------------------------ the worker
+class _FakeEngine:
+    """Replays the sample events; each step can be slowed down by an Event gate."""
+
+    def __init__(self, gate: threading.Event | None = None):
+        self._events = sample_events()
+        self._k = 0
+        self.gate = gate
+        self.events = []
+
+    @property
+    def finished(self) -> bool:
+        return self._k >= len(self._events)
+
+    def step(self):
+        if self.gate is not None:
+            self.gate.wait(5)
+        ev = self._events[self._k]
+        self._k += 1
+        return ev
+
+
+def test_worker_runs_to_the_end_and_refuses_duplicates():
+    gate = threading.Event()
+    live = LiveRun({"budget": 100_000}, engine=_FakeEngine(gate))
+    assert live.start_worker()
+    assert not live.start_worker()  # a second click must not start a second worker
+    assert live.step() is None       # nor may the page step the engine under the worker
+    gate.set()
+    live.join(10)
+    assert not live.running
+    assert len(live.events) == len(sample_events())
+    assert live.finished and live.progress.read()["error"] is None
+
+
+def test_worker_stops_when_asked():
+    gate = threading.Event()
+    live = LiveRun({"budget": 100_000}, engine=_FakeEngine(gate))
+    live.start_worker()
+    live.stop()
+    gate.set()
+    live.join(10)
+    # It finishes the step in flight, then stops: far fewer events than the whole run.
+    assert len(live.events) <= 1 and live.progress.read()["stopped"]
+
+
+def test_rule_colours_match_the_engines():
+    # The app keeps a copy so its cold path needs no torch; the copy must equal the source of truth.
+    from app.views import colors
+    from hrc.engine import compare
+
+    assert colors.ENGINE_RULE_COLORS == compare.RULE_COLORS
+    assert tuple(colors._EXTRA_PALETTE) == tuple(compare.FALLBACK_COLORS)
+    assert colors.rule_color("someone-new") == compare.color_for("someone-new")
