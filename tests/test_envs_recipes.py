@@ -144,6 +144,20 @@ def _mutated(fn) -> dict:
     (lambda d: d["objects"][0].update(count=9), "do not fit in the 9 free cells"),
     (lambda d: d.update(items=[f"i{k}" for k in range(MAX_ITEMS + 1)]), f"too many items ({MAX_ITEMS + 1}"),
     (lambda d: d.update(format="other"), "'format' must be 'hrc-recipe-book'"),
+    (lambda d: d.update(name=""), "'name' must be a non-empty string"),
+    (lambda d: d.update(name=" small"), "has leading or trailing spaces"),
+    (lambda d: d.update(description=3), "'description' must be a string"),
+    (lambda d: d.update(grid=[5, 5]), "'grid' must be an object"),
+    (lambda d: d["grid"].update(depth=2), "'grid' has unknown key 'depth'"),
+    (lambda d: d.update(objects=[]), "'objects' must be a non-empty list"),
+    (lambda d: d.update(objects=[{"name": f"o{k}", "kind": "station"} for k in range(33)]),
+     "too many object types (33"),
+    (lambda d: d["objects"].__setitem__(0, "tree"), "object #0 must be an object"),
+    (lambda d: d["objects"][0].update(colour="red"), "object #0 has unknown key 'colour'"),
+    (lambda d: d.update(recipes=[]), "'recipes' must be a non-empty list"),
+    (lambda d: d["recipes"].__setitem__(0, "a"), "recipe #0 must be an object"),
+    (lambda d: d["recipes"][0].update(item=None), "recipe #0 'item' must be an item name"),
+    (lambda d: d["recipes"][0].update(time=3), "recipe #0 has unknown key 'time'"),
 ])
 def test_validation_errors_name_the_problem(mutate, message):
     assert message in _error(_mutated(mutate))
