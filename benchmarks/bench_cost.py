@@ -144,6 +144,10 @@ def main() -> int:
     tree_random = next(e for e in doc["exponents"] if e["family"] == "tree" and e["rule"] == "random")
     print(f"  random exponent: ours {tree_random['exponent']:.2f} (n 13–9,841), "
           f"published ≈ {PUBLISHED_RANDOM_EXPONENT}")
+    print("  why they differ: the published values are 20-trial means (their standard error is "
+          "our sd/√20; every z above is within ±2). Our convention (roots cost 1, a subgoal made "
+          "controllable at |IS| = k costs k+1, t = |IS| when choosing, stop when the goal becomes "
+          "controllable) is HRC.md §5 read literally; the exact DP at n=13 gives the values shown.")
     rr = random_run_times()
     print(f"\none random-rule run: n=1,093 {1000 * rr['1093']:.2f} ms (publication 3.0 s), "
           f"n=9,841 {1000 * rr['9841']:.2f} ms")

@@ -207,3 +207,16 @@ def test_incremental_necessary_set_matches_definition_along_runs():
         while not loop.in_cs[g.goal]:
             assert loop.nec[g.goal] == necessary_for_goal(g, loop.is_mask)
             loop._intervene(loop._pick(loop._preferred()))
+
+
+@pytest.mark.parametrize("node_types", ["and", "or", "mixed"])
+def test_every_rule_finishes_on_and_or_and_mixed_graphs(node_types):
+    # Every AND/OR case must run to the end (the published hybrid crashed on some). Bounds:
+    # each trained subgoal costs between 1 (at |IS| = 0) and |IS_final| + 1.
+    for seed in range(8):
+        g = CostGraph.from_subgoal_graph(semi_er_graph(60, 1.0, node_types=node_types, seed=seed))
+        for rule, model in RULE_MODELS:
+            r = simulate_cost(g, rule, model, np.random.default_rng(seed))
+            assert 1 <= r.interventions < g.n
+            assert 2 <= r.controllable <= g.n
+            assert r.controllable <= r.cost <= r.controllable * (r.interventions + 1)

@@ -271,6 +271,8 @@ def hybrid_plan(g: CostGraph, is_mask: int, cs_mask: int, g_cost: Sequence[float
     region, cand = _search_region(g, is_mask, cs_mask)
     order = _region_order(g, region)
     cands = bits(cand)
+    if not cands:  # cannot happen while the goal is achievable; no preference then
+        return HybridPlan((), True, 0.0, 0, 0)
     # Every sufficient S contains the necessary controllable nodes (with one of them off
     # the goal cannot turn on), so only the other candidates are enumerated.
     forced = cand & necessary_for_goal(g, is_mask)
