@@ -70,9 +70,10 @@ class Interrupt(Exception):
     pass
 
 
-def test_interrupted_sweep_resumes_without_recomputing(tmp_path):
-    cfg = SweepConfig(**TREE_CFG)
-    full = run_sweep(cfg)
+@pytest.mark.parametrize("workers", [1, 2])
+def test_interrupted_sweep_resumes_without_recomputing(tmp_path, workers):
+    cfg = SweepConfig(**TREE_CFG, workers=workers)
+    full = run_sweep(SweepConfig(**TREE_CFG))
     total = len(plan_tasks(cfg))                       # 3 sizes × 3 graphs = 9 cells
 
     def stop_after_four(done, _total):

@@ -394,7 +394,8 @@ _POOL_AHEAD = 4
 
 
 def _run_pool(tasks: list[CellTask], workers: int, collect) -> None:
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers)
+    try:
         pending = set()
         it = iter(tasks)
         done = 0
@@ -410,6 +411,12 @@ def _run_pool(tasks: list[CellTask], workers: int, collect) -> None:
             nxt = next(it, None)
             if nxt is not None:
                 pending.add(pool.submit(run_cell, nxt))
+    except BaseException:
+        # Interrupted (Ctrl-C, a failing cell): drop queued cells instead of finishing them;
+        # finished ones are already in results.csv and a rerun resumes from there.
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
 
 
 def _import_ray():
