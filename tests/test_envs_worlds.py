@@ -256,3 +256,16 @@ def test_replay_frame_matches_the_live_render():
     np.testing.assert_array_equal(frame, w.render(1))
     with pytest.raises(ValueError, match="outside the grid interior"):
         render_replay_frame(layout, [0, 0], [], 0)
+
+
+def test_synthetic_compressed_parent_path_matches_the_padded_table(monkeypatch):
+    import hrc.envs.synthetic as synthetic
+    padded = make_batched("semi-er:n=60,c=1,noise=0.2,false=0.1", 64, seed=9)
+    monkeypatch.setattr(synthetic, "PADDED_TABLE_LIMIT", 0)  # force the CSR path
+    compressed = make_batched("semi-er:n=60,c=1,noise=0.2,false=0.1", 64, seed=9)
+    assert padded._padded and not compressed._padded
+    rng = np.random.default_rng(9)
+    for _ in range(150):
+        a = rng.integers(0, 60, 64)
+        np.testing.assert_array_equal(padded.activatable(a), compressed.activatable(a))
+        np.testing.assert_array_equal(padded.step(a)[1], compressed.step(a)[1])

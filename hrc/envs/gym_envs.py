@@ -125,7 +125,7 @@ class CraftingEnv(gym.Env):
         self.world.reset()
         if state is not None:
             self.world.set_state(state)
-        self._finished = bool(self.world._bits[0] >> self.goal & 1)
+        self._finished = bool(self.world._bits[0] >> self.goal & 1) or int(self.world._t[0]) >= self.max_steps
         self._refresh_item_cache(int(self.world._bits[0]))
         under = int(self.world.under()[0])
         return self.world.obs()[0], self._info(under, -1)
@@ -239,7 +239,7 @@ class SubgoalGraphEnv(gym.Env):
         self.world.reset()
         if state is not None:
             self.world.set_state(state)
-        self._finished = bool(self.world._state[0, self.goal])
+        self._finished = bool(self.world._state[0, self.goal]) or int(self.world._t[0]) >= self.max_steps
         return self.world.obs()[0], self._info()
 
     def step(self, action):

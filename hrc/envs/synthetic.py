@@ -29,6 +29,8 @@ DEFAULT_NOISE = 0.1
 DEFAULT_FALSE_RATE = 0.0
 MIN_MAX_STEPS = 100
 STEPS_PER_NODE = 2
+PADDED_TABLE_LIMIT = 1 << 22
+"""Largest padded parent table (n × widest in-degree entries) before the CSR path is used."""
 
 
 def default_max_steps(n: int) -> int:
@@ -65,12 +67,19 @@ class BatchedSyntheticWorld:
         n = graph.n
         # parents padded to the widest node; pad index n is always off, n+1 always on, so the
         # AND (all) / OR (any) of a padded row is the node's condition. Roots pad with "on".
+        # A graph with a very wide node would make that table huge: it then uses the
+        # compressed (CSR) parent lists and counts the parents that are on instead.
         width = max(1, max((len(p) for p in graph.parents), default=1))
-        table = np.empty((n, width), dtype=np.int64)
-        for i, ps in enumerate(graph.parents):
-            pad = n + 1 if (graph.types[i] == "and" or not ps) else n
-            table[i] = list(ps) + [pad] * (width - len(ps))
-        self._parent_table = table
+        self._padded = n * width <= PADDED_TABLE_LIMIT
+        if self._padded:
+            table = np.empty((n, width), dtype=np.int64)
+            for i, ps in enumerate(graph.parents):
+                pad = n + 1 if (graph.types[i] == "and" or not ps) else n
+                table[i] = list(ps) + [pad] * (width - len(ps))
+            self._parent_table = table
+        self._degree = np.array([len(p) for p in graph.parents], dtype=np.int64)
+        self._ptr = np.concatenate([[0], np.cumsum(self._degree)]).astype(np.int64)
+        self._flat_parents = np.array([p for ps in graph.parents for p in ps], dtype=np.int64)
         self._is_and = graph.is_and | np.array([not p for p in graph.parents])
         B = self.num_envs
         self._state = np.zeros((B, n + 2), dtype=bool)
@@ -133,8 +142,16 @@ class BatchedSyntheticWorld:
     def activatable(self, nodes: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
         """Whether node ``nodes[b]``'s AND/OR condition holds in world ``rows[b]``."""
         rows = self._rows if rows is None else rows
-        vals = self._state[rows[:, None], self._parent_table[nodes]]
-        return np.where(self._is_and[nodes], vals.all(axis=1), vals.any(axis=1))
+        if self._padded:
+            vals = self._state[rows[:, None], self._parent_table[nodes]]
+            return np.where(self._is_and[nodes], vals.all(axis=1), vals.any(axis=1))
+        deg = self._degree[nodes]
+        total = int(deg.sum())
+        which = np.repeat(np.arange(len(nodes)), deg)
+        offset = np.arange(total) - np.repeat(np.cumsum(deg) - deg, deg)
+        parents = self._flat_parents[np.repeat(self._ptr[nodes], deg) + offset]
+        on = np.bincount(which, weights=self._state[rows[which], parents], minlength=len(nodes))
+        return np.where(deg == 0, True, np.where(self._is_and[nodes], on == deg, on > 0))
 
     def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         a = np.asarray(actions, dtype=np.int64)
