@@ -14,6 +14,11 @@ model) keys back and only runs what is missing.
 
 Decision: the random rule has no preference for the error model to act on, so it is run
 once per graph, with error model "none".
+
+Decision: for trees the swept sizes are depths d (n = (b^d − 1)/(b − 1), the reference
+sweep b = 3, d = 3…9), for semi-ER graphs node counts n. Semi-ER graphs come from
+:func:`hrc.graphs.semi_er_graph`: p = c·log(n)/(n − 1) (HRC.md §5; the publication's
+script used c·log(n)/n), node types AND/OR with probability ½ each.
 """
 
 from __future__ import annotations
