@@ -14,12 +14,19 @@ Decision: one action applies every satisfied recipe of the object under the agen
 once, all judged on the backpack before the step (so X(t+1) depends on X(t) only, as
 the A-SCM assumes; a chain such as wood → stick → stone pickaxe needs one action per link).
 
+Decision: the agent may stand on any object (objects never block) and the interior has
+no walls, so shortest paths are Manhattan paths. Pickup on a station or transform on a
+resource does nothing. ``acted_on_object`` is true after a pickup or transform taken on a
+cell that holds an object (whether or not a recipe fired).
+
 Decision: each reset draws a fresh layout (object cells and agent cell uniformly at
 random, without overlap) from the world's seeded generator. Default object counts are
 the book's (Mining: 2 workspaces, 2 furnaces, 1 jewelershop, 2 of each resource).
 ``layout="task"`` places only the objects that the goal and its ancestors use.
 
-Observation (float32, length 5·K + 4 + n; K map-object types in book order, n items):
+Observation (float32, length 5·K + 4 + n; K map-object types in book order, n items).
+Decision: the reference's "nearest/any of that type" flags are defined on the nearest
+object, as follows:
 
 * for each object type k, 5 flags about the *nearest* object of that type (Manhattan
   distance, which is the true shortest-path length because objects never block and the
@@ -35,6 +42,9 @@ Per layout the first 5·K + 4 features are precomputed for every cell, so an
 observation is a gather ``table[world, agent_cell]`` plus the backpack bits.
 
 Items are stored as bits of one int64 per world (at most 63 items, checked by the book).
+
+Decision: ``step`` never resets: a world past ``max_steps`` keeps stepping (and counting)
+until the caller resets it, so the engine decides what an episode is.
 """
 
 from __future__ import annotations

@@ -14,8 +14,11 @@ Common conventions:
 * ``info``: ``ev`` — int64 (n+1,) item bits then the last action (-1 after reset);
   ``items`` — bool (n,); crafting worlds also ``under`` — the name of the object under
   the agent, or None. No timestamps (same seed, same ``info``).
-* Stepping an episode that has terminated or been truncated raises ``RuntimeError``
-  (call ``reset()``); Gymnasium leaves this undefined, we make it loud.
+* Decision: stepping an episode that has terminated or been truncated raises
+  ``RuntimeError`` (call ``reset()``); Gymnasium leaves this undefined, we make it loud.
+* Decision: besides the three ids of the contract, ``hrc/CraftingWorld-v0`` serves
+  ``recipes:PATH`` (any recipe book); the ids set no ``max_episode_steps``, because each
+  env truncates at its own step limit (no TimeLimit wrapper in the hot loop).
 * ``close()`` may be called any number of times.
 """
 

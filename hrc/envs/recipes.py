@@ -31,6 +31,11 @@ File format (JSON, UTF-8, at most :data:`MAX_RECIPE_FILE_BYTES`)::
      "items": ["wood", "stone", ...],               # index order = EV order
      "recipes": [{"item": "wood", "op": "pickup", "at": "wood", "requires": []}, ...]}
 
+Decision: the built-in Mini-Craft book is a 6×6 grid (4×4 interior) with one wood, one
+stone, one workbench and one mine, 60 steps, goal gold ore. The Mining book's default
+counts are 2 workspaces, 2 furnaces, 1 jewelershop and 2 of each resource (the reference
+places up to 3 workspaces/furnaces); ``counts=`` changes them.
+
 Validation follows the graph files' standard (:mod:`hrc.graphs.io`): one clear
 :class:`~hrc.graphs.GraphError` naming the first problem.
 """

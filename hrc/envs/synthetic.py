@@ -13,6 +13,9 @@ non-persistent one optional). Decision: the default step limit is
 max(100, 2·n): the oracle needs at most n activations, each succeeding with
 probability 1 − ρ, so 2·n leaves room for ρ up to about 1/2 on the deepest goals.
 
+Decision: the default noise is ρ = 0.1 (HRC.md §2 only needs ρ < 1/2; values ≥ 1/2 are
+refused) and the default false-activation rate is 0.
+
 The observation is the n item bits as float32. ``acted_on_object`` is always true:
 every action addresses a node.
 """
