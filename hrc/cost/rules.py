@@ -259,6 +259,11 @@ def hybrid_plan(g: CostGraph, is_mask: int, cs_mask: int, g_cost: Sequence[float
     through another controllable node needs that node, not S. Decision: g(S) = max over
     S of g(x) (the cost accumulated until the last member became controllable).
 
+    Decision: the plan is recomputed at every intervention (the publication intervenes on
+    S's members one by one; re-planning keeps the remaining members whenever they stay
+    optimal and can use subgoals that became controllable meanwhile), so the preferred set
+    is a function of the loop's state and the exact Markov chain applies.
+
     Exact search: every subset of the candidates that contains the necessary ones, skipping
     supersets of sufficient sets (the objective grows strictly with S, so they cannot win).
     Ties: the members of all optimal subsets are preferred. Decision (bound): exact only
