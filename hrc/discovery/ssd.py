@@ -61,6 +61,8 @@ that penalty negligible (the intercept is the A edge's rate and must not be shru
 
 LIBLINEAR_TOL = 1e-6
 LIBLINEAR_MAX_ITER = 1000
+LIBLINEAR_SEED = 0
+"""liblinear shuffles its coordinates; a fixed seed makes every refit reproducible."""
 
 
 def penalty(n_rows: float, weight: float = BIC_WEIGHT) -> float:
@@ -264,7 +266,7 @@ class SSD(DiscoveryMethod):
         keep = w > 0
         model = LogisticRegression(l1_ratio=1.0, C=1.0 / lam, solver="liblinear", fit_intercept=True,
                                    intercept_scaling=INTERCEPT_SCALING, tol=LIBLINEAR_TOL,
-                                   max_iter=LIBLINEAR_MAX_ITER)
+                                   max_iter=LIBLINEAR_MAX_ITER, random_state=LIBLINEAR_SEED)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")   # convergence chatter on separable rows; coefficients are capped by λ
             model.fit(xx[keep], y[keep], sample_weight=w[keep])
