@@ -103,6 +103,7 @@ class BatchedCraftingWorld:
         self.n_subgoals = len(book.items)
         self.n_objects = len(book.objects)
         self.n_actions = N_ACTIONS
+        self.action_names = ACTION_NAMES
         self.height, self.width = book.height, book.width
         self.n_cells = self.height * self.width
         if max_steps is None:

@@ -31,7 +31,7 @@ import numpy as np
 from gymnasium import spaces
 
 from hrc.graphs import SubgoalGraph
-from hrc.envs.crafting import ACTION_NAMES, BatchedCraftingWorld
+from hrc.envs.crafting import BatchedCraftingWorld
 from hrc.envs.recipes import RecipeBook, builtin_book, load_recipe_book
 from hrc.envs.synthetic import DEFAULT_FALSE_RATE, DEFAULT_NOISE, BatchedSyntheticWorld
 
@@ -102,7 +102,7 @@ class CraftingEnv(gym.Env):
         self.n_actions = self.world.n_actions
         self.goal = self.world.goal
         self.max_steps = self.world.max_steps
-        self.action_names = ACTION_NAMES
+        self.action_names = self.world.action_names
         self.action_space = spaces.Discrete(self.n_actions)
         self.observation_space = spaces.Box(0.0, 1.0, (self.world.obs_dim,), np.float32)
         self._n = self.world.n_subgoals
@@ -222,6 +222,7 @@ class SubgoalGraphEnv(gym.Env):
         self.subgoal_graph = self.world.subgoal_graph
         self.ev_names = self.world.ev_names
         self.n_actions = self.world.n_actions
+        self.action_names = self.world.action_names
         self.goal = self.world.goal
         self.max_steps = self.world.max_steps
         self.action_space = spaces.Discrete(self.n_actions)

@@ -57,6 +57,7 @@ class BatchedSyntheticWorld:
         self.num_envs = int(num_envs)
         self.n_subgoals = graph.n
         self.n_actions = graph.n
+        self.action_names = tuple(f"activate {name}" for name in graph.names)
         self.obs_dim = graph.n
         self.ev_names = graph.names
         self.noise = float(noise)
