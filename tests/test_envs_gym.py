@@ -263,3 +263,18 @@ def test_oracle_uses_an_or_recipe(tmp_path):
     assert w.items[:, g.goal].all()
     assert make_batched("semi-er:n=20,c=0.5", 1, graph_seed=3).subgoal_graph == \
         make_batched("semi-er:n=20,c=0.5,seed=3", 1).subgoal_graph
+
+
+def test_sprites_are_drawn_for_every_builtin_name_and_saved(tmp_path):
+    from PIL import Image
+
+    from hrc.envs.sprites import PICTURES, SIZE, save_sprites, sprite
+    for name in ("mining", "minicraft"):
+        book = builtin_book(name)
+        missing = [n for n in book.items + book.object_names if n not in PICTURES]
+        assert not missing, f"no drawing for {missing}"  # the fallback gem is for user books only
+    assert sprite("mystery item").shape == (SIZE, SIZE, 3)
+    assert not np.array_equal(sprite("mystery item"), sprite("other item"))  # colour from the name
+    paths = save_sprites(tmp_path)
+    assert len(paths) == len(PICTURES) + 1  # every picture plus the agent
+    assert Image.open(paths[0]).size == (4 * SIZE, 4 * SIZE)
