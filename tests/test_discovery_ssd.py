@@ -22,22 +22,24 @@ def table(rows, intervened, names=NAMES):
 
 
 def roots_rows():
-    # a and b turn on from the empty state (they are children of A); c never does
-    return [((0, 0, 0), (1, 0, 0), 30), ((0, 0, 0), (0, 1, 0), 30), ((0, 0, 0), (0, 0, 0), 240)]
+    # a and b turn on from the empty state (they are children of A) and whenever the other
+    # one is on (1 in 10 steps); c never turns on from the empty state
+    return [((0, 0, 0), (1, 0, 0), 30), ((0, 0, 0), (0, 1, 0), 30), ((0, 0, 0), (0, 0, 0), 240),
+            ((1, 0, 0), (1, 1, 0), 30), ((0, 1, 0), (1, 1, 0), 30)]
 
 
 def and_data():
     # c turns on only when a AND b are on (half the time, as under random exploration)
     return table(roots_rows() + [
-        ((1, 0, 0), (1, 0, 0), 300), ((0, 1, 0), (0, 1, 0), 300),
+        ((1, 0, 0), (1, 0, 0), 270), ((0, 1, 0), (0, 1, 0), 270),
         ((1, 1, 0), (1, 1, 1), 150), ((1, 1, 0), (1, 1, 0), 150)], intervened={0, 1})
 
 
 def or_data():
-    # c turns on when a OR b is on
+    # c turns on when a OR b is on (100 of the 300 rows where only one of them is on)
     return table(roots_rows() + [
-        ((1, 0, 0), (1, 0, 1), 100), ((1, 0, 0), (1, 0, 0), 200),
-        ((0, 1, 0), (0, 1, 1), 100), ((0, 1, 0), (0, 1, 0), 200)], intervened={0, 1})
+        ((1, 0, 0), (1, 0, 1), 100), ((1, 0, 0), (1, 0, 0), 170),
+        ((0, 1, 0), (0, 1, 1), 100), ((0, 1, 0), (0, 1, 0), 170)], intervened={0, 1})
 
 
 @pytest.mark.parametrize("method", SSD_METHODS)
@@ -51,7 +53,7 @@ def test_and_child_of_two_parents(method):
     assert p[0, 2] == pytest.approx(0.5)
     assert p[1, 2] == 0.0 and p[2, 2] == 0.0
     assert p[1, 0] == 1.0                       # persistence: an on node stays on
-    assert p[2, 0] == pytest.approx(30 / 600)   # a turned on in 30 of its 600 off-rows (b on or off)
+    assert p[2, 0] == pytest.approx(60 / 600)   # a turned on in 60 of its 600 off-rows (b on or off)
 
 
 @pytest.mark.parametrize("method", SSD_METHODS)
@@ -60,7 +62,7 @@ def test_or_child(method):
     assert r.graph.parents[2] == (0, 1)
     assert r.graph.types[2] == "or"
     p = r.mechanisms.prob_on(np.array([[1, 0, 0], [0, 1, 0], [0, 0, 0]], np.uint8))
-    assert p[:, 2] == pytest.approx([1 / 3, 1 / 3, 0.0])
+    assert p[:, 2] == pytest.approx([1 / 3, 1 / 3, 0.0])   # 100 of 300 one-parent rows
 
 
 @pytest.mark.parametrize("method", SSD_METHODS)
@@ -130,7 +132,7 @@ def test_edge_scores_and_to_dict_are_json_ready():
     assert {(e["source"], e["target"]) for e in d["edges"]} == set(r.edges())
     # score of a subgoal edge: log-likelihood (nats) lost without the parent: positive
     assert r.edge_scores[("a", "c")] > 0
-    assert r.edge_scores[(ACTION, "a")] == pytest.approx(30 / 600)   # a's activation probability
+    assert r.edge_scores[(ACTION, "a")] == pytest.approx(60 / 600)   # a's activation probability
 
 
 def test_exact_l0_beats_relaxation_on_rare_events():

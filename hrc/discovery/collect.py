@@ -12,15 +12,22 @@ world's ``acted_on_object``) — moves never change a subgoal, so they carry no
 information about the structure (the public reference code keeps the same rows). In
 the synthetic world every action addresses a node and every step is kept.
 
-Decision (samples per intervened variable): one trajectory achieves one member of the
-intervention set; its controller achieves the member's own prerequisites on the way.
+Decision (samples per intervened variable, ``chain``): every member x gets ``n_samples``
+trajectories. A trajectory achieves x (its controller achieves x's prerequisites on the
+way), takes Δ random steps, then achieves ``chain − 1`` further members drawn at random
+(seeded) from the intervention set, each followed by Δ random steps. Default chain = 2:
+with one member per trajectory, an AND subgoal whose parents lie on different branches
+(earrings = silver + diamond in 2D-Minecraft) is never made by random steps, because
+no single member's prerequisites hold both parents — measured on 2D-Minecraft with all
+18 recipes: SSD-L0 SHD against the discoverable graph 4–6 with chain 1, 0 with chain 2.
 With ``random_play`` (default: only when the intervention set is empty, HRC's first
 iteration), ``n_samples`` trajectories of pure random play (the action root A) are added.
 
-Decision (episode limits): a trajectory lives inside one episode of the world
-(``world.max_steps``). If the controller has not achieved its target when the episode
-ends, the trajectory is abandoned (counted in ``failed``); random steps stop at the end of
-the episode.
+Decision (episode limits): with chain = 1 a trajectory lives inside one episode of the
+world (``world.max_steps``): an unfinished reach is abandoned (counted in ``failed``) and
+random steps stop at the end of the episode. With chain > 1 the trajectory continues past
+the episode limit (the batched worlds never auto-reset) and each reach gets at most
+``world.max_steps`` steps.
 
 Probes (system probes, HRC.md §2) are counted per phase: ``reach`` (steps spent achieving
 the intervention) and ``exploration`` (the random steps, kept or not). The worlds are
@@ -41,6 +48,12 @@ from typing import Mapping, Protocol, Sequence
 import numpy as np
 
 from hrc.discovery.data import TransitionData
+
+DEFAULT_DELTA = 50
+"""Random steps after each achieved intervention (the public reference value)."""
+
+DEFAULT_CHAIN = 2
+"""Intervened subgoals achieved per trajectory (see the module docstring)."""
 
 RANDOM_PLAY = -1
 """Target code of a random-play trajectory (the action root A)."""
@@ -79,7 +92,7 @@ def _controller_for(controllers, target: int):
 
 def collect_interventions(world, controllers: Controller | Mapping[int, Controller], intervention_set: Sequence[int],
                           n_samples: int, delta: int, rng: np.random.Generator, *,
-                          random_play: bool | None = None, chain: int = 1, record: int = 0,
+                          random_play: bool | None = None, chain: int = DEFAULT_CHAIN, record: int = 0,
                           progress=None) -> CollectedData:
     """Collect intervention data (see the module docstring).
 

@@ -159,6 +159,8 @@ def load_npz(path: str | os.PathLike) -> TransitionData:
     if size > MAX_NPZ_BYTES:
         raise ValueError(f"transition file {str(p)!r} is too large ({size:,} bytes; the limit is {MAX_NPZ_BYTES:,})")
     label = f"transition file {p.name!r}"
+    if not zipfile.is_zipfile(p):
+        raise ValueError(f"{label} is not a valid .npz archive (np.savez output expected)")
     try:
         with np.load(p, allow_pickle=False) as z:
             missing = [k for k in NPZ_KEYS if k not in z.files]

@@ -23,11 +23,16 @@ runs over (parent subset, AND/OR) and also estimates the node type; the activati
 probability must be higher where the condition holds (positive coefficients only).
 
 Decision (λ and thresholds, never tuned per environment). λ = ½·log(N_i) per parent, N_i
-the child's rows: the BIC weight of one parameter, so the penalty grows with the data
-exactly as the evidence of a real parent does (linearly in N_i) only logarithmically.
-The relaxation uses the same λ as its L1 weight (the L1 norm standing in for the L0
-count) and keeps a coefficient when it at least doubles the odds of activation
-(β_j ≥ log 2).
+the child's rows: the BIC weight of one parameter; the evidence of a real parent grows
+linearly in N_i, the penalty only logarithmically. The relaxation cannot use that λ as
+its L1 weight directly: the L1 norm is in log-odds units and an AND of rare events needs
+coefficients of 3–5 each, so ½·log N per unit of |β| rejected every parent of a rare
+child (measured: the Mini-Craft pickaxe, 15 activations). It therefore follows the L1
+regularisation path (λ from λ_max, where the solution is empty, down three decades;
+12 values), takes at each point the coefficients that at least double the odds of
+activation (β_j ≥ log 2) as a candidate parent set, and keeps the candidate set with
+the best BIC score (the same penalised likelihood as the exact problem). The exact
+solver searches all subsets; the relaxation only those on its path.
 
 Speed: both fit on the distinct configurations of the intervened columns (hundreds to a
 few thousand rows whatever N is). The exact search uses superset/subset-sum (zeta)
@@ -58,6 +63,11 @@ with zeta transforms); larger candidate sets are first screened down to this siz
 INTERCEPT_SCALING = 1e3
 """liblinear penalises the intercept like a weight; a large synthetic-feature scale makes
 that penalty negligible (the intercept is the A edge's rate and must not be shrunk)."""
+
+L1_PATH_LENGTH = 12
+L1_PATH_DECADES = 3
+"""The relaxation fits the L1 path λ = λ_max·10^(−3…0) (12 values) and keeps the support
+with the best BIC (same criterion as the exact search)."""
 
 LIBLINEAR_TOL = 1e-6
 LIBLINEAR_MAX_ITER = 1000
@@ -242,19 +252,24 @@ class SSD(DiscoveryMethod):
 
     name = "ssd"
 
-    def __init__(self, bic_weight: float = BIC_WEIGHT, threshold: float = EDGE_LOG_ODDS_THRESHOLD, **kw):
+    def __init__(self, bic_weight: float = BIC_WEIGHT, threshold: float = EDGE_LOG_ODDS_THRESHOLD,
+                 path_length: int = L1_PATH_LENGTH, **kw):
         super().__init__(**kw)
+        if path_length < 1:
+            raise ValueError("path_length must be ≥ 1")
         self.bic_weight = float(bic_weight)
         self.threshold = float(threshold)
+        self.path_length = int(path_length)
 
     def params(self) -> dict:
-        return {**super().params(), "l1_lambda": f"{self.bic_weight}*log(N_i)", "edge_threshold": self.threshold}
+        return {**super().params(), "l1_path": f"{self.path_length} values, lambda_max*10^-{L1_PATH_DECADES}..1",
+                "selection": f"BIC, {self.bic_weight}*log(N_i) per parent", "edge_threshold": self.threshold}
 
     def select(self, table: CleanTable, child: int) -> ChildSelection:
         cands, x, n_on, n_off = table.child_problem(child)
         if not cands:
             return ChildSelection(())
-        lam = penalty(n_on.sum() + n_off.sum(), self.bic_weight)
+        lam_bic = penalty(n_on.sum() + n_off.sum(), self.bic_weight)
         x, n_on, n_off = _collapse(x, n_on, n_off)
         varying = np.flatnonzero(x.min(0) != x.max(0))
         if varying.size == 0 or n_off.sum() == 0:
@@ -264,13 +279,29 @@ class SSD(DiscoveryMethod):
         y = np.concatenate([np.ones(len(xv)), np.zeros(len(xv))])
         w = np.concatenate([n_on, n_off])
         keep = w > 0
-        model = LogisticRegression(l1_ratio=1.0, C=1.0 / lam, solver="liblinear", fit_intercept=True,
-                                   intercept_scaling=INTERCEPT_SCALING, tol=LIBLINEAR_TOL,
-                                   max_iter=LIBLINEAR_MAX_ITER, random_state=LIBLINEAR_SEED)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")   # convergence chatter on separable rows; coefficients are capped by λ
-            model.fit(xx[keep], y[keep], sample_weight=w[keep])
-        coef = model.coef_.ravel()
-        chosen = [k for k in range(len(varying)) if coef[k] >= self.threshold]
-        parents = tuple(cands[int(varying[k])] for k in chosen)
-        return ChildSelection(parents, {cands[int(varying[k])]: float(coef[k]) for k in chosen})
+        xx, y, w = xx[keep], y[keep], w[keep]
+        # λ_max: the smallest L1 weight with an empty solution (largest score at the null model)
+        lam_max = float(np.abs(((y - np.average(y, weights=w)) * w) @ xx).max())
+        best_score, best_cols, best_coef = _two_level_ll(xv, n_on, n_off, [], True), (), {}
+        seen = {()}
+        for lam in lam_max * np.logspace(0, -L1_PATH_DECADES, self.path_length):
+            if lam <= 0:
+                continue
+            model = LogisticRegression(l1_ratio=1.0, C=1.0 / lam, solver="liblinear", fit_intercept=True,
+                                       intercept_scaling=INTERCEPT_SCALING, tol=LIBLINEAR_TOL,
+                                       max_iter=LIBLINEAR_MAX_ITER, random_state=LIBLINEAR_SEED)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")   # convergence chatter on separable rows; λ caps the coefficients
+                model.fit(xx, y, sample_weight=w)
+            coef = model.coef_.ravel()
+            cols = tuple(int(k) for k in np.flatnonzero(coef >= self.threshold))
+            if cols in seen:
+                continue
+            seen.add(cols)
+            ll = max(_two_level_ll(xv, n_on, n_off, list(cols), True),
+                     _two_level_ll(xv, n_on, n_off, list(cols), False) if len(cols) > 1 else -np.inf)
+            score = ll - lam_bic * len(cols)
+            if score > best_score + 1e-9:
+                best_score, best_cols, best_coef = score, cols, {k: float(coef[k]) for k in cols}
+        parents = tuple(cands[int(varying[k])] for k in best_cols)
+        return ChildSelection(parents, {cands[int(varying[k])]: best_coef[k] for k in best_cols})

@@ -1,0 +1,166 @@
+"""``hrc discover``: run a discovery method on an environment or on a transition file.
+
+    hrc discover --env minecraft --method ssd --interventions all --samples 128 --seed 0 --out est.json
+    hrc discover --data log.npz [--truth graph.json] --method ssd-l0 --out est.json
+
+Output JSON: the estimated edges with scores, types and mechanisms; SHD / missing / extra
+against the true graph and against its discoverable-parent graph (when a truth is
+known); fit time; number of transitions (and, for ``--env``, the probes spent).
+
+``--interventions all`` intervenes on every subgoal the oracle can reach (the published
+Table-2 setting), plus random play for the roots. ``frontier`` follows HRC's growth order
+with the oracle rule: random play first, then, round by round, every subgoal discovery
+found reachable joins the intervention set, new data is collected for the whole set and
+discovery is refit on all data so far, until nothing new is reachable.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from hrc.discovery.collect import DEFAULT_CHAIN, DEFAULT_DELTA
+from hrc.discovery.data import load_npz
+from hrc.discovery.methods import METHOD_NAMES, get_method
+
+DEFAULT_SAMPLES = 128
+DEFAULT_NUM_ENVS = 64
+INTERVENTION_MODES = ("all", "frontier")
+MAX_FRONTIER_ROUNDS = 200
+
+
+def register(sub) -> None:
+    p = sub.add_parser("discover", help="causal discovery of the subgoal structure (SSD, SSD-L0, SDI)",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--env", help="environment spec (e.g. minecraft, minicraft, tree:b=3,d=4)")
+    src.add_argument("--data", help="transition file .npz (arrays X_t, X_next, action, intervened, names)")
+    p.add_argument("--truth", help="true graph file (.json/.graphml) to score a --data run against")
+    p.add_argument("--method", default="ssd", choices=METHOD_NAMES)
+    p.add_argument("--interventions", default="all", choices=INTERVENTION_MODES)
+    p.add_argument("--samples", type=int, default=DEFAULT_SAMPLES, help="trajectories per intervened subgoal")
+    p.add_argument("--delta", type=int, default=DEFAULT_DELTA, help="random steps after each achieved intervention")
+    p.add_argument("--chain", type=int, default=DEFAULT_CHAIN, help="intervened subgoals achieved per trajectory")
+    p.add_argument("--num-envs", type=int, default=DEFAULT_NUM_ENVS, help="worlds stepped in parallel")
+    p.add_argument("--goal", help="final goal (default: the environment's)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--save-data", help="also write the collected transitions to this .npz")
+    p.add_argument("--out", help="output JSON file (default: print to stdout)")
+    p.set_defaults(func=handler)
+
+
+def _check_positive(args) -> None:
+    for label in ("samples", "delta", "chain", "num_envs"):
+        v = getattr(args, label)
+        if v < 1:
+            raise ValueError(f"--{label.replace('_', '-')} must be ≥ 1, got {v}")
+
+
+def _method(args):
+    return get_method(args.method, seed=args.seed) if args.method == "sdi" else get_method(args.method)
+
+
+def run_env(args) -> dict:
+    from tqdm import tqdm
+
+    from hrc.discovery.collect import collect_interventions
+    from hrc.envs import make_batched, oracle_controller
+
+    options = {"goal": args.goal} if args.goal else {}
+    world = make_batched(args.env, num_envs=args.num_envs, seed=args.seed, **options)
+    truth = world.subgoal_graph
+    oracle = oracle_controller(world)
+    rng = np.random.default_rng(args.seed)
+    method = _method(args)
+    probes = {"reach": 0, "exploration": 0, "total": 0}
+    rounds = []
+
+    def collect(iv, random_play, bar):
+        c = collect_interventions(world, oracle, sorted(iv), args.samples, args.delta, rng,
+                                  random_play=random_play, chain=args.chain, progress=bar)
+        for k in probes:
+            probes[k] += c.probes[k]
+        return c.data
+
+    show = sys.stderr.isatty()
+    if args.interventions == "all":
+        reachable = [i for i in range(truth.n) if truth.achievable()[i]]
+        with tqdm(total=args.samples * (1 + len(reachable)), desc="intervention sampling", disable=not show) as bar:
+            data = collect([], True, bar).concat(collect(reachable, False, bar))
+        result = method.fit(data, goal=truth.goal)
+    else:
+        with tqdm(desc="frontier rounds", disable=not show) as bar:
+            data = collect([], True, None)
+            result = method.fit(data, goal=truth.goal)
+            iv: set[int] = set()
+            for _ in range(MAX_FRONTIER_ROUNDS):
+                new = result.reachable(iv)
+                rounds.append({"intervened": [truth.names[i] for i in sorted(iv)],
+                               "reachable": [truth.names[i] for i in sorted(new)]})
+                if not new:
+                    break
+                iv |= new
+                data = data.concat(collect(iv, False, None))
+                result = method.fit(data, goal=truth.goal)
+                bar.update(1)
+    out = report(result, truth)
+    out["env"] = args.env
+    out["probes"] = probes
+    out["settings"] = {"interventions": args.interventions, "samples": args.samples, "delta": args.delta,
+                       "chain": args.chain, "seed": args.seed, "num_envs": args.num_envs}
+    if rounds:
+        out["frontier_rounds"] = rounds
+    if args.save_data:
+        data.save_npz(args.save_data)
+    return out
+
+
+def run_data(args) -> dict:
+    from hrc.graphs import load_graph
+
+    data = load_npz(args.data)
+    truth = None
+    if args.truth:
+        truth = load_graph(args.truth)
+        if tuple(truth.names) != data.names:
+            raise ValueError(f"the truth graph's nodes {list(truth.names)} differ from the data's names "
+                             f"{list(data.names)} (same names in the same order are required)")
+    goal = args.goal if args.goal else (truth.goal_name if truth is not None else None)
+    result = _method(args).fit(data, goal=goal)
+    out = report(result, truth)
+    out["data"] = args.data
+    out["persistence_violations"] = data.persistence_violations
+    return out
+
+
+def report(result, truth) -> dict:
+    out = result.to_dict()
+    if truth is not None:
+        out["comparison"] = result.compare(truth)
+        out["truth_edges"] = [list(e) for e in truth.edge_names(include_action=True)]
+    return out
+
+
+def handler(args) -> int:
+    _check_positive(args)
+    if args.truth and not args.data:
+        raise ValueError("--truth goes with --data (an --env run knows its true graph)")
+    out = run_env(args) if args.env else run_data(args)
+    text = json.dumps(out, indent=1)
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(text, encoding="utf-8")
+        c = out.get("comparison")
+        line = f"{out['method']}: {len(out['edges'])} edges, fit {out['fit_seconds']:.2f} s on {out['n_transitions']:,} transitions"
+        if c:
+            line += (f"; SHD vs true {c['true']['shd']} (missing {c['true']['missing']}, extra {c['true']['extra']}),"
+                     f" vs discoverable {c['discoverable']['shd']}")
+        print(line)
+        print(f"wrote {args.out}")
+    else:
+        print(text)
+    return 0
