@@ -92,7 +92,10 @@ def load_engine(cls, directory: Path):
             arrays = {k: z[k] for k in z.files}
         events = [event_from_dict(json.loads(line)) for line in
                   (directory / "events.jsonl").read_text().splitlines() if line.strip()]
-    except (json.JSONDecodeError, KeyError, TypeError, zipfile.BadZipFile, EOFError, RuntimeError, OSError) as e:
+    except ValueError as e:
+        raise ValueError(f"checkpoint {directory} is corrupted or invalid: {e}") from None
+    except Exception as e:  # torch's unpickler, zip and JSON readers each raise their own types on a damaged file
+
         raise ValueError(f"checkpoint {directory} is corrupted ({type(e).__name__}: {e}); "
                          "the run directory was left as it is") from None
     engine = cls(config)

@@ -99,11 +99,26 @@ class HRCEngine:
 
     def _check_goal_reachable(self) -> None:
         """Refuse, before any training, a goal that no sequence of activations can turn on."""
-        if not self.true_graph.achievable()[self.goal]:
-            missing = [self.names[i] for i in sorted(self.true_graph.ancestors(self.goal) | {self.goal})
-                       if not self.true_graph.achievable()[i]]
+        ok = self._achievable()
+        if not ok[self.goal]:
+            missing = [self.names[i] for i in sorted(self.true_graph.ancestors(self.goal) | {self.goal}) if not ok[i]]
             raise ValueError(f"goal {self.names[self.goal]!r} is unreachable in {self.config.env}: "
                              f"no sequence of actions can achieve {', '.join(missing)}")
+
+    def _achievable(self) -> np.ndarray:
+        """Subgoals some action sequence can achieve; in a crafting world only objects on the map count."""
+        book, counts = getattr(self.world, "book", None), getattr(self.world, "counts", None)
+        if book is None or counts is None:
+            return self.true_graph.achievable()
+        ok = np.zeros(self.n, dtype=bool)
+        changed = True
+        while changed:  # fixed point: an item is obtainable by some recipe whose station/resource is placed
+            changed = False
+            for r in book.recipes:
+                i = book.item_index(r.item)
+                if not ok[i] and counts.get(r.at, 0) > 0 and all(ok[book.item_index(q)] for q in r.requires):
+                    ok[i] = changed = True
+        return ok
 
     # ================================================================== the loop
     def step(self) -> Event:
