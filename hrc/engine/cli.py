@@ -111,3 +111,20 @@ def run_command(args) -> int:
     keys = ("finish_reason", "training_probes_to_success", "final_success", "training_probes", "wall_seconds")
     print(json.dumps({k: summary.get(k) for k in keys}))
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m hrc.engine.cli run ...``: the engine's commands without the other packages' CLIs."""
+    parser = argparse.ArgumentParser(prog="hrc")
+    sub = parser.add_subparsers(dest="command", required=True)
+    register(sub)
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (ValueError, FileNotFoundError) as e:
+        print(f"hrc {args.command}: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -29,9 +29,9 @@ class PolicyConfig:
     """Option choices a higher-level policy gets (reference 5)."""
     eps_explore: float = 0.2
     """epsilon-greedy exploration of the policies being trained (candidates of the reachable set)."""
-    eps_option: float = 0.02
+    eps_option: float = 0.05
     """epsilon of already controllable subgoals when they run as options (nearly greedy: they are tools, not learners)."""
-    eps_eval: float = 0.02
+    eps_eval: float = 0.05
     """epsilon at evaluation (a little noise breaks deterministic loops of a greedy policy)."""
     subgoal_test_prob: float = 0.2
     """HAC subgoal testing: probability that an option runs greedily; if it then fails the chooser gets -horizon_high (reference 0.2, penalty -horizon)."""
