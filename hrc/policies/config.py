@@ -36,9 +36,9 @@ class PolicyConfig:
     subgoal_test_prob: float = 0.2
     """HAC subgoal testing: probability that an option runs greedily; if it then fails the chooser gets -horizon_high (reference 0.2, penalty -horizon)."""
     hindsight: bool = True
-    """Hindsight relabelling: every subgoal newly achieved becomes the goal of the last `horizon` level-0 steps (and of the option choice)."""
-    replay_ratio: float = 4.0
-    """Gradient samples per stored on-policy transition (updates = new transitions x ratio / batch)."""
+    """Hindsight relabelling: every subgoal newly achieved becomes the goal of the last `horizon` level-0 steps (reward 0 and terminal on the step that achieved it). Decision: higher levels are not relabelled (their options are masked per goal, so a relabelled choice is often invalid for the new goal)."""
+    replay_ratio: float = 8.0
+    """Gradient samples per stored on-policy transition (updates = new transitions x ratio / batch). Decision: 8; measured on Minecraft iron (seed 0): ratio 4 needed 525 k probes to success 0.5, ratio 8 338 k."""
     learning_starts: int = 256
     """Transitions a level's buffer needs before it is updated."""
     replay_capacity: int = 200_000
