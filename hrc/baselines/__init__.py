@@ -19,10 +19,10 @@ ALGOS = ("cdhrl", "ppo", "dqn-her", "hac")
 """Valid ``--algo`` names."""
 
 
-def run_baseline(config: BaselineConfig, out: str | Path | None = None, progress=None) -> dict[str, Any]:
-    """Train one baseline; write ``out`` (curve.csv, summary.json, events.jsonl) if given.
+def run_baseline(config: BaselineConfig, out: str | Path | None = None, progress: bool = False) -> dict[str, Any]:
+    """Train one baseline; write the run directory ``out`` (curve.csv, summary.json, events.jsonl) if given.
 
-    ``progress``: an optional tqdm-like object (``update(n)``, ``set_postfix``) fed with probes.
+    ``out`` must not already hold a run (nothing is overwritten). ``progress``: show a tqdm bar.
     Returns the summary dict (also written to ``out/summary.json``).
     """
     config.validate()

@@ -24,3 +24,36 @@ def cdhrl_config(**overrides: Any):
     if clash:
         raise ValueError(f"cdhrl fixes {clash} ({CDHRL_SETTINGS}); use `hrc run` for other rules")
     return HRCConfig(**{**overrides, **CDHRL_SETTINGS})
+
+
+def train_cdhrl(config, out=None, progress: bool = False) -> dict[str, Any]:
+    """Run the engine as CDHRL on ``config`` (a :class:`~hrc.baselines.common.BaselineConfig`).
+
+    ``config.params`` are passed to the engine config (any ``HRCConfig`` field but rule and
+    discovery). The engine evaluates on its own schedule, so ``eval_every`` /
+    ``eval_episodes`` / ``stop_at_success`` / ``wall_limit_s`` do not apply (the engine's
+    ``eval_episodes`` and ``goal_target_success`` fields do). The summary is the engine's
+    (``hrc run``'s) plus ``algo`` and ``probes_to_success_0.5`` (training probes, as for the
+    other baselines).
+    """
+    from hrc.engine import HRCEngine
+    from hrc.engine.recording import record_run
+    from hrc.engine.runs import RunWriter
+
+    hrc_config = cdhrl_config(env=config.env, env_options=dict(config.env_options), goal=config.goal,
+                              seed=config.seed, budget=int(config.budget), torch_threads=config.torch_threads,
+                              **config.params)
+    engine = HRCEngine(hrc_config)
+    if out is not None:
+        summary = record_run(engine, out, progress=progress)
+    else:
+        from hrc.engine.recording import run_summary
+
+        engine.run("end")
+        summary = run_summary(engine)
+    summary = {**summary, "algo": "cdhrl", "probes_to_success_0.5": summary.get("training_probes_to_success")}
+    if out is not None:
+        writer = RunWriter(out, resume=True)
+        writer.write_summary(summary)
+        writer.close()
+    return summary

@@ -9,7 +9,6 @@ charged to the learning curve's x-axis.
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -20,6 +19,8 @@ import numpy as np
 #: Success ratio whose first crossing is the headline figure (HRC.md §8).
 SUCCESS_MARK = 0.5
 SUMMARY_KEY_TO_MARK = "probes_to_success_0.5"
+CURVE_EXTRA = ("eval_probes",)
+"""curve.csv columns after probes, training_probes, success."""
 
 
 @dataclass
@@ -42,6 +43,8 @@ class BaselineConfig:
     """K: episodes per evaluation; the success ratio is the fraction that reached the goal."""
     stop_at_success: float | None = None
     """Stop early once an evaluation reaches this success ratio (None: spend the whole budget)."""
+    wall_limit_s: float | None = None
+    """Stop after this many seconds of wall time (long benchmarks on a shared machine)."""
     torch_threads: int = 1
     """torch intra-op threads; small because the machine has 2 cores shared with the env."""
     env_options: dict[str, Any] = field(default_factory=dict)
@@ -115,104 +118,116 @@ def evaluate(env, policy: EpisodePolicy, episodes: int, rng: np.random.Generator
 
 
 class RunRecorder:
-    """Collects evaluations and writes the run directory in ``hrc run``'s format.
+    """Collects evaluations and writes the run directory through :class:`hrc.engine.runs.RunWriter`.
 
-    ``curve.csv`` has one row per evaluation: ``probes`` (system probes spent learning so far;
-    for a flat learner every probe is a training probe), ``training_probes`` (the same), and
-    ``success``. Decision: evaluation probes are reported in the summary and the events but not
-    added to ``probes``, matching the engine where evaluation is its own phase.
+    ``curve.csv`` has one row per evaluation, with the engine's meaning of the columns:
+    ``probes`` = every system probe so far (training + evaluation), ``training_probes`` = the
+    learner's env steps (the budget's unit; for a flat learner every non-evaluation probe is a
+    training probe), ``success``; extra column ``eval_probes`` (this evaluation's probes).
+    ``summary.json`` holds :func:`hrc.engine.runs.curve_summary` plus ``algo``, ``config`` and
+    ``probes_to_success_0.5``.
+
+    Decision: ``probes_to_success_0.5`` counts *training* probes (evaluation left out), the unit
+    of the budget and of the published learning curves; ``probes_to_success`` (the engine's key)
+    counts all probes, as the engine does.
     """
 
     def __init__(self, config: BaselineConfig, out: str | Path | None, goal_name: str,
                  algo_params: dict[str, Any] | None = None):
+        from hrc.engine.runs import RunWriter
+
         self.config = config
-        self.out = Path(out) if out is not None else None
         self.goal_name = goal_name
         self.algo_params = algo_params or {}
         self.rows: list[dict[str, float]] = []
-        self.events: list[dict[str, Any]] = []
         self.eval_probes = 0
         self.start = time.perf_counter()
-        if self.out is not None:
-            self.out.mkdir(parents=True, exist_ok=True)
+        self.writer = RunWriter(out, extra_columns=CURVE_EXTRA) if out is not None else None
 
     @property
     def wall(self) -> float:
         return time.perf_counter() - self.start
 
+    def _common(self, training_probes: int) -> dict[str, Any]:
+        return {"iteration": len(self.rows), "probes": int(training_probes + self.eval_probes),
+                "probes_by_phase": {"sampling": 0, "exploration": 0, "training": int(training_probes),
+                                    "evaluation": int(self.eval_probes)},
+                "reference_probes": int(training_probes), "wall": round(self.wall, 3)}
+
     def record(self, training_probes: int, success: float, eval_probes: int) -> None:
         """One evaluation of the final goal after ``training_probes`` learning steps."""
-        self.eval_probes += eval_probes
-        self.rows.append({"probes": int(training_probes), "training_probes": int(training_probes),
-                          "success": float(success)})
-        self.events.append({
-            "kind": "Evaluated", "iteration": len(self.rows), "probes": int(training_probes),
-            "probes_by_phase": {"sampling": 0, "exploration": 0, "training": int(training_probes),
-                                "evaluation": int(self.eval_probes)},
-            "reference_probes": int(training_probes), "wall": round(self.wall, 3),
-            "goal": self.goal_name, "episodes": self.config.eval_episodes, "success": float(success),
-            "eval_probes": int(eval_probes), "training_probes": int(training_probes),
-        })
-        self._write_partial()
+        self.eval_probes += int(eval_probes)
+        row = {"probes": int(training_probes + self.eval_probes), "training_probes": int(training_probes),
+               "success": float(success), "eval_probes": int(eval_probes)}
+        self.rows.append(row)
+        if self.writer is not None:
+            self.writer.event({"kind": "Evaluated", **self._common(training_probes), "goal": self.goal_name,
+                               "episodes": self.config.eval_episodes, "success": float(success),
+                               "eval_probes": int(eval_probes), "training_probes": int(training_probes)})
+            self.writer.curve_point(row["probes"], row["training_probes"], row["success"],
+                                    eval_probes=row["eval_probes"])
+            # Rewritten after every evaluation: a long run shows its state while it goes.
+            self.writer.write_summary(self.summary(training_probes, "running"))
 
-    def probes_to_mark(self, mark: float = SUCCESS_MARK) -> int | None:
+    def training_probes_to(self, mark: float = SUCCESS_MARK) -> int | None:
         for row in self.rows:
             if row["success"] >= mark:
-                return int(row["probes"])
+                return int(row["training_probes"])
         return None
 
     def should_stop(self) -> bool:
         target = self.config.stop_at_success
-        return target is not None and bool(self.rows) and self.rows[-1]["success"] >= target
+        if target is not None and self.rows and self.rows[-1]["success"] >= target:
+            return True
+        limit = self.config.wall_limit_s
+        return limit is not None and self.wall >= limit
+
+    def stop_reason(self) -> str:
+        target = self.config.stop_at_success
+        if target is not None and self.rows and self.rows[-1]["success"] >= target:
+            return "success target"
+        return "wall limit" if self.should_stop() else "budget"
 
     def summary(self, training_probes: int, reason: str) -> dict[str, Any]:
+        import pandas as pd
+
+        from hrc.engine.runs import curve_summary
+
+        curve = pd.DataFrame(self.rows, columns=["probes", "training_probes", "success", *CURVE_EXTRA])
         return {
+            **curve_summary(curve, SUCCESS_MARK),
             "algo": self.config.algo,
-            "config": {**asdict(self.config), "algo_params": self.algo_params},
             "env": self.config.env,
             "goal": self.goal_name,
             "seed": self.config.seed,
-            SUMMARY_KEY_TO_MARK: self.probes_to_mark(),
-            "final_success": self.rows[-1]["success"] if self.rows else None,
+            SUMMARY_KEY_TO_MARK: self.training_probes_to(),
             "best_success": max((r["success"] for r in self.rows), default=None),
             "training_probes": int(training_probes),
-            "total_probes": int(training_probes),
             "eval_probes": int(self.eval_probes),
             "evaluations": len(self.rows),
             "wall_seconds": round(self.wall, 3),
-            "finished": reason,
+            "finished": reason != "running",
+            "finish_reason": reason,
+            "config": {**asdict(self.config), "algo_params": self.algo_params},
         }
 
     def finish(self, training_probes: int, reason: str) -> dict[str, Any]:
-        """Write the final files; return the summary."""
+        """Write the Finished event and the final summary; return the summary."""
         summary = self.summary(training_probes, reason)
-        self.events.append({
-            "kind": "Finished", "iteration": len(self.rows), "probes": int(training_probes),
-            "probes_by_phase": {"sampling": 0, "exploration": 0, "training": int(training_probes),
-                                "evaluation": int(self.eval_probes)},
-            "reference_probes": int(training_probes), "wall": round(self.wall, 3), "reason": reason,
-        })
-        if self.out is not None:
-            self._write_files(summary)
+        if self.writer is not None:
+            self.writer.event({"kind": "Finished", **self._common(training_probes), "reason": reason})
+            self.writer.write_summary(summary)
+            self.writer.close()
         return summary
 
-    # ------------------------------------------------------------------ files
-    def _write_partial(self) -> None:
-        # Keep the curve on disk as it grows, so an interrupted long run still shows its progress.
-        if self.out is not None:
-            self._write_curve()
 
-    def _write_curve(self) -> None:
-        lines = ["probes,training_probes,success"]
-        lines += [f"{r['probes']},{r['training_probes']},{r['success']:.6g}" for r in self.rows]
-        (self.out / "curve.csv").write_text("\n".join(lines) + "\n")
+def progress_bar(config: BaselineConfig, enabled: bool):
+    """A tqdm bar over the probe budget (or None when disabled)."""
+    if not enabled:
+        return None
+    from tqdm import tqdm
 
-    def _write_files(self, summary: dict[str, Any]) -> None:
-        self._write_curve()
-        with open(self.out / "events.jsonl", "w") as f:
-            for e in self.events:
-                f.write(json.dumps(e) + "\n")
-        (self.out / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    return tqdm(total=config.budget, unit="probe", unit_scale=True, desc=f"hrc baseline {config.algo}")
 
 
 def evaluation_schedule(config: BaselineConfig) -> Callable[[int], bool]:

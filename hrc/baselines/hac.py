@@ -45,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from hrc.baselines.common import BaselineConfig, RunRecorder, apply_params, evaluation_schedule
+from hrc.baselines.common import BaselineConfig, RunRecorder, apply_params, evaluation_schedule, progress_bar
 from hrc.policies.replay import ReplayBuffer
 
 STEP_PENALTY = -1.0
@@ -66,6 +66,8 @@ class HACParams:
     """Probability that a proposed subgoal is tested (lower levels act greedily)."""
     epsilon: float = 0.2
     """epsilon-greedy exploration of every level when not testing."""
+    eval_epsilon: float = 0.02
+    """epsilon at evaluation (a little noise breaks the loops of a greedy grid policy; as the engine's eps_eval)."""
     gamma: float = 0.95
     """Discount per attempt at every level."""
     learning_rate: float = 1e-3
@@ -82,6 +84,8 @@ class HACParams:
     """Probes before the first gradient step."""
     target_tau: float = 0.01
     """Polyak factor of the target networks."""
+    grad_clip: float = 10.0
+    """Gradient-norm clip of every update (as the engine's policies)."""
     hidden: int = 128
     """Width of the two hidden layers of every Q-network."""
     her_goals: int = 3
@@ -165,10 +169,10 @@ class HAC:
         self.budget = None  # set by train(): level 0 stops stepping once reached
 
     # ---------------------------------------------------------------- acting
-    def choose(self, level: int, obs: np.ndarray, items: np.ndarray, goal: int, explore: bool) -> int:
-        """epsilon-greedy (or greedy) action of ``level``; higher levels skip held items."""
+    def choose(self, level: int, obs: np.ndarray, items: np.ndarray, goal: int, eps: float) -> int:
+        """epsilon-greedy action of ``level``; higher levels skip held items."""
         valid = np.ones(self.n_actions, bool) if level == 0 else ~items
-        if explore and self.rng.random() < self.p.epsilon:
+        if eps > 0 and self.rng.random() < eps:
             return int(self.rng.choice(np.flatnonzero(valid)))
         q = np.where(valid, self.nets[level].logits(np.asarray(obs, np.float32), goal), -np.inf)
         return int(np.argmax(q))
@@ -185,17 +189,18 @@ class HAC:
         horizon = self.horizons[level]
         run: list[tuple] = []  # (obs, items, action, next_obs, next_items) for hindsight goals
         attempt, over = 0, False
+        eps = (0.0 if testing else self.p.epsilon) if learn else self.p.eval_epsilon
         while is_top or attempt < horizon:
             attempt += 1
             items = np.asarray(info["items"], bool)
             if level == 0:
-                action = self.choose(0, obs, items, goal, explore=learn and not testing)
+                action = self.choose(0, obs, items, goal, eps)
                 next_obs, _r, terminated, truncated, next_info = env.step(action)
                 self.probes += 1
                 over = bool(terminated or truncated) or (self.budget is not None and self.probes >= self.budget)
                 achieved_actions = [action]
             else:
-                sub = self.choose(level, obs, items, goal, explore=learn and not testing)
+                sub = self.choose(level, obs, items, goal, eps)
                 test = testing or (learn and self.rng.random() < self.p.subgoal_test_prob)
                 next_obs, next_info, over = self.run_level(level - 1, env, obs, info, sub, test, learn,
                                                            goal_stack + (goal,))
@@ -278,6 +283,7 @@ class HAC:
             loss = torch.nn.functional.smooth_l1_loss(q, target)
             qnet.opt.zero_grad()
             loss.backward()
+            torch.nn.utils.clip_grad_norm_(qnet.net.parameters(), self.p.grad_clip)
             qnet.opt.step()
             qnet.soft_update(self.p.target_tau)
 
@@ -291,7 +297,7 @@ class HAC:
         return bool(np.asarray(info["items"])[self.final_goal]), self.probes - start
 
 
-def train_hac(config: BaselineConfig, out=None, progress=None) -> dict[str, Any]:
+def train_hac(config: BaselineConfig, out=None, progress: bool = False) -> dict[str, Any]:
     """Train HAC on the final goal; returns the run summary (and writes ``out`` if given)."""
     import torch
 
@@ -303,10 +309,19 @@ def train_hac(config: BaselineConfig, out=None, progress=None) -> dict[str, Any]
                 int(u.subgoal_graph.goal), config.seed)
     recorder = RunRecorder(config, out, u.subgoal_graph.goal_name, asdict(p))
     due = evaluation_schedule(config)
-    rng = np.random.default_rng([config.seed, 1])  # episode and evaluation seeds
+    rng = np.random.default_rng([config.seed, 1])  # training episode seeds
+    eval_rng = np.random.default_rng([config.seed, 3])  # evaluation episode seeds
     agent.budget = config.budget
+    bar = progress_bar(config, progress)
+    try:
+        return _train_loop(agent, p, config, env, eval_env, recorder, due, rng, eval_rng, bar)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _train_loop(agent, p, config, env, eval_env, recorder, due, rng, eval_rng, progress) -> dict[str, Any]:
     trained_until = 0  # probes already paid for with gradient steps
-    reason = "budget"
     while agent.probes < config.budget:
         before = agent.probes
         agent.run_episode(env, int(rng.integers(2**31 - 1)), learn=True)
@@ -318,11 +333,10 @@ def train_hac(config: BaselineConfig, out=None, progress=None) -> dict[str, Any]
             agent.stored = [0] * p.levels
         trained_until = agent.probes
         if due(agent.probes) or agent.probes >= config.budget:
-            evaluate_hac(agent, eval_env, config, recorder, rng, progress)
+            evaluate_hac(agent, eval_env, config, recorder, eval_rng, progress)
             if recorder.should_stop():
-                reason = "success target"
                 break
-    return recorder.finish(agent.probes, reason)
+    return recorder.finish(agent.probes, recorder.stop_reason())
 
 
 def evaluate_hac(agent: HAC, env, config: BaselineConfig, recorder: RunRecorder, rng, progress) -> float:

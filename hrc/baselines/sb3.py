@@ -26,6 +26,7 @@ from hrc.baselines.common import (
     apply_params,
     evaluate,
     evaluation_schedule,
+    progress_bar,
 )
 from hrc.baselines.goal_env import FinalGoalReward, GoalConditionedView
 
@@ -146,15 +147,19 @@ def _make_callback(config: BaselineConfig, recorder: RunRecorder, eval_env, poli
     return BudgetAndEval()
 
 
-def _train(model, config, recorder, eval_env, policy_factory, progress) -> dict[str, Any]:
-    callback = _make_callback(config, recorder, eval_env, policy_factory, progress)
-    # total_timesteps a little above the budget: the callback stops exactly at it.
-    model.learn(total_timesteps=config.budget + model.n_envs, callback=callback, progress_bar=False)
-    done = model.num_timesteps
-    if not recorder.rows or recorder.rows[-1]["probes"] != done:
-        callback._evaluate()
-    reason = "success target" if recorder.should_stop() else "budget"
-    return recorder.finish(done, reason)
+def _train(model, config, recorder, eval_env, policy_factory, show_progress: bool) -> dict[str, Any]:
+    progress = progress_bar(config, show_progress)
+    try:
+        callback = _make_callback(config, recorder, eval_env, policy_factory, progress)
+        # total_timesteps a little above the budget: the callback stops exactly at it.
+        model.learn(total_timesteps=config.budget + model.n_envs, callback=callback, progress_bar=False)
+        done = model.num_timesteps
+        if not recorder.rows or recorder.rows[-1]["training_probes"] != done:
+            callback._evaluate()
+        return recorder.finish(done, recorder.stop_reason())
+    finally:
+        if progress is not None:
+            progress.close()
 
 
 def _vec_env(config: BaselineConfig, n_envs: int, wrapper):
@@ -168,7 +173,7 @@ def _vec_env(config: BaselineConfig, n_envs: int, wrapper):
     return vec
 
 
-def train_ppo(config: BaselineConfig, out=None, progress=None) -> dict[str, Any]:
+def train_ppo(config: BaselineConfig, out=None, progress: bool = False) -> dict[str, Any]:
     """Flat PPO on the final goal; returns the run summary (and writes ``out`` if given)."""
     import torch
     from stable_baselines3 import PPO
@@ -187,7 +192,7 @@ def train_ppo(config: BaselineConfig, out=None, progress=None) -> dict[str, Any]
                   lambda m: _SB3Policy(m, p.deterministic_eval), progress)
 
 
-def train_dqn_her(config: BaselineConfig, out=None, progress=None) -> dict[str, Any]:
+def train_dqn_her(config: BaselineConfig, out=None, progress: bool = False) -> dict[str, Any]:
     """Flat DQN with Hindsight Experience Replay on the final goal; returns the run summary."""
     import torch
     from stable_baselines3 import DQN, HerReplayBuffer

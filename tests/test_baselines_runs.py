@@ -1,0 +1,89 @@
+"""Every baseline runs end to end on Mini-Craft on a small budget and beats chance.
+
+Chance = the success ratio of uniformly random actions, measured here on the same env and goal
+(Mini-Craft, 60-step episodes: gold ore ~0.001, pickaxe ~0.012 over 2,000 episodes). Each test
+asserts a final success ratio far above it; the budgets and the few settings changed from the
+defaults (named per test) are what makes learning reliable within the suite's time budget on
+2 cores, with fixed seeds.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from hrc.baselines import BaselineConfig, run_baseline
+from hrc.engine.runs import load_run
+from hrc.envs import make_env
+
+EVAL_EPISODES = 50
+"""Final evaluation episodes: the success ratio's standard error at p = 0.3 is 0.065."""
+LEARNED = 0.2
+"""Asserted final success. With chance ≤ 0.012, 10 or more successes in 50 episodes by luck has
+probability < 1e-6, so crossing 0.2 means learning; the runs below reach 0.4–1.0 on their seeds."""
+CHANCE_EPISODES = 400
+
+
+def random_success(env_spec: str, goal: str | None, episodes: int = CHANCE_EPISODES, seed: int = 0) -> float:
+    env = make_env(env_spec, **({"goal": goal} if goal else {}))
+    rng = np.random.default_rng(seed)
+    hits = 0
+    for ep in range(episodes):
+        env.reset(seed=ep)
+        while True:
+            _o, _r, terminated, truncated, _i = env.step(int(rng.integers(env.action_space.n)))
+            if terminated or truncated:
+                hits += int(terminated)
+                break
+    return hits / episodes
+
+
+def _run(tmp_path, algo, goal, budget, params, seed=0):
+    config = BaselineConfig(algo=algo, env="minicraft", goal=goal, seed=seed, budget=budget,
+                            eval_every=budget, eval_episodes=EVAL_EPISODES, params=params)
+    out = tmp_path / algo
+    summary = run_baseline(config, out)
+    return summary, out
+
+
+def _check_run_files(out, summary, algo, budget):
+    run = load_run(out)  # the reader `hrc compare` and the app use
+    assert list(run.curve.columns[:3]) == ["probes", "training_probes", "success"]
+    assert run.summary == json.loads((out / "summary.json").read_text())
+    assert run.summary["algo"] == algo and summary["algo"] == algo
+    assert run.events[-1]["kind"] == "Finished"
+    assert any(e["kind"] == "Evaluated" for e in run.events)
+    # Training probes = env steps of the learner; stops exactly at the budget.
+    assert summary["training_probes"] == budget
+    assert int(run.curve["training_probes"].iloc[-1]) == budget
+    # probes = training + evaluation probes (the engine's meaning); evaluation is counted apart.
+    assert int(run.curve["probes"].iloc[-1]) == budget + summary["eval_probes"]
+    assert summary["final_success"] == pytest.approx(float(run.curve["success"].iloc[-1]))
+
+
+def test_hac_learns_minicraft_gold_ore(tmp_path):
+    """HAC on the full Mini-Craft goal (4 subgoals deep), with its default settings."""
+    budget = 60_000
+    summary, out = _run(tmp_path, "hac", None, budget, {})
+    _check_run_files(out, summary, "hac", budget)
+    chance = random_success("minicraft", None)
+    assert chance < 0.02
+    assert summary["final_success"] >= LEARNED > chance
+
+
+def test_ppo_learns_minicraft_pickaxe(tmp_path):
+    """Flat PPO needs ~300 k probes for gold ore (70 s idle; the benchmark measures the long
+    runs), so the end-to-end test uses Mini-Craft's pickaxe (3 subgoals deep)."""
+    budget = 100_000
+    summary, out = _run(tmp_path, "ppo", "pickaxe", budget, {})
+    _check_run_files(out, summary, "ppo", budget)
+    chance = random_success("minicraft", "pickaxe")
+    assert summary["final_success"] >= LEARNED > chance
+
+
+def test_dqn_her_learns_minicraft_pickaxe(tmp_path):
+    budget = 40_000
+    summary, out = _run(tmp_path, "dqn-her", "pickaxe", budget, {})
+    _check_run_files(out, summary, "dqn-her", budget)
+    chance = random_success("minicraft", "pickaxe")
+    assert summary["final_success"] >= LEARNED > chance
