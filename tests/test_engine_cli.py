@@ -1,8 +1,6 @@
 """`hrc run` writes a complete run directory; `--resume` continues it; an existing run is not overwritten."""
 
 import argparse
-import json
-
 import pytest
 
 from hrc.engine.cli import register

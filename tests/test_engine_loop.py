@@ -2,11 +2,9 @@
 
 import json
 
-import numpy as np
 import pytest
 
-from hrc.engine import (EVENT_TYPES, Evaluated, Finished, GraphUpdated, HRCConfig, HRCEngine, InterventionChosen,
-                        InterventionSampled, SubgoalsTrained)
+from hrc.engine import (EVENT_TYPES, Evaluated, Finished, GraphUpdated, HRCConfig, HRCEngine, InterventionChosen)
 from hrc.policies import PolicyConfig
 
 VOLATILE = ("wall", "fit_seconds")  # timings: the only fields allowed to differ between identical runs

@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 
 from hrc.envs import make_batched
-from hrc.graphs import SubgoalGraph
 from hrc.policies import HierarchicalDQN, HierarchicalRunner, PolicyConfig, ReplayBuffer
 
 

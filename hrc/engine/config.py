@@ -53,6 +53,8 @@ class HRCConfig:
     """Worlds stepped in parallel (one batched forward pass per step across all of them)."""
     samples_per_iteration: int = 128
     """Intervention-sampling trajectories per iteration (reference: 128 samples per intervened variable). Decision: 128 per iteration, each achieving every IS member; data accumulates over iterations (D = D ∪ ...)."""
+    new_only_fraction: float = 0.25
+    """Decision: this share of an iteration's sampling trajectories achieves only the newly intervened subgoal x (its ancestors come along), the rest every IS member. Without it every row where x is on has all of IS on, so an AND parent in IS is never seen off beside x and SSD drops it (measured: iron's parent coal was missed and 1000 iron attempts were wasted)."""
     delta: int = 50
     """Δ: random primitive steps after the interventions are achieved (reference: up to 50)."""
     attempts_per_iteration: int = 1000
@@ -66,14 +68,16 @@ class HRCConfig:
     controllable_threshold: float = 0.5
     """Success ratio at which a candidate joins the controllable set (reference 0.5)."""
     keep_threshold: float = 0.4
-    """At the end of an iteration's training a candidate above this keeps training; at or below it is set aside until its estimated parents change (reference 0.4)."""
+    """At the end of an iteration's training a candidate above this keeps training; at or below it (and not rising, see min_improvement) it is set aside until its estimated parents change (reference 0.4)."""
+    min_improvement: float = 0.1
+    """Decision: a candidate at or below keep_threshold is still kept when its success ratio rose by at least this during the iteration (it is learning, not blocked by a wrong parent set)."""
     max_stall_rounds: int = 3
     """When CS is empty, extra training rounds on the reachable candidates before the run ends with "controllable set empty"."""
-    eval_episodes: int = 64
-    """Episodes per evaluation of the final goal (evaluation probes are counted separately)."""
+    eval_episodes: int = 128
+    """Episodes per evaluation of the final goal (evaluation probes are counted separately). 128: standard error ≈ 0.04 at 0.5, so a first crossing of 0.5 is rarely noise."""
     goal_target_success: float = 0.9
     """Decision: once the goal is controllable, keep training it until evaluation success reaches this (or goal_extra_attempts run out), so the final policy is good, not just at 0.5."""
-    goal_extra_attempts: int = 3000
+    goal_extra_attempts: int = 8000
     """Cap on the goal-training attempts after the goal became controllable."""
     rank_rollouts: int = 256
     """Monte-Carlo rollouts per ECE estimate of the ranking rules."""
@@ -114,7 +118,8 @@ class HRCConfig:
             v = getattr(self, name)
             if not isinstance(v, int) or v < 0:
                 raise ValueError(f"{name} must be a non-negative integer, got {v!r}")
-        for name in ("controllable_threshold", "keep_threshold", "goal_target_success", "oracle_activation_prob"):
+        for name in ("controllable_threshold", "keep_threshold", "goal_target_success", "oracle_activation_prob",
+                     "new_only_fraction", "min_improvement"):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or not 0 <= v <= 1:
                 raise ValueError(f"{name} must lie in [0, 1], got {v!r}")

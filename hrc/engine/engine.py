@@ -18,7 +18,6 @@ exactly as the uninterrupted one.
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 from typing import Callable
@@ -28,13 +27,12 @@ import torch
 
 from hrc.engine.config import ORACLE_DISCOVERY, HRCConfig
 from hrc.engine.events import (Evaluated, Event, Finished, GraphUpdated, InterventionChosen, InterventionSampled,
-                               SubgoalsTrained, event_from_dict)
+                               SubgoalsTrained)
 from hrc.engine.oracle_discovery import OracleDiscovery
-from hrc.graphs import ACTION, discoverable_parents
+from hrc.graphs import discoverable_parents
 from hrc.policies.hdqn import HierarchicalDQN
 from hrc.policies.runner import HierarchicalRunner
 
-CHECKPOINT_VERSION = 1
 UNTIL = ("intervention", "iteration", "end")
 
 
@@ -197,23 +195,30 @@ class HRCEngine:
         cfg = self.config
         targets = sorted(self.intervened, key=lambda i: (self.level(i), i))
         describe = getattr(self.world, "describe_layout", None)
-        out = self.runner.sample(targets, cfg.samples_per_iteration, cfg.delta, learn=True,
+        parts = []
+        n_new_only = int(round(cfg.new_only_fraction * cfg.samples_per_iteration)) if len(targets) > 1 else 0
+        if n_new_only:  # x alone: x on while the rest of IS is off (see HRCConfig.new_only_fraction)
+            parts.append(self.runner.sample([self.intervened[-1]], n_new_only, cfg.delta, learn=True))
+        out = self.runner.sample(targets, cfg.samples_per_iteration - n_new_only, cfg.delta, learn=True,
                                  n_replay=cfg.n_replay, describe=describe)
-        self.data_x = np.concatenate([self.data_x, out.x_t])
-        self.data_xn = np.concatenate([self.data_xn, out.x_next])
-        self.data_a = np.concatenate([self.data_a, out.action])
-        self.probes["sampling"] += out.reach_probes
-        self.probes["exploration"] += out.explore_probes
+        parts.append(out)
+        for part in parts:
+            self.data_x = np.concatenate([self.data_x, part.x_t])
+            self.data_xn = np.concatenate([self.data_xn, part.x_next])
+            self.data_a = np.concatenate([self.data_a, part.action])
+            self.probes["sampling"] += part.reach_probes
+            self.probes["exploration"] += part.explore_probes
+        reach, explore = sum(p.reach_probes for p in parts), sum(p.explore_probes for p in parts)
         self.phase = "discover"
         replay = [{"layout": r["layout"],
                    "steps": [dict(s, items=[self.names[i] for i in s["items"]]) for s in r["steps"]]}
                   for r in out.replay]
         return InterventionSampled(**self._common(), intervention_set=[self.names[i] for i in self.intervened],
-                                   trajectories=out.trajectories, transitions=int(len(out.action)),
-                                   total_transitions=int(len(self.data_a)),
-                                   probes_spent=out.reach_probes + out.explore_probes,
-                                   reach_probes=out.reach_probes, explore_probes=out.explore_probes,
-                                   reached_all=out.reached_all, replay=replay)
+                                   trajectories=sum(p.trajectories for p in parts),
+                                   transitions=int(sum(len(p.action) for p in parts)),
+                                   total_transitions=int(len(self.data_a)), probes_spent=reach + explore,
+                                   reach_probes=reach, explore_probes=explore,
+                                   reached_all=sum(p.reached_all for p in parts), replay=replay)
 
     # ------------------------------------------------------------------ discover
     def _fit(self):
@@ -287,6 +292,8 @@ class HRCEngine:
             st = self.stats.setdefault(i, {"window": [], "attempts": 0, "probes": 0})
             st.setdefault("round_attempts", 0)
             st.setdefault("round_probes", 0)
+            if st["round_attempts"] == 0:
+                st["round_start_ratio"] = self._ratio(i)
 
         def pick(k: int) -> np.ndarray:
             out = []
@@ -382,7 +389,9 @@ class HRCEngine:
             return "train"
         # the iteration's training budget is spent (or every candidate is controllable)
         for i in pending:
-            if self._ratio(i) <= cfg.keep_threshold:
+            st = self.stats.get(i, {})
+            rising = self._ratio(i) >= st.get("round_start_ratio", 0.0) + cfg.min_improvement
+            if self._ratio(i) <= cfg.keep_threshold and not rising:
                 self.set_aside[i] = self.hierarchy.get(i, ())
         self.candidates = [i for i in pending if i not in self.set_aside]
         self.round_attempts = 0

@@ -55,7 +55,7 @@ class InterventionSampled(Event):
     probes_spent: int = 0
     reach_probes: int = 0
     explore_probes: int = 0
-    reached_all: int = 0            # trajectories that held every IS member before exploring
+    reached_all: int = 0            # trajectories that held every one of their targets before exploring
     replay: list[dict] = field(default_factory=list)
     kind: ClassVar[str] = "InterventionSampled"
 

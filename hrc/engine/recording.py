@@ -12,7 +12,6 @@ checkpoint (which the resumed run will produce again, identically) are not dupli
 from __future__ import annotations
 
 import os
-import time
 from pathlib import Path
 from typing import Callable
 
@@ -20,7 +19,7 @@ import pandas as pd
 
 from hrc.engine.engine import HRCEngine
 from hrc.engine.events import Evaluated, Event, GraphUpdated, InterventionChosen
-from hrc.engine.runs import CHECKPOINT_DIR, CURVE_FILE, EVENTS_FILE, SUMMARY_FILE, RunWriter, curve_summary, dumps
+from hrc.engine.runs import CHECKPOINT_DIR, CURVE_FILE, EVENTS_FILE, RunWriter, curve_summary, dumps
 
 CURVE_EXTRA = ("reference_probes", "eval_probes", "iteration")
 
