@@ -14,6 +14,40 @@
 comes from generators spawned from ``config.seed``; ``save``/``load`` checkpoint every
 piece of state (JSON + torch state dicts + numpy arrays) so a resumed run continues
 exactly as the uninterrupted one.
+
+Decisions (where HRC.md §3 leaves the loop open):
+
+* Decision: training runs in chunks of ``train_chunk_attempts`` goal attempts (one
+  SubgoalsTrained event each), each followed by an evaluation of the final goal (one
+  Evaluated event), so the learning curve has a point every chunk. Before the goal has a
+  policy (it is not in the hierarchy) its success is 0 by definition and no probes are
+  spent evaluating it.
+* Decision: the budget counts the training side (sampling + exploration + training);
+  evaluation probes are counted and reported apart and do not stop the run.
+* Decision: reachable R uses the discovery result's *found* nodes (seen turning on from
+  IS ∪ {A}); a node never seen turning on reads as parentless in a SubgoalGraph but is
+  not a root.
+* Decision: a candidate's hierarchy parents follow the latest estimate until it becomes
+  controllable, then they are frozen (its policies were trained with those options).
+* Decision: a candidate is accepted into CS the moment its success ratio over its last
+  ``success_window`` attempts reaches ``controllable_threshold`` (after ``min_attempts``)
+  and is trained no further as a candidate; the round ends when the iteration's attempt
+  budget is spent or every candidate is accepted. At the round's end a candidate at or
+  below ``keep_threshold`` that is not rising is set aside until its estimated parents
+  change. When CS is empty the reachable candidates (set-aside ones included) get up to
+  ``max_stall_rounds`` more rounds before the run ends with "controllable set empty".
+* Decision: the hybrid rule's plan (the members of the chosen subset) is followed one
+  member per iteration while its members stay in CS, without re-ranking.
+* Decision: g costs passed to the rules are in HRC.md §5's units: a subgoal made
+  controllable when |IS| = k adds k + 1 to the accumulated cost; g(x) is that cost when x
+  joined CS.
+* Decision: intervention sampling uses this package's batched runner (the trained
+  policies are the controllers; every env at once) rather than
+  ``hrc.discovery.collect_interventions``; transitions are kept by the same rule
+  (exploration steps that acted on an object).
+* Decision: oracle-* rules in a crafting world rank on ``TrueModel(true graph,
+  oracle_activation_prob)``; in the synthetic world the activation probability is 1 and
+  the noise is the world's ρ.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ class PolicyConfig:
     hidden: tuple[int, ...] = (128, 128)
     """Hidden layer sizes of every level's MLP (small: the observation is a few dozen flags)."""
     lr: float = 1e-3
-    """Adam learning rate. Reference 1e-4; Decision: 1e-3 learns the small flag-input MLPs ~5x sooner with target clipping keeping it stable."""
+    """Adam learning rate. Decision: 1e-3 (reference 1e-4): the small flag-input MLPs with clipped targets train stably at this rate (not measured against 1e-4 on Minecraft)."""
     batch_size: int = 128
     """Minibatch size of every update (reference 128)."""
     gamma: float = 0.9
@@ -32,7 +32,7 @@ class PolicyConfig:
     eps_option: float = 0.05
     """epsilon of already controllable subgoals when they run as options (nearly greedy: they are tools, not learners)."""
     eps_eval: float = 0.05
-    """epsilon at evaluation (a little noise breaks deterministic loops of a greedy policy)."""
+    """Decision: epsilon 0.05 at evaluation (a little noise breaks deterministic loops of a greedy policy; on Mini-Craft greedy 0.89 vs 0.93 at 0.05)."""
     subgoal_test_prob: float = 0.2
     """HAC subgoal testing: probability that an option runs greedily; if it then fails the chooser gets -horizon_high (reference 0.2, penalty -horizon)."""
     hindsight: bool = True
