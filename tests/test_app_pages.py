@@ -72,9 +72,10 @@ def test_explore_opens_on_the_recorded_run():
 
 def test_step_changes_the_shown_state():
     at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
-    for k, v in SMALL_TREE.items():
-        at.session_state[k] = v
-    at.run()
+    # Through the widget, as a user would: the 2D-Minecraft goal widget disappears, and its value
+    # must survive for the callbacks (a regression: every other Step failed on the missing key).
+    at.selectbox(key="ex_world").set_value("Synthetic tree").run()
+    at.number_input(key="ex_tree_d").set_value(3).run()
     at.button(key="btn_step").click().run()
     assert not at.exception, at.exception
     assert not at.error, [e.value for e in at.error]
@@ -190,6 +191,17 @@ def test_play_moves_the_agent_and_the_oracle_reaches_the_goal():
     assert "gold ore" in html
 
 
-def test_cost_study_page_renders():
+def test_cost_study_shows_the_small_sweep_and_runs_a_larger_one():
     at = _page("cost_study").run()
     assert not at.exception, at.exception
+    fig = at.get("plotly_chart")[0].proto.spec
+    assert "slope" in fig  # every curve's legend names its fitted log-log slope
+    table = at.dataframe[0].value
+    assert {"random", "hybrid (1/(1+t) errors)"} <= set(table["label"])
+    at.session_state["cost_sizes"] = [3, 4, 5, 6, 7]
+    at.button(key="cost_run").click().run()
+    job = at.session_state["cost_job"]
+    job.join(60)
+    assert job.error is None and job.result is not None
+    # 5 depths x 5 trees, every rule x error model except random's single error model: 5*5*7 rows.
+    assert len(job.result) == 5 * 5 * 7

@@ -49,6 +49,25 @@ def _on_upload() -> None:
         add_run_zip(f.name, f.getvalue())
 
 
+def _default_pick(shipped: list[str]) -> list[str]:
+    """The shipped runs of the world with the most runs (curves of different worlds do not compare)."""
+    import json
+
+    by_env: dict[str, list[str]] = {}
+    for name in shipped:
+        try:
+            cfg = json.loads((R.RUNS_DIR / name / "summary.json").read_text(encoding="utf-8")).get("config", {})
+        except (OSError, ValueError):
+            continue
+        key = f"{cfg.get('env')}|{cfg.get('goal')}"
+        by_env.setdefault(key, []).append(name)
+    if not by_env:
+        return shipped
+    first_env = next((k for k, v in by_env.items() if shipped and shipped[0] in v), None)
+    best = max(by_env.values(), key=len)
+    return by_env[first_env] if first_env and len(by_env[first_env]) >= len(best) else best
+
+
 def _recorded(path: Path):
     from hrc.engine.compare import describe_run
     from hrc.engine.runs import load_run
@@ -64,7 +83,7 @@ def render() -> None:
     shipped = R.shipped_runs()
     with st.sidebar:
         st.markdown("#### Runs")
-        picked = st.multiselect("Recorded runs", shipped, default=shipped, key="compare_pick")
+        picked = st.multiselect("Recorded runs", shipped, default=_default_pick(shipped), key="compare_pick")
         st.file_uploader("Add run folders (.zip)", type=["zip"], accept_multiple_files=True, key="compare_files",
                          on_change=_on_upload)
         x = st.radio("x axis", ["probes", "training_probes"], key="compare_x", horizontal=True,

@@ -87,8 +87,10 @@ def _init_state() -> None:
                 "noise": 0.1}
     defaults.update(ES.settings_from_run_config(ss[K_RECORDED].config))
     for k, v in defaults.items():
-        if f"ex_{k}" not in ss:
-            ss[f"ex_{k}"] = v
+        key = f"ex_{k}"
+        # Re-assigning keeps a value alive while its widget is not drawn (Streamlit drops the state
+        # of widgets missing from a run, e.g. the tree's b and d while 2D-Minecraft is chosen).
+        ss[key] = ss[key] if key in ss else v
 
 
 def _truth(run: R.LoadedRun):
@@ -115,6 +117,8 @@ class RunView:
     disc_graph: object
     env_spec: str
     live: LiveRun | None = None
+    key: str = ""
+    """Identifies the run for caches: the recorded run's name, or the live run's object id."""
 
 
 def _current_view() -> RunView:
@@ -128,10 +132,11 @@ def _current_view() -> RunView:
             from hrc.graphs import discoverable_parents
             disc = discoverable_parents(true)
         return RunView("live run", live.events, None, str(live.settings.get("rule")), true, disc,
-                       str(live.settings.get("env")), live)
+                       str(live.settings.get("env")), live, key=f"live-{id(live)}")
     run: R.LoadedRun = ss[K_RECORDED]
     true, disc = _truth(run)
-    return RunView(run.name, run.events, run.curve, run.rule, true, disc, str(run.config.get("env") or ""))
+    return RunView(run.name, run.events, run.curve, run.rule, true, disc, str(run.config.get("env") or ""),
+                   key=f"recorded-{id(run)}-{run.name}")
 
 
 # ------------------------------------------------------------------------- actions (callbacks)
@@ -512,14 +517,24 @@ def _curves_panel(view: RunView, snap: S.Snapshot) -> None:
     curve = view.curve if view.curve is not None and snap.index == len(view.events) - 1 else None
     tabs = st.tabs(["Goal success", "Subgoal training", "Probes by phase", "SHD"])
     cfg = {"displayModeBar": False}
-    with tabs[0]:
-        st.plotly_chart(C.goal_success_figure(events, view.rule, snap.index, curve), key="ex_fig_goal", config=cfg)
-    with tabs[1]:
-        st.plotly_chart(C.training_figure(events), key="ex_fig_train", config=cfg)
-    with tabs[2]:
-        st.plotly_chart(C.phase_figure(events, snap.index), key="ex_fig_phase", config=cfg)
-    with tabs[3]:
-        st.plotly_chart(C.shd_figure(events, snap.index), key="ex_fig_shd", config=cfg)
+    key = f"{view.key}:{len(events)}:{snap.index}:{curve is not None}"
+    for tab, kind in zip(tabs, ("goal", "train", "phase", "shd")):
+        with tab:
+            st.plotly_chart(_figure(kind, key, view.rule, snap.index, _events=events, _curve=curve),
+                            key=f"ex_fig_{kind}", config=cfg)
+
+
+@st.cache_data(show_spinner=False, max_entries=256)
+def _figure(kind: str, key: str, rule: str, upto: int, _events: list, _curve):
+    """One curve figure, cached on the run's identity and the moment (the events themselves are
+    not hashed: ``key`` names them)."""
+    if kind == "goal":
+        return C.goal_success_figure(_events, rule, upto, _curve)
+    if kind == "train":
+        return C.training_figure(_events)
+    if kind == "phase":
+        return C.phase_figure(_events, upto)
+    return C.shd_figure(_events, upto)
 
 
 def _timeline_panel(view: RunView, snap: S.Snapshot) -> None:
@@ -533,7 +548,7 @@ def _timeline_panel(view: RunView, snap: S.Snapshot) -> None:
                  column_config={"#": st.column_config.NumberColumn(width=40),
                                 "it": st.column_config.NumberColumn("iter.", width=45),
                                 "probes": st.column_config.TextColumn(width=70),
-                                "event": st.column_config.TextColumn(width="large")})
+                                "event": st.column_config.TextColumn()})
 
 
 def _save_panel(view: RunView, snap: S.Snapshot) -> None:

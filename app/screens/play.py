@@ -84,8 +84,7 @@ def _oracle() -> None:
 def render() -> None:
     ss = st.session_state
     for k, v in (("play_choice", "Mini-Craft"), ("play_goal", DEFAULT_GOAL_MINECRAFT), ("play_seed", 0)):
-        if k not in ss:
-            ss[k] = v
+        ss[k] = ss[k] if k in ss else v  # keeps the goal while Mini-Craft (no goal widget) is shown
     with st.sidebar:
         st.markdown("#### Play")
         st.selectbox("World", list(WORLDS), key="play_choice")

@@ -12,7 +12,8 @@ from app.views import snapshot as S
 from app.views.colors import PHASE_COLORS, ROLE_COLORS, rule_color
 
 FIG_HEIGHT = 300
-_LAYOUT = dict(height=FIG_HEIGHT, margin=dict(l=10, r=10, t=36, b=10), template="plotly_white",
+# No plotly template: Streamlit's theme styles the charts, and building a template costs ~0.3 s per figure.
+_LAYOUT = dict(height=FIG_HEIGHT, margin=dict(l=10, r=10, t=36, b=10),
                legend=dict(orientation="h", yanchor="bottom", y=1.0, xanchor="right", x=1.0, font=dict(size=11)),
                font=dict(family="Source Sans Pro, sans-serif", size=12), hovermode="x unified")
 
@@ -49,6 +50,7 @@ def goal_success_figure(events: Sequence[dict], rule: str, upto: int, curve=None
     fig.add_hline(y=S.SUCCESS_TARGET, line=dict(color="#C0C6CF", width=1, dash="dash"),
                   annotation_text="0.5", annotation_position="bottom right")
     fig.update_yaxes(range=[-0.03, 1.03])
+    fig.update_xaxes(rangemode="tozero")
     return fig
 
 

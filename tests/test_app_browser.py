@@ -1,0 +1,121 @@
+"""One real-browser end-to-end test: `streamlit run app/main.py` driven by Debian's Chromium.
+
+Starts the server on a free port, waits for /_stcore/health, opens the Explore page, checks the
+recorded run is drawn (graph iframe, ranking, a curve), clicks Step a few times on a small
+synthetic world, checks the page follows the live run, and saves a screenshot (pytest tmp dir,
+copied to benchmarks/results/app_screenshot.png). Skipped only when /usr/bin/chromium is absent.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync", "--no-first-run"]
+SERVER_START_S = 60
+IDLE = "[data-testid='stApp'][data-test-script-state='notRunning']"
+STEPS = 5
+"""Five events on a tree world: sample, discover, train, evaluate, then the first ranked choice."""
+
+pytestmark = [pytest.mark.browser, pytest.mark.skipif(not Path(CHROMIUM).exists(),
+                                                       reason="Debian chromium (/usr/bin/chromium) is not installed")]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def server():
+    port = _free_port()
+    streamlit = str(Path(sys.executable).with_name("streamlit"))
+    proc = subprocess.Popen([streamlit, "run", str(REPO / "app" / "main.py"), "--server.headless", "true",
+                             "--server.port", str(port), "--browser.gatherUsageStats", "false",
+                             "--server.fileWatcherType", "none"], cwd=REPO,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    url = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + SERVER_START_S
+    while True:
+        try:
+            if urllib.request.urlopen(url + "/_stcore/health", timeout=2).read() == b"ok":
+                break
+        except OSError:
+            pass
+        if time.monotonic() > deadline or proc.poll() is not None:
+            proc.kill()
+            pytest.fail("the Streamlit server did not become healthy")
+        time.sleep(0.2)
+    yield url
+    proc.terminate()
+    try:
+        proc.wait(10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+
+
+def _idle(page, timeout_ms: int = 120_000) -> None:
+    page.wait_for_timeout(300)  # let a click's rerun start before waiting for it to end
+    page.wait_for_selector(IDLE, timeout=timeout_ms)
+
+
+def test_explore_end_to_end(server, tmp_path):
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        try:
+            page = browser.new_page(viewport={"width": 1500, "height": 2400})
+            page.goto(server)
+            _idle(page)
+            # The recorded run: graph iframe (pyvis canvas drawn), ranking, curves.
+            frame = page.frame_locator("iframe").first
+            frame.locator("canvas").first.wait_for(timeout=30_000)
+            assert page.get_by_text("Why this intervention?").is_visible()
+            page.locator("[data-testid='stDataFrame']").nth(1).wait_for(timeout=30_000)  # ranking + timeline
+            page.locator(".js-plotly-plot").first.wait_for(timeout=30_000)
+            assert "recorded" in page.locator(".hrc-badge").first.inner_text()
+
+            # Switch to a small synthetic tree so Steps are quick, then step a few times.
+            page.get_by_test_id("stSidebar").get_by_text("Environment").wait_for()
+            page.get_by_test_id("stSidebar").locator("[data-testid='stSelectbox']").first.click()
+            page.get_by_role("option", name="Synthetic tree").click()
+            _idle(page)
+            for k in range(1, STEPS + 1):
+                page.get_by_role("button", name="Step", exact=True).click()
+                # Each Step adds one engine event: wait until the status strip says so.
+                page.wait_for_function(
+                    "k => (document.querySelector('.hrc-strip') || {}).innerText?.includes(`event ${k} of ${k}`)",
+                    arg=k, timeout=120_000)
+                _idle(page)
+            strip = page.locator(".hrc-strip").first.inner_text()
+            assert f"event {STEPS} of {STEPS}" in strip
+            assert "live" in page.locator(".hrc-badge").first.inner_text()
+            frame = page.frame_locator("iframe").first
+            frame.locator("canvas").first.wait_for(timeout=30_000)
+            assert page.locator(".js-plotly-plot").count() >= 1
+            assert page.get_by_text("Why this intervention?").is_visible()
+            assert page.get_by_text("Rule hybrid chose").count() == 1  # the ranking behind the 5th event
+            page.locator("[data-testid='stDataFrame']").nth(1).wait_for(timeout=30_000)  # ranking + timeline
+            page.mouse.move(0, 0)  # no tooltip in the screenshot
+            page.wait_for_timeout(1000)  # vis-network draws after load
+            shot = tmp_path / "app_screenshot.png"
+            page.screenshot(path=str(shot), full_page=True)
+        finally:
+            browser.close()
+    assert shot.stat().st_size > 10_000
+    out = REPO / "benchmarks" / "results"
+    out.mkdir(parents=True, exist_ok=True)
+    shutil.copy(shot, out / "app_screenshot.png")
