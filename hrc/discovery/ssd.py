@@ -29,7 +29,7 @@ its L1 weight directly: the L1 norm is in log-odds units and an AND of rare even
 coefficients of 3–5 each, so ½·log N per unit of |β| rejected every parent of a rare
 child (measured: the Mini-Craft pickaxe, 15 activations). It therefore follows the L1
 regularisation path (λ from λ_max, where the solution is empty, down three decades;
-12 values), takes at each point the coefficients that at least double the odds of
+7 values, stopping early once the support settles), takes at each point the coefficients that at least double the odds of
 activation (β_j ≥ log 2) as a candidate parent set, and keeps the candidate set with
 the best BIC score (the same penalised likelihood as the exact problem). The exact
 solver searches all subsets; the relaxation only those on its path.
@@ -64,13 +64,21 @@ INTERCEPT_SCALING = 1e3
 """liblinear penalises the intercept like a weight; a large synthetic-feature scale makes
 that penalty negligible (the intercept is the A edge's rate and must not be shrunk)."""
 
-L1_PATH_LENGTH = 12
+L1_PATH_LENGTH = 7
 L1_PATH_DECADES = 3
-"""The relaxation fits the L1 path λ = λ_max·10^(−3…0) (12 values) and keeps the support
-with the best BIC (same criterion as the exact search)."""
+L1_PATH_PATIENCE = 2
+"""The relaxation fits the L1 path λ = λ_max·10^(−3…0) (7 values, half a decade apart) and
+keeps the support with the best BIC (same criterion as the exact search). It stops early
+once the support has stayed the same for L1_PATH_PATIENCE further values or holds every
+varying candidate: the small-λ fits are the slow ones (near-separable data)."""
 
-LIBLINEAR_TOL = 1e-6
-LIBLINEAR_MAX_ITER = 1000
+L1_MAX_COLUMNS = 12
+"""Columns entering the logistic fit: beyond this many, the positively associated ones with
+the largest single-variable likelihood gain (collapsing the table over them keeps the fit
+small whatever N is)."""
+
+LIBLINEAR_TOL = 1e-4
+LIBLINEAR_MAX_ITER = 100
 LIBLINEAR_SEED = 0
 """liblinear shuffles its coordinates; a fixed seed makes every refit reproducible."""
 
@@ -83,7 +91,12 @@ def _collapse(x: np.ndarray, n_on: np.ndarray, n_off: np.ndarray):
     """Merge identical configurations of the candidate columns (sums the counts)."""
     if x.shape[1] == 0 or x.shape[0] == 0:
         return x, n_on, n_off
-    u, inv = np.unique(x, axis=0, return_inverse=True)
+    if x.shape[1] <= 62:   # one int64 key per row: a 1-D unique is much faster than axis=0
+        key = x.astype(np.int64) @ (np.int64(1) << np.arange(x.shape[1], dtype=np.int64))
+        _, first, inv = np.unique(key, return_index=True, return_inverse=True)
+        u = x[first]
+    else:
+        u, inv = np.unique(x, axis=0, return_inverse=True)
     inv = inv.ravel()
     return u, np.bincount(inv, n_on, len(u)), np.bincount(inv, n_off, len(u))
 
@@ -274,6 +287,21 @@ class SSD(DiscoveryMethod):
         varying = np.flatnonzero(x.min(0) != x.max(0))
         if varying.size == 0 or n_off.sum() == 0:
             return ChildSelection(())      # no contrast among the candidates: A alone explains it
+        if varying.size > L1_MAX_COLUMNS:
+            # screen: positively associated columns with the largest single-variable gain
+            xb = x[:, varying].astype(bool)
+            gain = _group_ll(xb, n_on, n_off)
+            c = xb.astype(np.float64)
+            q_on = (n_on @ c) / np.maximum((n_on + n_off) @ c, 1e-12)
+            q_off = (n_on @ (1 - c)) / np.maximum((n_on + n_off) @ (1 - c), 1e-12)
+            gain = np.where(q_on > q_off, gain, -np.inf)
+            order = np.argsort(-gain, kind="stable")[:L1_MAX_COLUMNS]
+            varying = np.sort(varying[order[np.isfinite(gain[order])]])
+            if varying.size == 0:
+                return ChildSelection(())
+            sub, n_on, n_off = _collapse(x[:, varying], n_on, n_off)
+            x = np.zeros((len(sub), x.shape[1]), dtype=x.dtype)
+            x[:, varying] = sub
         xv = x[:, varying].astype(np.float64)
         xx = np.vstack([xv, xv])
         y = np.concatenate([np.ones(len(xv)), np.zeros(len(xv))])
@@ -284,9 +312,10 @@ class SSD(DiscoveryMethod):
         lam_max = float(np.abs(((y - np.average(y, weights=w)) * w) @ xx).max())
         best_score, best_cols, best_coef = _two_level_ll(xv, n_on, n_off, [], True), (), {}
         seen = {()}
+        last, same = None, 0
         for lam in lam_max * np.logspace(0, -L1_PATH_DECADES, self.path_length):
-            if lam <= 0:
-                continue
+            if lam <= 0 or same >= L1_PATH_PATIENCE or (last is not None and len(last) == len(varying)):
+                break
             model = LogisticRegression(l1_ratio=1.0, C=1.0 / lam, solver="liblinear", fit_intercept=True,
                                        intercept_scaling=INTERCEPT_SCALING, tol=LIBLINEAR_TOL,
                                        max_iter=LIBLINEAR_MAX_ITER, random_state=LIBLINEAR_SEED)
@@ -295,6 +324,8 @@ class SSD(DiscoveryMethod):
                 model.fit(xx, y, sample_weight=w)
             coef = model.coef_.ravel()
             cols = tuple(int(k) for k in np.flatnonzero(coef >= self.threshold))
+            same = same + 1 if cols == last else 0
+            last = cols
             if cols in seen:
                 continue
             seen.add(cols)
