@@ -16,7 +16,6 @@ if _REPO not in sys.path:
 
 import streamlit as st  # noqa: E402
 
-from app.screens import compare, cost_study, explore, play  # noqa: E402
 from app.views.style import CSS  # noqa: E402
 
 st.set_page_config(page_title="HRC Explorer", page_icon="🧭", layout="wide", initial_sidebar_state="expanded")
@@ -26,6 +25,9 @@ with st.sidebar:
     st.markdown("### 🧭 HRC Explorer")
     st.caption("Hierarchical RL with targeted causal interventions: watch which subgoal HRC intervenes on, "
                "what it discovers, and what it costs.")
+
+# Imported after the first paint: the page frame shows while pandas, plotly and pyvis load.
+from app.screens import compare, cost_study, explore, play  # noqa: E402
 
 pages = [
     st.Page(explore.render, title="Explore", icon=":material/travel_explore:", url_path="explore", default=True),

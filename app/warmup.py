@@ -8,7 +8,11 @@ The thread makes no Streamlit calls and changes no shared state besides Python's
 from __future__ import annotations
 
 import threading
+import time
 
+WARMUP_DELAY_S = 3.0
+"""Wait this long after the first render before importing: the server is still sending that
+render to the browser, and an import holding the GIL would delay it."""
 _lock = threading.Lock()
 _started = False
 
@@ -25,6 +29,7 @@ def start_engine_warmup() -> bool:
 
 
 def _import_engine() -> None:
+    time.sleep(WARMUP_DELAY_S)
     try:
         import hrc.engine  # noqa: F401  (the import is the work)
         import hrc.engine.compare  # noqa: F401

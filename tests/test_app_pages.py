@@ -66,7 +66,10 @@ def test_explore_opens_on_the_recorded_run():
     assert "vis.DataSet" in html and "cdn.jsdelivr" not in html
     # The whole story of the recorded run is shown: the final event is a Finished one.
     assert "finished" in text
-    assert len(at.get("plotly_chart")) >= 4  # goal success, training, phases, SHD
+    assert len(at.get("plotly_chart")) == 1  # one curve at a time; the selector picks which
+    for kind in ("train", "phase", "shd"):
+        at.button_group(key="ex_curve").set_value(kind).run()
+        assert not at.exception and len(at.get("plotly_chart")) == 1
     assert len(at.dataframe) >= 2            # ranking table and timeline
 
 

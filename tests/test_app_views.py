@@ -217,3 +217,18 @@ def test_rule_colours_match_the_engines():
     assert colors.ENGINE_RULE_COLORS == compare.RULE_COLORS
     assert tuple(colors._EXTRA_PALETTE) == tuple(compare.FALLBACK_COLORS)
     assert colors.rule_color("someone-new") == compare.color_for("someone-new")
+
+
+def test_chosen_subgoal_joins_the_intervention_set_at_once():
+    events = sample_events()
+    k = next(i for i, e in enumerate(events) if e["kind"] == "InterventionChosen")
+    snap = S.build_snapshot(events, k)
+    # Algorithm 1 adds x to IS when it is chosen, before sampling with it; CS loses it.
+    assert snap.intervened == [events[k]["chosen"]]
+    assert events[k]["chosen"] not in snap.controllable
+
+
+def test_sidebar_rules_are_the_ranking_packages():
+    import hrc.ranking
+
+    assert set(ES.rule_names()) == set(hrc.ranking.RULES) and len(ES.rule_names()) == len(hrc.ranking.RULES)

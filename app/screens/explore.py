@@ -515,13 +515,13 @@ def _curves_panel(view: RunView, snap: S.Snapshot) -> None:
                 unsafe_allow_html=True)
     events = view.events[: snap.index + 1]
     curve = view.curve if view.curve is not None and snap.index == len(view.events) - 1 else None
-    tabs = st.tabs(["Goal success", "Subgoal training", "Probes by phase", "SHD"])
-    cfg = {"displayModeBar": False}
+    # One chart at a time (a selector, not tabs): tabs would build and draw all four on every rerun.
+    labels = {"goal": "Goal success", "train": "Subgoal training", "phase": "Probes by phase", "shd": "SHD"}
+    kind = st.segmented_control("curve", list(labels), format_func=labels.get, default="goal",
+                                key="ex_curve", label_visibility="collapsed") or "goal"
     key = f"{view.key}:{len(events)}:{snap.index}:{curve is not None}"
-    for tab, kind in zip(tabs, ("goal", "train", "phase", "shd")):
-        with tab:
-            st.plotly_chart(_figure(kind, key, view.rule, snap.index, _events=events, _curve=curve),
-                            key=f"ex_fig_{kind}", config=cfg)
+    st.plotly_chart(_figure(kind, key, view.rule, snap.index, _events=events, _curve=curve),
+                    key=f"ex_fig_{kind}", config={"displayModeBar": False})
 
 
 @st.cache_data(show_spinner=False, max_entries=256)
@@ -541,12 +541,11 @@ def _timeline_panel(view: RunView, snap: S.Snapshot) -> None:
     st.markdown("##### Timeline")
     st.caption("Select an event to see the whole page as it was then.")
     rows = [{"#": k + 1, "event": f"{S.KIND_ICONS.get(e.get('kind'), '•')} {S.describe_event(e)}",
-             "it": e.get("iteration"), "probes": fmt_int(e.get("probes"))}
+             "probes": fmt_int(e.get("probes"))}
             for k, e in enumerate(view.events)]
     st.dataframe(pd.DataFrame(rows), hide_index=True, width="stretch", height=TIMELINE_HEIGHT_PX,
                  key="explore_timeline", on_select=_on_timeline, selection_mode="single-row",
                  column_config={"#": st.column_config.NumberColumn(width=40),
-                                "it": st.column_config.NumberColumn("iter.", width=45),
                                 "probes": st.column_config.TextColumn(width=70),
                                 "event": st.column_config.TextColumn()})
 

@@ -20,7 +20,10 @@ ENV_HELP = {
     "Synthetic semi-ER": "An abstract world over a random semi-Erdős–Rényi DAG of AND/OR subgoals.",
     "Uploaded file": "Your own subgoal graph (node-link JSON / GraphML) or recipe book (JSON).",
 }
-FALLBACK_RULES = ("hybrid", "ece", "shortest-path", "random", "oracle-hybrid", "oracle-ece", "oracle-shortest-path")
+RULES = ("random", "ece", "shortest-path", "hybrid", "oracle-random", "oracle-ece", "oracle-shortest-path",
+         "oracle-hybrid")
+"""hrc.ranking.RULES, repeated so the sidebar needs no import of the ranking package (scipy) on the
+cold path; tests/test_app_views.py checks the two stay equal."""
 DISCOVERY_METHODS = ("ssd", "ssd-l0", "sdi")
 DEFAULT_GOAL_MINECRAFT = "iron"
 DEFAULT_BUDGET = 300_000
@@ -32,19 +35,8 @@ class UploadError(ValueError):
 
 
 def rule_names() -> tuple[str, ...]:
-    """The ranking rules hrc.ranking offers (the app's fallback list until it exists)."""
-    try:
-        import hrc.ranking as ranking
-        for attr in ("RULES", "RULE_NAMES", "rule_names"):
-            val = getattr(ranking, attr, None)
-            if callable(val):
-                val = val()
-            if val:
-                names = tuple(val.keys()) if isinstance(val, dict) else tuple(val)
-                return tuple(str(v) for v in names)
-    except Exception:  # ranking not built yet: fall back to the contract's names
-        pass
-    return FALLBACK_RULES
+    """The ranking rules, hybrid first (the publication's HRC_h, the sidebar's default)."""
+    return ("hybrid",) + tuple(r for r in RULES if r != "hybrid")
 
 
 def minecraft_goals() -> tuple[str, ...]:

@@ -90,6 +90,10 @@ def build_snapshot(events: Sequence[dict], upto: int | None = None) -> Snapshot:
             snap.reference_probes = int(ev["reference_probes"])
         if kind == KIND_CHOSEN:
             snap.last_choice = ev
+            # Algorithm 1: IS = IS ∪ {x} the moment x is chosen (sampling with it comes next).
+            chosen = ev.get("chosen")
+            if chosen and chosen not in snap.intervened:
+                snap.intervened = snap.intervened + [str(chosen)]
         elif kind == KIND_SAMPLED:
             snap.last_sampling = ev
             snap.intervened = _names(ev.get("intervention_set"))
