@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import sys
 import time
@@ -108,8 +109,8 @@ def minecraft(seeds) -> dict:
             "runs": rows, "summary": summary, "published": PUBLISHED}
 
 
-def synthetic(grid) -> list[dict]:
-    rows = []
+def synthetic(grid, rows: list[dict], save) -> list[dict]:
+    """Fills ``rows`` in place and calls ``save()`` after every configuration (partial results survive)."""
     for spec in grid["graphs"]:
         for rho in grid["noise"]:
             for ns in grid["samples"]:
@@ -128,6 +129,7 @@ def synthetic(grid) -> list[dict]:
                     rows.append(s)
                     print(f"  {spec:20s} ρ={rho:.1f} samples={ns:5d} {method:6s}: SHD disc {s['shd_disc']:3d} "
                           f"(of {s['discoverable_edges']} edges), fit {s['fit_seconds']:.2f} s", flush=True)
+                save()
     return rows
 
 
@@ -153,6 +155,7 @@ def speed() -> dict:
 
 
 def plots(result: dict) -> list[str]:
+    """Plotly HTML beside the JSON (also ``--plots-only`` on a partial result file)."""
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
@@ -196,25 +199,38 @@ def plots(result: dict) -> list[str]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="a subset of the synthetic grid, 2 Minecraft seeds")
+    ap.add_argument("--plots-only", action="store_true", help="redraw the HTML from benchmarks/results/discovery.json")
     args = ap.parse_args(argv)
     RESULTS.mkdir(parents=True, exist_ok=True)
+    if args.plots_only:
+        result = json.loads((RESULTS / "discovery.json").read_text(encoding="utf-8"))
+        print("wrote", ", ".join(plots(result)))
+        return 0
     t0 = time.perf_counter()
-    result = {"machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine()},
-              "quick": args.quick}
+    out = RESULTS / "discovery.json"
+    result = {"machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine(),
+                          "load_average_at_start": list(os.getloadavg())},
+              "quick": args.quick, "complete": False, "synthetic": []}
+
+    def save():
+        result["wall_seconds"] = time.perf_counter() - t0
+        out.write_text(json.dumps(result, indent=1), encoding="utf-8")
+
     print("2D-Minecraft (all recipes, every subgoal intervened):")
     result["minecraft"] = minecraft(MINECRAFT_SEEDS[:2] if args.quick else MINECRAFT_SEEDS)
     for m, s in result["minecraft"]["summary"].items():
         print(f"  {m:6s} SHD true {s['shd_true']['mean']:.1f} ± {s['shd_true']['std']:.1f} (missing "
               f"{s['missing_true']['mean']:.1f}, extra {s['extra_true']['mean']:.1f}); SHD discoverable "
               f"{s['shd_disc']['mean']:.1f} ± {s['shd_disc']['std']:.1f}; fit {s['fit_seconds']['mean']:.2f} s")
+    save()
     print("Speed:")
     result["speed"] = speed()
+    save()
     print("Synthetic:")
-    result["synthetic"] = synthetic(QUICK_GRID if args.quick else FULL_GRID)
-    result["wall_seconds"] = time.perf_counter() - t0
+    synthetic(QUICK_GRID if args.quick else FULL_GRID, result["synthetic"], save)
+    result["complete"] = True
     result["plots"] = plots(result)
-    out = RESULTS / "discovery.json"
-    out.write_text(json.dumps(result, indent=1), encoding="utf-8")
+    save()
     print(f"wrote {out.relative_to(ROOT)} and {', '.join(result['plots'])} in {result['wall_seconds']:.0f} s")
     return 0
 

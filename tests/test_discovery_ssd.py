@@ -155,3 +155,15 @@ def test_fit_rejects_non_data():
         get_method("ssd").fit(np.zeros((3, 3)))
     with pytest.raises(ValueError, match="unknown discovery method"):
         get_method("pc")
+
+
+def test_two_cycle_is_broken_at_its_weakest_edge():
+    # inconsistent logs (each of a, b only ever turns on while the other is on): the
+    # per-child fits give a -> b and b -> a; the weaker edge (b -> a, 10 vs 40 events) is
+    # dropped, and a, left without parents or empty-state activations, is not found.
+    data = table([((0, 1, 0), (1, 1, 0), 10), ((0, 1, 0), (0, 1, 0), 290),
+                  ((1, 0, 0), (1, 1, 0), 40), ((1, 0, 0), (1, 0, 0), 260),
+                  ((0, 0, 0), (0, 0, 0), 300)], intervened={0, 1})
+    r = get_method("ssd-l0").fit(data)
+    assert r.graph.parents[1] == (0,) and r.graph.parents[0] == ()
+    assert 0 not in r.found and 1 in r.found

@@ -111,6 +111,8 @@ def assemble(method: str, data: TransitionData, table: CleanTable, selections: l
     scored = [(float(sel.scores.get(p, 0.0)), p, i) for i, sel in enumerate(selections) for p in sel.parents]
     kept = _acyclic(n, scored)
     parents = [tuple(sorted(p for p in selections[i].parents if (p, i) in kept)) for i in range(n)]
+    # a node that lost every parent to a cycle has no evidence of being a child of A
+    found = found & np.array([bool(parents[i]) or not selections[i].parents for i in range(n)])
     is_and = np.ones(n, dtype=bool)
     q_true = np.zeros(n)
     q_false = np.zeros(n)
