@@ -149,11 +149,34 @@ def step_timing(steps: int) -> dict:
             "target_s": STEP_TARGET_S, "met": statistics.median(page) <= STEP_TARGET_S}
 
 
+FPS_JS = """() => new Promise(resolve => {
+    let frames = 0; const t0 = performance.now(); const half = %d;
+    function tick() { frames++; if (performance.now() - t0 < 2 * half) requestAnimationFrame(tick);
+                      else resolve(frames * 1000 / (performance.now() - t0)); }
+    network.moveTo({scale: 2.5, position: {x: 200, y: 300}, animation: {duration: half, easingFunction: 'easeInOutQuad'}});
+    setTimeout(() => network.moveTo({scale: 0.4, position: {x: -300, y: 100},
+                                     animation: {duration: half, easingFunction: 'easeInOutQuad'}}), half);
+    requestAnimationFrame(tick);
+})""" % (ANIMATION_MS // 2)
+
+
+def _draw_and_fps(page, html: str) -> tuple[float, float]:
+    t0 = time.perf_counter()
+    page.set_content(html)
+    page.wait_for_function("typeof network !== 'undefined' && network !== null", timeout=60_000)
+    page.evaluate("() => new Promise(r => { network.once('afterDrawing', () => r()); network.redraw(); })")
+    draw = time.perf_counter() - t0
+    return draw, page.evaluate(FPS_JS)
+
+
 def big_graph() -> dict:
-    """graph_to_html at 500 nodes, then Chromium: time to draw and fps while zooming and panning."""
+    """graph_to_html at 500 nodes, then Chromium: time to draw and frames per second during an
+    animated zoom + pan (every frame redraws all nodes and edges). The same is measured for the
+    18-node 2D-Minecraft graph as the baseline of this machine's (software, GPU-less) canvas."""
     from playwright.sync_api import sync_playwright
 
     from app.views import graph_view as G
+    from hrc.envs import ground_truth_graph
     from hrc.graphs import discoverable_parents, semi_er_graph
 
     g = semi_er_graph(BIG_GRAPH_NODES, 0.5, seed=0)
@@ -165,30 +188,20 @@ def big_graph() -> dict:
                           [f"x{i}" for i in range(60, 80)])
     html = G.graph_to_html(view)
     build = time.perf_counter() - t0
+    small = ground_truth_graph("minecraft", goal="iron")
+    small_html = G.graph_to_html(G.overlay_view(small, discoverable_parents(small), small.edge_names()[:8]))
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         try:
             page = browser.new_page(viewport={"width": 1200, "height": 800})
-            t0 = time.perf_counter()
-            page.set_content(html)
-            page.wait_for_function("typeof network !== 'undefined' && network !== null", timeout=60_000)
-            page.evaluate("() => new Promise(r => { network.once('afterDrawing', () => r()); network.redraw(); })")
-            draw = time.perf_counter() - t0
-            fps = page.evaluate(f"""() => new Promise(resolve => {{
-                let frames = 0; const t0 = performance.now();
-                function tick() {{ frames++; if (performance.now() - t0 < {ANIMATION_MS}) requestAnimationFrame(tick);
-                                    else resolve(frames * 1000 / (performance.now() - t0)); }}
-                network.moveTo({{scale: 2.5, position: {{x: 200, y: 300}},
-                                animation: {{duration: {ANIMATION_MS // 2}, easingFunction: 'easeInOutQuad'}}}});
-                setTimeout(() => network.moveTo({{scale: 0.4, position: {{x: -300, y: 100}},
-                           animation: {{duration: {ANIMATION_MS // 2}, easingFunction: 'easeInOutQuad'}}}}),
-                           {ANIMATION_MS // 2});
-                requestAnimationFrame(tick);
-            }})""")
+            small_draw, small_fps = _draw_and_fps(page, small_html)
+            draw, fps = _draw_and_fps(page, html)
         finally:
             browser.close()
     return {"nodes": BIG_GRAPH_NODES, "edges_drawn": len(view.edges), "html_bytes": len(html),
             "graph_to_html_s": build, "browser_first_draw_s": draw, "zoom_pan_fps": fps,
+            "baseline_18_nodes": {"first_draw_s": small_draw, "zoom_pan_fps": small_fps},
+            "fps_ratio_to_baseline": fps / small_fps if small_fps else None,
             "smooth_fps_target": SMOOTH_FPS, "met": fps >= SMOOTH_FPS}
 
 
@@ -220,7 +233,8 @@ def main(argv=None) -> int:
           f"{'met' if s['met'] else 'MISSED'})")
     print(f"500-node graph: html {g['graph_to_html_s']:.2f} s ({g['html_bytes'] / 1e6:.1f} MB), first draw "
           f"{g['browser_first_draw_s']:.2f} s, zoom/pan {g['zoom_pan_fps']:.0f} fps "
-          f"({'smooth' if g['met'] else 'NOT smooth'})")
+          f"({'smooth' if g['met'] else 'NOT smooth'}; the 18-node graph on this machine: "
+          f"{g['baseline_18_nodes']['zoom_pan_fps']:.0f} fps)")
     print(f"load average start {load0[0]:.1f}, end {results['loadavg_end'][0]:.1f} (2-core machine, shared)")
     print(f"wrote {OUT.relative_to(REPO)}")
     return 0

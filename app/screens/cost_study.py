@@ -94,6 +94,25 @@ def _progress() -> None:
         st.rerun()
 
 
+def _rule_coloured(fig):
+    """Recolour the cost package's curves with the app's one-colour-per-rule map (error-free
+    variants dotted), so a rule looks the same here as on Explore and Compare; bounds stay as drawn."""
+    from app.views.colors import rule_colors
+
+    colors = rule_colors()
+    for tr in fig.data:
+        name = str(getattr(tr, "name", "") or "")
+        rule = name.split(" ")[0]
+        if rule in colors and "bound" not in name:
+            tr.line.color = colors[rule]
+            tr.marker.color = colors[rule]
+            if getattr(tr, "error_y", None) is not None:
+                tr.error_y.color = colors[rule]
+            if "error-free" in name:
+                tr.line.dash = "dot"
+    return fig
+
+
 def render() -> None:
     from hrc.cost import ERROR_MODELS, RULES, cost_figure, exponents, summarize
 
@@ -149,7 +168,7 @@ def render() -> None:
     summary = summarize(df)
     family = str(df["family"].iloc[0])
     c = None if family == "tree" else float(df["c"].dropna().iloc[0])
-    fig = cost_figure(summary, family, c)
+    fig = _rule_coloured(cost_figure(summary, family, c))
     fig.update_layout(height=520, template="plotly_white", margin=dict(l=10, r=10, t=60, b=10),
                       font=dict(family="Source Sans Pro, sans-serif", size=12))
     st.plotly_chart(fig, key="cost_fig", config={"displayModeBar": False})

@@ -456,7 +456,9 @@ def _graph_panel(view: RunView, snap: S.Snapshot) -> None:
     st.markdown(G.legend_html(), unsafe_allow_html=True)
     c = gv.counts
     st.caption(f"edges: {c.get('correct', 0)} correct · {c.get('missing', 0)} missing · {c.get('extra', 0)} extra · "
-               f"{c.get('undiscoverable', 0)} not discoverable. " + EXPLAIN["hierarchy"])
+               f"{c.get('undiscoverable', 0)} not discoverable. " + EXPLAIN["hierarchy"]
+               + (" Large graph: edges are told apart by colour only (no dashes), labels show when "
+                  "zoomed in." if len(gv.nodes) >= G.LARGE_GRAPH_NODES else ""))
     st.markdown(f'<div class="hrc-explain">{_md_bold(EXPLAIN["undiscoverable"])}</div>', unsafe_allow_html=True)
 
 

@@ -121,9 +121,9 @@ def render() -> None:
             st.markdown(W.replay_svg(world.describe_layout(0), {"agent": [r, c]}), unsafe_allow_html=True)
         t = int(world.t[0])
         st.progress(min(1.0, t / world.max_steps), text=f"step {t} of {world.max_steps}")
-        grid = [[None, ACTIONS[0], None], [ACTIONS[2], ACTIONS[1], ACTIONS[3]], [ACTIONS[4], None, ACTIONS[5]]]
+        grid = [[None, ACTIONS[0], None], [ACTIONS[2], ACTIONS[1], ACTIONS[3]], [ACTIONS[4], ACTIONS[5]]]
         for row in grid:
-            cols = st.columns(3)
+            cols = st.columns(len(row))
             for col, a in zip(cols, row):
                 if a is not None:
                     label, icon, idx, key = a

@@ -182,7 +182,10 @@ def _node_dict(n: ViewNode, x: float, y: float, big: bool) -> dict:
     fill = ROLE_COLORS[n.role]
     border = ROLE_COLORS["goal"] if n.goal else "#5D6D7E"
     d = {"id": n.name, "label": n.name + (" ◎" if n.goal else ""), "x": x, "y": y, "physics": False,
-         "shape": "box" if n.kind == "and" else "ellipse", "title": n.title,
+         # Large graphs: square / dot with the label beside (vis skips tiny labels while zoomed out),
+         # instead of box / ellipse shapes that must measure and draw every label on every frame.
+         "shape": ("square" if n.kind == "and" else "dot") if big else ("box" if n.kind == "and" else "ellipse"),
+         "size": 9, "title": n.title,
          "borderWidth": 5 if n.goal else 1, "borderWidthSelected": 6 if n.goal else 2,
          "color": {"background": fill, "border": border,
                    "highlight": {"background": fill, "border": "#111111"}},
@@ -199,6 +202,10 @@ def _edge_dict(e: ViewEdge, big: bool) -> dict:
          "width": {"correct": 2.2, "missing": 1.6, "extra": 2.8, "undiscoverable": 1.4}[e.status] * (0.6 if big else 1),
          "title": f"{e.source} → {e.target}: {EDGE_LABELS[e.status]}"
                   + (f" (score {e.score:.2f})" if e.score is not None else "")}
+    # Dashed lines cost a canvas a lot (a 500-node view redraws 3x slower with them): large graphs
+    # tell missing / not-discoverable edges apart by colour and width alone.
+    if big:
+        return d
     if e.status == "missing":
         d["dashes"] = [8, 6]
     elif e.status == "undiscoverable":
@@ -252,8 +259,10 @@ def graph_to_html(view: GraphView) -> str:
                              "roundness": 0.4},
                   "arrows": {"to": {"scaleFactor": 0.6}}},
         "interaction": {"hover": True, "tooltipDelay": 80, "navigationButtons": False,
-                        "hideEdgesOnDrag": big, "zoomView": True, "dragView": True},
-        "nodes": {"font": {"face": "Source Sans Pro, Helvetica, Arial, sans-serif"}},
+                        "hideEdgesOnDrag": big, "hideEdgesOnZoom": big, "zoomView": True,
+                        "dragView": True},
+        "nodes": {"font": {"face": "Source Sans Pro, Helvetica, Arial, sans-serif"},
+                  "scaling": {"label": {"drawThreshold": 9 if big else 5}}},
     }
     net.set_options(json.dumps(options))
     html = strip_external(net.generate_html())
