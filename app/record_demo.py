@@ -21,7 +21,8 @@ re-evaluates would otherwise fill the timeline); the summary says so."""
 
 
 def record(env: str, rule: str, seed: int, budget: int, out: Path, goal: str | None = None,
-           discovery: str = "ssd") -> dict:
+           discovery: str = "ssd", verbose: bool = True, should_stop=None) -> dict:
+    """Run the engine to its end and write the run folder; ``should_stop()`` ends it early."""
     from dataclasses import asdict
 
     from hrc.engine import HRCConfig, HRCEngine
@@ -44,7 +45,11 @@ def record(env: str, rule: str, seed: int, budget: int, out: Path, goal: str | N
                 break
             if d["kind"] == "Evaluated":
                 writer.curve_point(d["probes"], d["training_probes"], d["success"])
-            print(f"{d['kind']:<20} it {d['iteration']:>3}  probes {d['probes']:>9,}", file=sys.stderr)
+            if verbose:
+                print(f"{d['kind']:<20} it {d['iteration']:>3}  probes {d['probes']:>9,}", file=sys.stderr)
+            if should_stop is not None and should_stop():
+                stopped = "stopped by the user"
+                break
         import pandas as pd
         curve = pd.read_csv(out / "curve.csv")
         summary = {"name": out.name, "config": asdict(cfg), "finish_reason": engine.finish_reason or stopped,

@@ -208,3 +208,43 @@ def test_cost_study_shows_the_small_sweep_and_runs_a_larger_one():
     assert job.error is None and job.result is not None
     # 5 depths x 5 trees, every rule x error model except random's single error model: 5*5*7 rows.
     assert len(job.result) == 5 * 5 * 7
+
+
+def test_compare_runs_rules_in_the_background():
+    at = _page("compare").run()
+    at.multiselect(key="compare_rules").set_value(["random"]).run()
+    at.number_input(key="compare_seeds").set_value(1).run()
+    at.button(key="compare_run").click().run()
+    job = at.session_state["compare_job"]
+    job.join(TIMEOUT)
+    assert job.error is None and job.result == 1  # one rule x one seed
+    at.run()
+    runs = set(at.dataframe[0].value["run"])
+    assert "tree-random-seed0" in runs  # the new run joins the shipped ones in the table
+
+
+def test_live_run_saves_a_run_folder_the_engine_reads(tmp_path):
+    from app import runs as R
+    from app.session import LiveRun
+
+    live = LiveRun({"env": "tree:b=2,d=3,seed=0", "rule": "hybrid", "discovery": "ssd", "seed": 0,
+                    "budget": 100_000, "goal": None})
+    for _ in range(5):
+        live.step()
+    out = live.save(tmp_path / "run")
+    back = R.load_run_dir(out, strict=True)  # through hrc.engine.runs.load_run
+    assert back.events == live.events
+    assert (out / "checkpoint").is_dir()
+    # And the zip the app offers for download loads back the same events.
+    assert R.load_run_zip(R.zip_directory(out), "run.zip").events == live.events
+
+
+def test_recorded_run_zip_loads_into_explore():
+    from app import runs as R
+
+    raw = R.zip_directory(R.RUNS_DIR / "tree-random")
+    at = _page("explore", f"page._init_state(); page.handle_run_upload('tree-random.zip', {raw!r})").run()
+    assert not at.exception and not at.error
+    assert "tree-random" in _markdown(at)
+    labels = {b.label for b in at.get("download_button")}
+    assert {"Events (JSONL)", "Curve (CSV)", "Estimated graph (JSON)", "Run folder (.zip)"} <= labels

@@ -15,12 +15,19 @@ import streamlit as st
 from app import runs as R
 
 K_UPLOADED = "compare_uploaded"   # {file name: run folder path}
+K_JOB = "compare_job"
+QUICK_WORLDS = {"tree b=2, d=4 (15 subgoals)": "tree:b=2,d=4,seed=0",
+                "semi-ER n=20": "semi-er:n=20,c=0.5,seed=0", "Mini-Craft": "minicraft"}
+QUICK_BUDGET = 300_000
+POLL_SECONDS = 0.5
 K_ERRORS = "compare_errors"
 THRESHOLD = 0.5
 
 
 def _init() -> None:
     ss = st.session_state
+    if K_JOB not in ss:
+        ss[K_JOB] = None
     if K_UPLOADED not in ss:
         ss[K_UPLOADED] = {}
     if K_ERRORS not in ss:
@@ -68,6 +75,50 @@ def _default_pick(shipped: list[str]) -> list[str]:
     return by_env[first_env] if first_env and len(by_env[first_env]) >= len(best) else best
 
 
+def _start_runs() -> None:
+    """Run rules × seeds on a small world in the background; each finished run joins the plot."""
+    import tempfile
+
+    from app.jobs import BackgroundJob
+    from app.record_demo import record
+
+    ss = st.session_state
+    if ss[K_JOB] is not None and ss[K_JOB].running:
+        return
+    env = QUICK_WORLDS[ss.compare_world]
+    pairs = [(r, int(sd)) for r in ss.compare_rules for sd in range(int(ss.compare_seeds))]
+    folder = Path(tempfile.mkdtemp(prefix="hrc-compare-"))
+    uploaded = ss[K_UPLOADED]  # the worker adds finished runs here: a dict write, no Streamlit call
+
+    def work(report):
+        report(0, len(pairs))
+        for k, (rule, seed) in enumerate(pairs):
+            out = folder / f"{env.split(':')[0]}-{rule}-seed{seed}"
+            record(env, rule, seed, QUICK_BUDGET, out, verbose=False)
+            uploaded[f"run:{out.name}"] = str(out)
+            report(k + 1, len(pairs))
+        return len(pairs)
+
+    ss[K_JOB] = BackgroundJob(work, "hrc-compare-runs").start()
+
+
+@st.fragment(run_every=POLL_SECONDS)
+def _progress() -> None:
+    job = st.session_state.get(K_JOB)
+    if job is None:
+        return
+    done, total = job.progress()
+    if job.running:
+        st.progress(done / max(1, total), text=f"Running {done} of {total} runs…")
+        st.button("Stop after this run", icon=":material/stop:", key="compare_stop", on_click=job.stop)
+        st.session_state["compare_was_running"] = True
+    elif st.session_state.get("compare_was_running"):
+        st.session_state["compare_was_running"] = False
+        if job.error:
+            st.session_state[K_ERRORS] = [f"A run failed: {job.error}"]
+        st.rerun()
+
+
 def _recorded(path: Path):
     from hrc.engine.compare import describe_run
     from hrc.engine.runs import load_run
@@ -88,9 +139,20 @@ def render() -> None:
                          on_change=_on_upload)
         x = st.radio("x axis", ["probes", "training_probes"], key="compare_x", horizontal=True,
                      format_func=lambda v: {"probes": "system probes", "training_probes": "training probes"}[v])
+        st.markdown("#### Run new ones")
+        running = ss[K_JOB] is not None and ss[K_JOB].running
+        st.selectbox("World", list(QUICK_WORLDS), key="compare_world", disabled=running)
+        st.multiselect("Rules", ["hybrid", "random", "ece", "shortest-path", "oracle-hybrid"],
+                       default=["hybrid", "random"], key="compare_rules", disabled=running)
+        st.number_input("Seeds per rule", 1, 5, 2, key="compare_seeds", disabled=running)
+        st.button("Run rules × seeds", icon=":material/play_arrow:", key="compare_run", on_click=_start_runs,
+                  disabled=running or not ss.get("compare_rules"), width="stretch",
+                  help=f"Each run goes to its end (budget {QUICK_BUDGET:,} probes) in the background.")
+    if running:
+        _progress()
     for msg in ss[K_ERRORS]:
         st.error(msg)
-    folders = [R.RUNS_DIR / n for n in picked] + [Path(p) for p in ss[K_UPLOADED].values()]
+    folders = [R.RUNS_DIR / n for n in picked] + [Path(p) for p in list(ss[K_UPLOADED].values())]
     if not folders:
         st.info("Pick recorded runs in the sidebar or upload run folders (zip of events.jsonl, curve.csv, summary.json).")
         return
