@@ -76,6 +76,8 @@ def save_engine(engine, directory: Path) -> Path:
 
 def load_engine(cls, directory: Path):
     directory = Path(directory)
+    if (directory / "checkpoint" / "state.json").is_file():  # a run directory: use its checkpoint
+        directory = directory / "checkpoint"
     if not directory.is_dir():
         raise FileNotFoundError(f"no checkpoint folder at {directory}")
     missing = [f for f in FILES if not (directory / f).is_file()]

@@ -23,7 +23,8 @@ Decisions (where HRC.md §3 leaves the loop open):
   policy (it is not in the hierarchy) its success is 0 by definition and no probes are
   spent evaluating it.
 * Decision: the budget counts the training side (sampling + exploration + training);
-  evaluation probes are counted and reported apart and do not stop the run.
+  evaluation probes are counted and reported apart and do not stop the run. A sampling
+  phase always completes (it may pass the budget); training stops at the budget exactly.
 * Decision: reachable R uses the discovery result's *found* nodes (seen turning on from
   IS ∪ {A}); a node never seen turning on reads as parentless in a SubgoalGraph but is
   not a root.
