@@ -5,9 +5,12 @@ Per child i the model is threshold-linear in the parents' values,
 where i was off (persistence) and — see :mod:`hrc.discovery.stats` — only on the clean
 rows, so that the sources are the intervened set IS and the action root A.
 
-* :class:`SSD` — the practical relaxation: one L1-penalised logistic regression per child
+* :class:`SSD` — the practical relaxation: L1-penalised logistic regression per child
   (scikit-learn ``liblinear``) on the compressed table of distinct configurations with
-  counts as weights; parents = coefficients above :data:`EDGE_LOG_ODDS_THRESHOLD`.
+  counts as weights, along a short regularisation path; parents = coefficients above
+  :data:`EDGE_LOG_ODDS_THRESHOLD` at the path point with the best BIC (below). With more
+  than :data:`L1_MAX_COLUMNS` candidates, only the positively associated ones with the
+  largest single-variable gain enter the fit.
 * :class:`SSDL0` — the exact L0 problem, solved by exhaustive search over every subset of
   the candidates (≤ :data:`MAX_EXACT_CANDIDATES`; beyond, over the candidates a
   forward-greedy BIC search and the single-variable gains pick — the relaxation beyond).
@@ -29,13 +32,15 @@ its L1 weight directly: the L1 norm is in log-odds units and an AND of rare even
 coefficients of 3–5 each, so ½·log N per unit of |β| rejected every parent of a rare
 child (measured: the Mini-Craft pickaxe, 15 activations). It therefore follows the L1
 regularisation path (λ from λ_max, where the solution is empty, down three decades;
-7 values, stopping early once the support settles), takes at each point the coefficients that at least double the odds of
-activation (β_j ≥ log 2) as a candidate parent set, and keeps the candidate set with
+7 values, stopping early once the support settles), takes at each point the
+coefficients that at least double the odds of activation (β_j ≥ log 2) as a candidate
+parent set, and keeps the candidate set with
 the best BIC score (the same penalised likelihood as the exact problem). The exact
 solver searches all subsets; the relaxation only those on its path.
 
-Speed: both fit on the distinct configurations of the intervened columns (hundreds to a
-few thousand rows whatever N is). The exact search uses superset/subset-sum (zeta)
+Speed: both fit on the distinct configurations of the intervened columns (60 for
+2D-Minecraft with all 18 subgoals intervened, whatever N is; up to tens of thousands for
+a 22-node semi-ER world, hence the column screens). The exact search uses superset/subset-sum (zeta)
 transforms over the 2^m subsets, O(m·2^m) per child.
 """
 
