@@ -22,13 +22,15 @@ from typing import Iterable, Sequence
 from app.views.colors import EDGE_COLORS, EDGE_LABELS, ROLE_COLORS, ROLE_FONT, ROLE_LABELS
 
 ACTION = "A"
-LEVEL_GAP_PX = 110
+LEVEL_GAP_PX = 80
 """Vertical distance between hierarchy levels."""
-NODE_GAP_PX = 120
+NODE_GAP_PX = 140
 """Horizontal distance between neighbours on one level (small graphs)."""
 LARGE_GRAPH_NODES = 120
 """From this many nodes on, labels shrink and spacing tightens so the whole graph stays legible."""
 CANVAS_HEIGHT_PX = 520
+MIN_CANVAS_PX, MAX_CANVAS_PX = 420, 760
+"""overlay_view sizes the canvas to the number of levels within these bounds (deep graphs stay legible)."""
 IFRAME_PADDING_PX = 30
 """components/iframe height = canvas + this (the pyvis page adds margins around the canvas)."""
 
@@ -97,7 +99,7 @@ def edge_statuses(estimated: Iterable[tuple[str, str]], true_edges: Iterable[tup
 
 def overlay_view(true_graph, discoverable_graph, estimated_edges, intervened=(), controllable=(),
                  reachable=(), est_levels=None, edge_scores=None, show: str = "overlay",
-                 height: int = CANVAS_HEIGHT_PX) -> GraphView:
+                 height: int | None = None) -> GraphView:
     """The discovered graph drawn over the ground truth.
 
     ``show``: "overlay" (estimate and truth, edges by status), "estimate" (estimated edges only) or
@@ -125,6 +127,9 @@ def overlay_view(true_graph, discoverable_graph, estimated_edges, intervened=(),
     scores = edge_scores or {}
     edges = tuple(ViewEdge(s, t, st, scores.get(f"{s}->{t}")) for (s, t), st in sorted(status.items()))
     counts = {k: sum(1 for e in edges if e.status == k) for k in EDGE_COLORS}
+    if height is None:
+        rows = (max(levels) if levels else 0) + 2  # A's row and levels 0..max
+        height = int(min(MAX_CANVAS_PX, max(MIN_CANVAS_PX, rows * LEVEL_GAP_PX + 60)))
     return GraphView(tuple(nodes), edges, height, counts)
 
 
