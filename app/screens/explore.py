@@ -491,13 +491,15 @@ def _ranking_panel(view: RunView, snap: S.Snapshot) -> None:
         st.markdown(f"Rule **{choice.get('rule', view.rule)}** chose **{chosen}** at iteration "
                     f"{choice.get('iteration', snap.iteration)}.")
         if len(df):
-            def num(fmt):
-                return lambda v: "—" if v is None or pd.isna(v) else format(v, fmt)
-            styled = df.style.apply(lambda r: ["background-color:#EFE6F5;font-weight:600"
-                                               if r["candidate"] == chosen else "" for _ in r], axis=1) \
-                .format({"ECE": num(".3f"), "± se": num(".3f"), "g": num(",.0f"), "h": num(",.0f"),
-                         "g + h": num(",.0f"), "score": num(".3f")})
-            st.dataframe(styled, hide_index=True, width="stretch", key="ex_ranking_table")
+            # Plain dataframe + column formats (a pandas Styler costs ~0.4 s to import on a cold start);
+            # the chosen row carries the star and is listed first.
+            df = pd.concat([df[df["candidate"] == chosen], df[df["candidate"] != chosen]], ignore_index=True)
+            num = st.column_config.NumberColumn
+            st.dataframe(df, hide_index=True, width="stretch", key="ex_ranking_table",
+                         column_config={"": st.column_config.TextColumn(width=30, help="the chosen candidate"),
+                                        "ECE": num(format="%.3f"), "± se": num(format="%.3f"),
+                                        "g": num(format="%.0f"), "h": num(format="%.0f"),
+                                        "g + h": num(format="%.0f"), "score": num(format="%.3f")})
         tie = choice.get("tie_break")
         if tie:
             st.markdown(f'<div class="hrc-tie">⚖️ <b>Tie-break:</b> {tie}</div>', unsafe_allow_html=True)
