@@ -65,6 +65,22 @@ def finished_summary(algo: str, seed: int) -> dict | None:
     return summary if summary.get("finished") else None
 
 
+def finalize(name: str, reason: str) -> None:
+    """Accept an interrupted run (e.g. stopped on a plateau to free the CPU) as its result: its
+    summary, rewritten after every evaluation, becomes final with ``finish_reason`` = reason."""
+    from hrc.engine.runs import RunWriter
+
+    d = RUNS / name
+    rec = load_run(d, allow_partial=True)
+    if rec.summary.get("finished"):
+        return
+    if not rec.summary:
+        raise SystemExit(f"{name}: no summary yet, nothing to finalize")
+    writer = RunWriter(d, resume=True)
+    writer.write_summary({**rec.summary, "finished": True, "finish_reason": reason})
+    writer.close()
+
+
 def one_run(algo: str, seed: int, budget: int, wall_limit: float | None) -> dict:
     d = run_dir(algo, seed)
     if d.exists():
@@ -184,6 +200,9 @@ def main(argv=None) -> int:
     ap.add_argument("--minutes", type=float, default=None, help="time bound of this invocation")
     ap.add_argument("--wall-per-run", type=float, default=None, help="wall-time cap of each run (s)")
     ap.add_argument("--report-only", action="store_true", help="rebuild baselines.json from disk and print")
+    ap.add_argument("--finalize", default=None, metavar="ALGO-seedN",
+                    help="accept that interrupted run's recorded curve as its result")
+    ap.add_argument("--reason", default="interrupted", help="finish_reason recorded by --finalize")
     args = ap.parse_args(argv)
     algos = [a.strip() for a in args.algos.split(",") if a.strip()]
     bad = [a for a in algos if a not in ALGOS]
@@ -193,7 +212,9 @@ def main(argv=None) -> int:
     deadline = time.time() + 60 * args.minutes if args.minutes else None
     invocation = {"algos": algos, "seeds": seeds, "budget": int(args.budget), "minutes": args.minutes,
                   "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "skipped": []}
-    if not args.report_only:
+    if args.finalize:
+        finalize(args.finalize, args.reason)
+    if not args.report_only and not args.finalize:
         for seed in seeds:  # seed-major: one seed of every algo before the next seed
             for algo in algos:
                 if finished_summary(algo, seed) is not None:

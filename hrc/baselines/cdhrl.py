@@ -38,7 +38,7 @@ def train_cdhrl(config, out=None, progress: bool = False) -> dict[str, Any]:
     """
     from hrc.engine import HRCEngine
     from hrc.engine.recording import record_run
-    from hrc.engine.runs import RunWriter
+    from hrc.engine.runs import RunWriter, to_jsonable
 
     hrc_config = cdhrl_config(env=config.env, env_options=dict(config.env_options), goal=config.goal,
                               seed=config.seed, budget=int(config.budget), torch_threads=config.torch_threads,
@@ -51,7 +51,8 @@ def train_cdhrl(config, out=None, progress: bool = False) -> dict[str, Any]:
 
         engine.run("end")
         summary = run_summary(engine)
-    summary = {**summary, "algo": "cdhrl", "probes_to_success_0.5": summary.get("training_probes_to_success")}
+    summary = to_jsonable({**summary, "algo": "cdhrl",
+                           "probes_to_success_0.5": summary.get("training_probes_to_success")})
     if out is not None:
         writer = RunWriter(out, resume=True)
         writer.write_summary(summary)

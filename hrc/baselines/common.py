@@ -191,10 +191,10 @@ class RunRecorder:
     def summary(self, training_probes: int, reason: str) -> dict[str, Any]:
         import pandas as pd
 
-        from hrc.engine.runs import curve_summary
+        from hrc.engine.runs import curve_summary, to_jsonable
 
         curve = pd.DataFrame(self.rows, columns=["probes", "training_probes", "success", *CURVE_EXTRA])
-        return {
+        return to_jsonable({
             **curve_summary(curve, SUCCESS_MARK),
             "algo": self.config.algo,
             "env": self.config.env,
@@ -209,7 +209,7 @@ class RunRecorder:
             "finished": reason != "running",
             "finish_reason": reason,
             "config": {**asdict(self.config), "algo_params": self.algo_params},
-        }
+        })
 
     def finish(self, training_probes: int, reason: str) -> dict[str, Any]:
         """Write the Finished event and the final summary; return the summary."""
