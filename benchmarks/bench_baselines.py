@@ -182,8 +182,14 @@ def print_table(data: dict) -> None:
                   f"{_fmt(r['final_success'])} {_fmt(r['best_success'])} {r['training_probes'] or 0:>10,} "
                   f"{r['wall_seconds'] or 0:>7.0f} {r['probes_per_second'] or 0:>6}  {r['finish_reason']}")
         print(f"{'':8s} published: {a['published']['note']}")
-    if data["hrc"] is not None:
-        print("HRC (benchmarks/results/engine.json):", json.dumps(data["hrc"])[:400])
+    hrc = data["hrc"]
+    if hrc is not None and isinstance(hrc.get("goals"), dict) and GOAL in hrc["goals"]:
+        for rule, r in hrc["goals"][GOAL].items():
+            runs = r.get("runs", [])
+            print(f"HRC {rule:18s} seeds {len(runs)}: mean probes to 0.5 {r.get('mean_probes_to_0.5')}, "
+                  f"mean final success {r.get('mean_final_success')} (benchmarks/results/engine.json)")
+    elif hrc is not None:
+        print("HRC (benchmarks/results/engine.json):", json.dumps(hrc)[:400])
     else:
         print("HRC: benchmarks/results/engine.json not present yet")
 
