@@ -65,9 +65,16 @@ def _truth_for_shipped(name: str):
     return true, discoverable_parents(true)
 
 
-@st.cache_data(show_spinner=False, max_entries=256)
-def _graph_html(key: str) -> str:
+@st.cache_data(show_spinner=False, max_entries=256, persist="disk")
+def _graph_html_cached(key: str, renderer: str) -> str:
     return G.graph_to_html(G.view_from_key(key))
+
+
+def _graph_html(key: str) -> str:
+    """The graph page for a view, cached in memory and on disk (Streamlit's cache folder), so a
+    restarted server draws the default page without importing pyvis. ``RENDERER_VERSION`` (a hash
+    of graph_view.py) keys the cache: a changed renderer never serves an old picture."""
+    return _graph_html_cached(key, G.RENDERER_VERSION)
 
 
 # ------------------------------------------------------------------------- session state
@@ -494,6 +501,7 @@ def _ranking_panel(view: RunView, snap: S.Snapshot) -> None:
             # Plain dataframe + column formats (a pandas Styler costs ~0.4 s to import on a cold start);
             # the chosen row carries the star and is listed first.
             df = pd.concat([df[df["candidate"] == chosen], df[df["candidate"] != chosen]], ignore_index=True)
+            df = df.drop(columns=[c for c in ("score", "subset") if df[c].isna().all() or (df[c] == "").all()])
             num = st.column_config.NumberColumn
             st.dataframe(df, hide_index=True, width="stretch", key="ex_ranking_table",
                          column_config={"": st.column_config.TextColumn(width=30, help="the chosen candidate"),
@@ -524,16 +532,36 @@ def _curves_panel(view: RunView, snap: S.Snapshot) -> None:
     kind = st.segmented_control("curve", list(labels), format_func=labels.get, default="goal",
                                 key="ex_curve", label_visibility="collapsed") or "goal"
     key = f"{view.key}:{len(events)}:{snap.index}:{curve is not None}"
-    st.plotly_chart(_figure(kind, key, view.rule, snap.index, _events=events, _curve=curve),
+    others = _other_curves(view.env_spec, view.name) if kind == "goal" else ()
+    key += f":{len(others)}"
+    st.plotly_chart(_figure(kind, key, view.rule, snap.index, _events=events, _curve=curve, _others=others),
                     key=f"ex_fig_{kind}", config={"displayModeBar": False})
 
 
+@st.cache_data(show_spinner=False, max_entries=32)
+def _other_curves(env_spec: str, exclude: str) -> tuple:
+    """Goal-success curves of the other shipped runs on the same world, drawn dimmed for context."""
+    out = []
+    for name in R.shipped_runs():
+        if name == exclude:
+            continue
+        try:
+            run = _shipped(name)
+        except R.RunError:
+            continue
+        if str(run.config.get("env") or "") != env_spec or not len(run.curve):
+            continue
+        pts = tuple(zip(run.curve["probes"].astype(int).tolist(), run.curve["success"].astype(float).tolist()))
+        out.append((name, run.rule, pts))
+    return tuple(out)
+
+
 @st.cache_data(show_spinner=False, max_entries=256)
-def _figure(kind: str, key: str, rule: str, upto: int, _events: list, _curve):
+def _figure(kind: str, key: str, rule: str, upto: int, _events: list, _curve, _others=()):
     """One curve figure, cached on the run's identity and the moment (the events themselves are
     not hashed: ``key`` names them)."""
     if kind == "goal":
-        return C.goal_success_figure(_events, rule, upto, _curve)
+        return C.goal_success_figure(_events, rule, upto, _curve, _others)
     if kind == "train":
         return C.training_figure(_events)
     if kind == "phase":

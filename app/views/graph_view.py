@@ -22,6 +22,8 @@ from typing import Iterable, Sequence
 from app.views.colors import EDGE_COLORS, EDGE_LABELS, ROLE_COLORS, ROLE_FONT, ROLE_LABELS
 
 ACTION = "A"
+RENDERER_VERSION = __import__("hashlib").sha1(Path(__file__).read_bytes()).hexdigest()[:12]
+"""Changes whenever this file changes: part of every cached graph page's key."""
 LEVEL_GAP_PX = 80
 """Vertical distance between hierarchy levels."""
 NODE_GAP_PX = 140
