@@ -11,6 +11,11 @@ Two thin gymnasium wrappers over any env made by :func:`hrc.envs.make_env`:
 
 Both read the goal item from ``env.unwrapped.subgoal_graph.goal`` and the item bits from
 ``info["items"]``, so the goal space *is* the EV item space of HRC.md §2.
+
+Decision: a goal is *reached* when every desired item is held (containment, not equality):
+the backpack only grows, so it nearly always holds more than the goal names. SB3's HER then
+relabels with whole achieved item sets (multi-hot), meaning "hold all of these", which is
+reached by the same rule.
 """
 
 from __future__ import annotations

@@ -30,7 +30,10 @@ hindsight action transition is stored (subgoal testing still penalises the propo
 Decision: the top level runs until the episode ends (the env's time limit), and its own
 horizon only sets its Q bound and penalty.
 Decision: the public HRC code's reference values are reused where they apply (lowest-level
-horizon 15, 5 subgoal choices per higher level, subgoal testing 0.2, batch 128).
+horizon 15, 5 subgoal choices per higher level, subgoal testing 0.2, batch 128), and the
+engine's policy learning rate 1e-3 (hrc.policies.config).
+Decision: evaluation runs the whole stack with epsilon 0.02 at every level (the engine's
+``eps_eval``), no subgoal testing and no learning; its probes are counted apart.
 
 No maintained library implementation exists; this one is written from the paper. The
 replay buffer is the engine's (:mod:`hrc.policies.replay`); the Q-networks are
