@@ -200,7 +200,26 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="a subset of the synthetic grid, 2 Minecraft seeds")
     ap.add_argument("--plots-only", action="store_true", help="redraw the HTML from benchmarks/results/discovery.json")
+    ap.add_argument("--append-synthetic", nargs="+", metavar="SPEC",
+                    help="run only these synthetic graphs and add them to the existing discovery.json")
+    ap.add_argument("--samples", nargs="+", type=int, help="with --append-synthetic: samples per intervened variable")
+    ap.add_argument("--noise", nargs="+", type=float, help="with --append-synthetic: noise levels")
     args = ap.parse_args(argv)
+    if args.append_synthetic:
+        path = RESULTS / "discovery.json"
+        result = json.loads(path.read_text(encoding="utf-8"))
+        grid = {"graphs": args.append_synthetic, "noise": args.noise or FULL_GRID["noise"],
+                "samples": args.samples or FULL_GRID["samples"]}
+        result.setdefault("appended_grids", []).append(grid)
+
+        def save_appended():
+            path.write_text(json.dumps(result, indent=1), encoding="utf-8")
+
+        synthetic(grid, result["synthetic"], save_appended)
+        result["plots"] = plots(result)
+        save_appended()
+        print("appended to", path.relative_to(ROOT))
+        return 0
     RESULTS.mkdir(parents=True, exist_ok=True)
     if args.plots_only:
         result = json.loads((RESULTS / "discovery.json").read_text(encoding="utf-8"))
