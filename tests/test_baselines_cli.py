@@ -2,6 +2,8 @@
 
 import json
 
+import numpy as np
+
 import pytest
 
 from hrc.baselines import ALGOS, BaselineConfig, run_baseline
@@ -70,3 +72,24 @@ def test_cdhrl_is_the_engine_with_sdi_and_the_random_rule():
     with pytest.raises(ValueError, match="cdhrl fixes"):
         cdhrl_config(rule="hybrid")
     assert set(ALGOS) == {"cdhrl", "ppo", "dqn-her", "hac"}
+
+
+def test_hac_three_levels_store_hindsight_transitions_at_every_level():
+    from hrc.baselines.hac import HAC, HACParams
+    from hrc.envs import make_env
+
+    env = make_env("minicraft")
+    u = env.unwrapped
+    agent = HAC(HACParams(levels=3), env.observation_space.shape[0], len(u.ev_names), env.action_space.n,
+                u.subgoal_graph.goal, seed=0)
+    for ep in range(30):
+        agent.run_episode(env, seed=ep, learn=True)
+    sizes = [len(b) for b in agent.buffers]
+    # Level 0 stores one transition per probe (plus relabels); 30 random-ish episodes on a 4x4
+    # interior pick up wood/stone often, which gives the two upper levels hindsight transitions.
+    assert sizes[0] >= agent.probes
+    assert sizes[1] > 0 and sizes[2] > 0
+    # Every reward is HAC's: 0 (goal reached), -1 (not yet), or -horizon (failed subgoal test).
+    for level, buf in enumerate(agent.buffers):
+        rewards = set(np.unique(buf.data["reward"][: len(buf)]).tolist())
+        assert rewards <= {0.0, -1.0, -float(agent.horizons[level])}, (level, rewards)
