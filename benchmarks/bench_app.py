@@ -51,11 +51,13 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _start_server(port: int) -> tuple[subprocess.Popen, float]:
+def _start_server(port: int, home: str | None = None) -> tuple[subprocess.Popen, float]:
+    """Start the app; ``home`` = a fresh HOME, i.e. an empty Streamlit disk cache (a first-ever start)."""
     streamlit = str(Path(sys.executable).with_name("streamlit"))
+    env = dict(os.environ, **({"HOME": home} if home else {}))
     proc = subprocess.Popen([streamlit, "run", str(REPO / "app" / "main.py"), "--server.headless", "true",
                              "--server.port", str(port), "--browser.gatherUsageStats", "false",
-                             "--server.fileWatcherType", "none"], cwd=REPO,
+                             "--server.fileWatcherType", "none"], cwd=REPO, env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     t0 = time.perf_counter()
     while True:
@@ -78,31 +80,62 @@ def _stop(proc: subprocess.Popen) -> None:
         proc.kill()
 
 
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU seconds of a process (Linux /proc), a load-independent measure of work."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _page_ready_seconds(browser, port: int, pid: int) -> tuple[float, float]:
+    """(wall seconds, server CPU seconds) from navigation to the Explore page drawn and idle."""
+    page = browser.new_page(viewport={"width": 1500, "height": 1200})
+    cpu0 = _cpu_seconds(pid)
+    t0 = time.perf_counter()
+    page.goto(f"http://127.0.0.1:{port}/")
+    page.wait_for_selector("iframe", timeout=120_000)
+    page.wait_for_selector(IDLE, timeout=120_000)
+    # Read the CPU when the script is done: the engine warm-up thread starts 3 s later.
+    cpu = _cpu_seconds(pid) - cpu0
+    page.frame_locator("iframe").first.locator("canvas").first.wait_for(timeout=120_000)
+    dt = time.perf_counter() - t0
+    page.close()
+    return dt, cpu
+
+
 def cold_start(repeats: int) -> dict:
-    """Server up → Explore page rendered (graph canvas drawn), fresh server each time."""
+    """Server up → Explore page rendered (graph canvas drawn), a fresh server each time. The first
+    measurement uses an empty HOME (no Streamlit disk cache: a first-ever start); the others are
+    restarts, where the default graph page comes from the disk cache."""
+    import tempfile
+
     from playwright.sync_api import sync_playwright
 
-    times, server_up = [], []
+    times, cpus, server_up = [], [], []
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         try:
+            with tempfile.TemporaryDirectory(prefix="hrc-bench-home-") as home:
+                proc, up = _start_server(port := _free_port(), home)
+                try:
+                    first, first_cpu = _page_ready_seconds(browser, port, proc.pid)
+                finally:
+                    _stop(proc)
             for _ in range(repeats):
                 proc, up = _start_server(port := _free_port())
                 server_up.append(up)
                 try:
-                    page = browser.new_page(viewport={"width": 1500, "height": 1200})
-                    t0 = time.perf_counter()
-                    page.goto(f"http://127.0.0.1:{port}/")
-                    page.frame_locator("iframe").first.locator("canvas").first.wait_for(timeout=120_000)
-                    page.wait_for_selector(IDLE, timeout=120_000)
-                    times.append(time.perf_counter() - t0)
-                    page.close()
+                    wall, cpu = _page_ready_seconds(browser, port, proc.pid)
+                    times.append(wall)
+                    cpus.append(cpu)
                 finally:
                     _stop(proc)
         finally:
             browser.close()
-    return {"seconds": times, "median_s": statistics.median(times), "target_s": COLD_START_TARGET_S,
-            "met": statistics.median(times) <= COLD_START_TARGET_S, "server_start_s": server_up}
+    return {"first_ever_start_s": first, "first_ever_server_cpu_s": first_cpu, "restart_seconds": times,
+            "restart_server_cpu_s": cpus, "server_cpu_median_s": statistics.median(cpus),
+            "median_s": statistics.median(times),
+            "target_s": COLD_START_TARGET_S, "met": statistics.median(times) <= COLD_START_TARGET_S,
+            "server_start_s": server_up}
 
 
 def apptest_first_run() -> float:
@@ -224,8 +257,10 @@ def main(argv=None) -> int:
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(results, indent=1), encoding="utf-8")
     c, s, g = results["cold_start"], results["step"], results["graph_500"]
-    print(f"cold start (server up → Explore drawn): median {c['median_s']:.2f} s over {len(c['seconds'])} "
-          f"(target ≤ {COLD_START_TARGET_S} s: {'met' if c['met'] else 'MISSED'})")
+    print(f"cold start (server up → Explore drawn): restarts median {c['median_s']:.2f} s over "
+          f"{len(c['restart_seconds'])}, first-ever start {c['first_ever_start_s']:.2f} s "
+          f"(target ≤ {COLD_START_TARGET_S} s: {'met' if c['met'] else 'MISSED'}); server CPU for the page: "
+          f"median {c['server_cpu_median_s']:.2f} s (first-ever {c['first_ever_server_cpu_s']:.2f} s)")
     print(f"AppTest first run: {results['apptest_first_run_s']:.2f} s")
     print(f"Step on semi-ER n=20: median {s['median_s']:.2f} s, max {s['max_s']:.2f} s (page rerun included; "
           f"engine alone {s['engine_step_median_s'] or float('nan'):.2f} s; first Step with engine build "
