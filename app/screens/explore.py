@@ -579,7 +579,7 @@ def _timeline_panel(view: RunView, snap: S.Snapshot) -> None:
                  key="explore_timeline", on_select=_on_timeline, selection_mode="single-row",
                  column_config={"#": st.column_config.NumberColumn(width=40),
                                 "probes": st.column_config.TextColumn(width=70),
-                                "event": st.column_config.TextColumn()})
+                                "event": st.column_config.TextColumn(width=330)})
 
 
 def _save_panel(view: RunView, snap: S.Snapshot) -> None:
