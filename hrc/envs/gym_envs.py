@@ -51,7 +51,29 @@ def _reset_options(options: dict | None) -> dict | None:
     return options.get("state")
 
 
-class CraftingEnv(gym.Env):
+class _WorldEnv(gym.Env):
+    """What every single-world view shares: the render mode check, rendering, state, close."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS}
+
+    def _set_render_mode(self, render_mode: str | None) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.render_mode = render_mode
+
+    def render(self):
+        if self.render_mode == "rgb_array":
+            return self.world.render(0)
+        return None
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        return self.world.get_state()
+
+    def close(self) -> None:
+        pass
+
+
+class CraftingEnv(_WorldEnv):
     """A crafting world defined by a recipe book (HRC.md §7).
 
     ## Description
@@ -84,16 +106,12 @@ class CraftingEnv(gym.Env):
     ``hrc/Minecraft2D-v0`` (Mining book), ``hrc/MiniCraft-v0``, ``hrc/CraftingWorld-v0`` (any book).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS}
-
     def __init__(self, book: RecipeBook | str = "mining", goal: str | int | None = None, layout: str = "full",
                  counts: dict[str, int] | None = None, max_steps: int | None = None,
                  render_mode: str | None = None) -> None:
         if isinstance(book, str):
             book = builtin_book(book) if book in ("mining", "minicraft") else load_recipe_book(book)
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self.render_mode = render_mode
+        self._set_render_mode(render_mode)
         self.world = BatchedCraftingWorld(book, 1, goal=goal, layout=layout, counts=counts,
                                           max_steps=max_steps, rng=np.random.default_rng(0))
         self.book = book
@@ -147,17 +165,6 @@ class CraftingEnv(gym.Env):
         self._finished = terminated or truncated
         return obs, (1.0 if terminated else 0.0), terminated, truncated, self._info(under, a)
 
-    def render(self):
-        if self.render_mode == "rgb_array":
-            return self.world.render(0)
-        return None
-
-    def get_state(self) -> dict[str, np.ndarray]:
-        return self.world.get_state()
-
-    def close(self) -> None:
-        pass
-
 
 class Minecraft2DEnv(CraftingEnv):
     __doc__ = CraftingEnv.__doc__
@@ -175,7 +182,7 @@ class MiniCraftEnv(CraftingEnv):
         super().__init__("minicraft", goal, layout, counts, max_steps, render_mode)
 
 
-class SubgoalGraphEnv(gym.Env):
+class SubgoalGraphEnv(_WorldEnv):
     """The synthetic A-SCM world over a subgoal graph (HRC.md §2, §7).
 
     ## Description
@@ -206,17 +213,13 @@ class SubgoalGraphEnv(gym.Env):
     ``hrc/SubgoalGraph-v0``.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS}
-
     def __init__(self, graph: SubgoalGraph | str = DEFAULT_SYNTHETIC_SPEC, goal: str | int | None = None,
                  noise: float = DEFAULT_NOISE, false_rate: float = DEFAULT_FALSE_RATE,
                  max_steps: int | None = None, render_mode: str | None = None) -> None:
         if isinstance(graph, str):
             from hrc.envs.specs import ground_truth_graph
             graph = ground_truth_graph(graph)
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self.render_mode = render_mode
+        self._set_render_mode(render_mode)
         self.world = BatchedSyntheticWorld(graph, 1, goal=goal, noise=noise, false_rate=false_rate,
                                            max_steps=max_steps, rng=np.random.default_rng(0))
         self.subgoal_graph = self.world.subgoal_graph
@@ -257,17 +260,6 @@ class SubgoalGraphEnv(gym.Env):
         truncated = not terminated and t >= self.max_steps
         self._finished = terminated or truncated
         return obs, (1.0 if terminated else 0.0), terminated, truncated, self._info()
-
-    def render(self):
-        if self.render_mode == "rgb_array":
-            return self.world.render(0)
-        return None
-
-    def get_state(self) -> dict[str, np.ndarray]:
-        return self.world.get_state()
-
-    def close(self) -> None:
-        pass
 
 
 ENV_IDS = {
