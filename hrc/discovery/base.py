@@ -9,6 +9,8 @@ they pick parents.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
+
 import time
 from dataclasses import dataclass, field
 
@@ -31,7 +33,7 @@ class ChildSelection:
     scores: dict[int, float] = field(default_factory=dict)   # parent -> method-native score
 
 
-class DiscoveryMethod:
+class DiscoveryMethod(ABC):
     """Base class: ``fit(data, goal=None) -> DiscoveryResult``."""
 
     name = "base"
@@ -44,8 +46,9 @@ class DiscoveryMethod:
     def params(self) -> dict:
         return {"min_activations": self.min_activations}
 
-    def select(self, table: CleanTable, child: int) -> ChildSelection:  # pragma: no cover - abstract
-        raise NotImplementedError
+    @abstractmethod
+    def select(self, table: CleanTable, child: int) -> ChildSelection:
+        """Choose the parents (and AND/OR type) of one child from the clean-row table."""
 
     def prepare(self, table: CleanTable, data: TransitionData) -> None:
         """Hook for methods that fit all children jointly (SDI)."""
