@@ -15,10 +15,19 @@ from hrc.cost.rules import ERROR_MODELS, ERRORS, NO_ERRORS, RULES
 from hrc.cost.simulate import RunResult, simulate_cost
 from hrc.cost.exact import EXACT_MAX_NODES, exact_expected_cost
 from hrc.cost.sweep import SEMI_ER, TREE, SweepConfig, run_sweep
-from hrc.cost.analysis import cost_figure, exponents, summarize, write_outputs
+
+_ANALYSIS = ("cost_figure", "exponents", "summarize", "write_outputs")
 
 __all__ = [
     "CostGraph", "RULES", "ERROR_MODELS", "ERRORS", "NO_ERRORS", "RunResult", "simulate_cost",
     "EXACT_MAX_NODES", "exact_expected_cost", "TREE", "SEMI_ER", "SweepConfig", "run_sweep",
-    "summarize", "exponents", "cost_figure", "write_outputs",
+    *_ANALYSIS,
 ]
+
+
+def __getattr__(name: str):
+    # The analysis helpers pull in scipy and plotly: load them on first use, not with the CLI.
+    if name in _ANALYSIS:
+        from hrc.cost import analysis
+        return getattr(analysis, name)
+    raise AttributeError(f"module 'hrc.cost' has no attribute {name!r}")

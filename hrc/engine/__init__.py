@@ -1,9 +1,19 @@
-"""The HRC engine: configuration, typed events, Algorithm 1 (HRC.md §3), checkpoints, run directories."""
+"""The HRC engine: configuration, typed events, Algorithm 1 (HRC.md §3), checkpoints, run directories.
 
-from hrc.engine.config import HRCConfig
-from hrc.engine.events import (EVENT_TYPES, Evaluated, Event, Finished, GraphUpdated, InterventionChosen,
-                               InterventionSampled, SubgoalsTrained, event_from_dict)
-from hrc.engine.engine import HRCEngine
+Names are imported on first use (PEP 562): ``hrc.engine.runs`` and ``hrc.engine.compare``
+(read by the app and ``hrc compare``) then load without torch.
+"""
 
-__all__ = ["HRCConfig", "HRCEngine", "Event", "InterventionChosen", "InterventionSampled", "GraphUpdated",
-           "SubgoalsTrained", "Evaluated", "Finished", "EVENT_TYPES", "event_from_dict"]
+from importlib import import_module
+
+_EVENTS = ("EVENT_TYPES", "Evaluated", "Event", "Finished", "GraphUpdated", "InterventionChosen",
+           "InterventionSampled", "SubgoalsTrained", "event_from_dict")
+_EXPORTS = {"HRCConfig": "hrc.engine.config", "HRCEngine": "hrc.engine.engine",
+            **{name: "hrc.engine.events" for name in _EVENTS}}
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'hrc.engine' has no attribute {name!r}")
