@@ -107,6 +107,8 @@ def test_resume_into_folder_of_another_seed_is_refused(tmp_path):
 @pytest.mark.parametrize("kwargs,message", [
     (dict(family="semi-er", sizes=(10,), c=(0.0,)), r"c must lie in \(0, 1\]"),
     (dict(family="semi-er", sizes=(10,), c=(1.5,)), r"c must lie in \(0, 1\]"),
+    # a tree sweep ignores c, but a bad value is still the user's mistake, not silently dropped
+    (dict(family="tree", sizes=(3,), c=(2.0,)), r"c must lie in \(0, 1\]"),
     (dict(family="tree", sizes=(0,)), "depth must be ≥ 1"),
     (dict(family="tree", sizes=(12,)), "265,720 nodes"),
     (dict(family="semi-er", sizes=(1_000_000,)), "exceeds the cost study's limit"),

@@ -125,6 +125,9 @@ class SweepConfig:
             check_error_model(e)
         if not isinstance(self.workers, int) or self.workers < 1:
             raise ValueError(f"workers must be an integer ≥ 1, got {self.workers!r}")
+        for c in self.c:  # checked for every family: a tree sweep ignores c, but a bad value is a user error
+            if not isinstance(c, (int, float)) or isinstance(c, bool) or not 0 < c <= 1:
+                raise ValueError(f"semi-ER constant c must lie in (0, 1], got {c!r}")
         if self.family == TREE:
             b = self.branching
             if not isinstance(b, int) or b < 1:
@@ -141,9 +144,6 @@ class SweepConfig:
         else:
             if not self.c:
                 raise ValueError("no semi-ER constant c given")
-            for c in self.c:
-                if not isinstance(c, (int, float)) or isinstance(c, bool) or not 0 < c <= 1:
-                    raise ValueError(f"semi-ER constant c must lie in (0, 1], got {c!r}")
             for n in self.sizes:
                 if n < 2:
                     raise ValueError(f"semi-ER size n must be ≥ 2, got {n}")
