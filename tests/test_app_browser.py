@@ -3,7 +3,7 @@
 Starts the server on a free port, waits for /_stcore/health, opens the Explore page, checks the
 recorded run is drawn (graph iframe, ranking, a curve), clicks Step a few times on a small
 synthetic world, checks the page follows the live run, and saves a screenshot (pytest tmp dir,
-copied to benchmarks/results/app_screenshot.png). Skipped only when /usr/bin/chromium is absent.
+and copied to $HRC_SCREENSHOT when that is set). Skipped only when /usr/bin/chromium is absent.
 """
 
 from __future__ import annotations
@@ -116,6 +116,9 @@ def test_explore_end_to_end(server, tmp_path):
         finally:
             browser.close()
     assert shot.stat().st_size > 10_000
-    out = REPO / "benchmarks" / "results"
-    out.mkdir(parents=True, exist_ok=True)
-    shutil.copy(shot, out / "app_screenshot.png")
+    # Keep a copy for people to look at only when asked (HRC_SCREENSHOT=path): a test run must not
+    # rewrite tracked files.
+    keep = os.environ.get("HRC_SCREENSHOT")
+    if keep:
+        Path(keep).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(shot, keep)
