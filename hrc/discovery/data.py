@@ -25,7 +25,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from hrc.graphs import ACTION
+from hrc.graphs.model import check_names
 
 MAX_NPZ_BYTES = 2 * 1024**3
 """Largest transition file accepted (2 GiB ≈ 40 M transitions over 22 variables)."""
@@ -73,15 +73,7 @@ class TransitionData:
         names = tuple(self.names)
         if len(names) != n:
             raise ValueError(f"{len(names)} names given for {n} subgoal columns")
-        seen: set[str] = set()
-        for nm in names:
-            if not isinstance(nm, str) or not nm:
-                raise ValueError(f"subgoal names must be non-empty strings, got {nm!r}")
-            if nm == ACTION:
-                raise ValueError(f"{ACTION!r} names the action variable and cannot name a subgoal")
-            if nm in seen:
-                raise ValueError(f"duplicate subgoal name {nm!r}")
-            seen.add(nm)
+        check_names(names)  # GraphError is a ValueError
         iv = set()
         for k in self.intervened:
             if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or not 0 <= int(k) < n:

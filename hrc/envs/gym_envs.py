@@ -61,6 +61,19 @@ class _WorldEnv(gym.Env):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode
 
+    def _attach_world(self, world) -> None:
+        """Mirror the batched core's public attributes and spaces on this single-world view."""
+        self.world = world
+        self.subgoal_graph: SubgoalGraph = world.subgoal_graph
+        self.ev_names = world.ev_names
+        self.n_actions = world.n_actions
+        self.action_names = world.action_names
+        self.goal = world.goal
+        self.max_steps = world.max_steps
+        self.action_space = spaces.Discrete(self.n_actions)
+        self.observation_space = spaces.Box(0.0, 1.0, (world.obs_dim,), np.float32)
+        self._finished = True
+
     def render(self):
         if self.render_mode == "rgb_array":
             return self.world.render(0)
@@ -112,21 +125,12 @@ class CraftingEnv(_WorldEnv):
         if isinstance(book, str):
             book = builtin_book(book) if book in ("mining", "minicraft") else load_recipe_book(book)
         self._set_render_mode(render_mode)
-        self.world = BatchedCraftingWorld(book, 1, goal=goal, layout=layout, counts=counts,
-                                          max_steps=max_steps, rng=np.random.default_rng(0))
+        self._attach_world(BatchedCraftingWorld(book, 1, goal=goal, layout=layout, counts=counts,
+                                                max_steps=max_steps, rng=np.random.default_rng(0)))
         self.book = book
-        self.subgoal_graph: SubgoalGraph = self.world.subgoal_graph
-        self.ev_names = self.world.ev_names
-        self.n_actions = self.world.n_actions
-        self.goal = self.world.goal
-        self.max_steps = self.world.max_steps
-        self.action_names = self.world.action_names
-        self.action_space = spaces.Discrete(self.n_actions)
-        self.observation_space = spaces.Box(0.0, 1.0, (self.world.obs_dim,), np.float32)
         self._n = self.world.n_subgoals
         self._goal_bit = 1 << self.goal
         self._under_names = (None,) + tuple(book.object_names)
-        self._finished = True
         self._last_bits = -1
 
     def _refresh_item_cache(self, bits: int) -> None:
@@ -220,17 +224,8 @@ class SubgoalGraphEnv(_WorldEnv):
             from hrc.envs.specs import ground_truth_graph
             graph = ground_truth_graph(graph)
         self._set_render_mode(render_mode)
-        self.world = BatchedSyntheticWorld(graph, 1, goal=goal, noise=noise, false_rate=false_rate,
-                                           max_steps=max_steps, rng=np.random.default_rng(0))
-        self.subgoal_graph = self.world.subgoal_graph
-        self.ev_names = self.world.ev_names
-        self.n_actions = self.world.n_actions
-        self.action_names = self.world.action_names
-        self.goal = self.world.goal
-        self.max_steps = self.world.max_steps
-        self.action_space = spaces.Discrete(self.n_actions)
-        self.observation_space = spaces.Box(0.0, 1.0, (self.world.obs_dim,), np.float32)
-        self._finished = True
+        self._attach_world(BatchedSyntheticWorld(graph, 1, goal=goal, noise=noise, false_rate=false_rate,
+                                                 max_steps=max_steps, rng=np.random.default_rng(0)))
 
     def _info(self) -> dict[str, Any]:
         items = np.array(self.world._py_on, dtype=bool)

@@ -62,7 +62,7 @@ class SubgoalGraph:
     ) -> "SubgoalGraph":
         """Build from names and (source, target) name pairs; edges from ``A`` are accepted and implied."""
         names = tuple(names)
-        _check_names(names)
+        check_names(names)
         index = {n: i for i, n in enumerate(names)}
         parents: list[set[int]] = [set() for _ in names]
         for edge in edges:
@@ -94,7 +94,7 @@ class SubgoalGraph:
     # ----------------------------------------------------------------- checks
     def _validate(self) -> None:
         n = len(self.names)
-        _check_names(self.names)
+        check_names(self.names)
         if len(self.types) != n or len(self.parents) != n:
             raise GraphError("names, types and parents must have the same length")
         for name, t in zip(self.names, self.types):
@@ -277,7 +277,8 @@ class SubgoalGraph:
         return f"SubgoalGraph(n={self.n}, edges={len(self.edges)}, goal={self.goal_name!r})"
 
 
-def _check_names(names: Sequence[str]) -> None:
+def check_names(names: Sequence[str]) -> None:
+    """Subgoal names: non-empty, unique strings, none of them the action variable's name."""
     if len(names) == 0:
         raise GraphError("the graph has no subgoal nodes")
     seen: set[str] = set()
