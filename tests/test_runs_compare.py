@@ -87,3 +87,18 @@ def test_a_run_without_evaluations_yet_is_tabulated_not_drawn(runs, tmp_path):
     assert row["group"] == "random+sdi" and pd.isna(row["final_success"]) and pd.isna(row["probes_to_0.5"])
     assert per_group.set_index("group").loc["random+sdi", "reached"] == "0/1"
     assert '"name":"random+sdi' not in (tmp_path / "c.html").read_text()
+
+
+def test_a_baseline_that_is_an_engine_configuration_is_grouped_by_its_algo(tmp_path):
+    from hrc.engine.compare import method_of
+
+    # CDHRL's summary carries the engine config (random + SDI) and algo = cdhrl: it must not be
+    # pooled with HRC's own random+sdi runs, and its SDI still sets the dash.
+    cdhrl = {"algo": "cdhrl", "config": {"rule": "random", "discovery": "sdi", "seed": 1}}
+    assert method_of(cdhrl) == ("cdhrl", "cdhrl", "sdi")
+    assert method_of({"config": {"rule": "random", "discovery": "sdi"}}) == ("random+sdi", "random", "sdi")
+    assert method_of({"config": {"rule": "hybrid"}}) == ("hybrid", "hybrid", None)
+    assert method_of({"seed": 3}) is None
+    infos = load_runs([make_run(tmp_path / "c1", [(0, 0.0), (10, 0.7)], cdhrl),
+                       make_run(tmp_path / "r1", [(0, 0.0), (10, 0.2)], {"config": cdhrl["config"]})])
+    assert [(i.group, i.discovery, i.seed) for i in infos] == [("cdhrl", "sdi", 1), ("random+sdi", "sdi", 1)]

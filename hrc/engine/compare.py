@@ -71,20 +71,33 @@ class RunInfo:
     seed: int | None
 
 
+def method_of(summary: dict) -> tuple[str, str | None, str | None] | None:
+    """(group, rule, discovery) of a run from its summary; None when it names neither.
+
+    Decision: a baseline's ``algo`` names the group even when the baseline is an engine
+    configuration (``cdhrl`` is ``random`` + SDI, and is drawn as CDHRL, not as HRC's
+    ``random+sdi``); its discovery still sets the line dash.
+    """
+    cfg = summary.get("config") if isinstance(summary.get("config"), dict) else {}
+    disc = cfg.get("discovery") if isinstance(cfg.get("discovery"), str) else None
+    if isinstance(summary.get("algo"), str):
+        return summary["algo"], summary["algo"], disc
+    if isinstance(cfg.get("rule"), str):
+        return (f"{cfg['rule']}+{disc}" if disc else cfg["rule"]), cfg["rule"], disc
+    return None
+
+
 def describe_run(run: RecordedRun) -> RunInfo:
     """Group, rule, discovery and seed of a run, read from its summary."""
     s = run.summary
     cfg = s.get("config") if isinstance(s.get("config"), dict) else {}
     seed = cfg.get("seed", s.get("seed"))
     seed = seed if isinstance(seed, int) and not isinstance(seed, bool) else None
-    if isinstance(cfg.get("rule"), str):
-        rule = cfg["rule"]
-        disc = cfg.get("discovery") if isinstance(cfg.get("discovery"), str) else None
-        return RunInfo(run, f"{rule}+{disc}" if disc else rule, rule, disc, seed)
-    if isinstance(s.get("algo"), str):
-        return RunInfo(run, s["algo"], s["algo"], None, seed)
-    # Neither an HRC config nor a baseline name: a group of its own, named after the directory.
-    return RunInfo(run, run.name, None, None, seed)
+    method = method_of(s)
+    if method is None:
+        # Neither an HRC config nor a baseline name: a group of its own, named after the directory.
+        return RunInfo(run, run.name, None, None, seed)
+    return RunInfo(run, *method, seed)
 
 
 def load_runs(dirs: Iterable[str | Path]) -> list[RunInfo]:
