@@ -23,6 +23,10 @@ from hrc.graphs import GraphError, SubgoalGraph, graph_from_json
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 RUNS_DIR = REPO_ROOT / "assets" / "runs"
+BENCHMARK_RUNS_DIR = REPO_ROOT / "assets" / "benchmark_runs"
+"""Curves of the benchmark runs (``benchmarks/bench_baselines.py --ship``): HRC and the baselines on
+one world, several seeds each, for the Compare page. One sub-folder per world, one run folder per
+(method, seed)."""
 RUN_FILES = ("events.jsonl", "curve.csv", "summary.json")
 MAX_ZIP_BYTES = 50 * 1024 * 1024
 """Largest accepted run zip (a recorded run is a few MB; checkpoints are not needed to view)."""
@@ -119,6 +123,34 @@ def shipped_runs() -> list[str]:
             names.remove(hit[0])
             return [hit[0]] + names
     return names
+
+
+def benchmark_groups() -> dict[str, dict[str, list[Path]]]:
+    """The shipped benchmark runs: {world folder: {method: [run folders, one per seed]}}.
+
+    A method is the group of :func:`hrc.engine.compare.method_of` (``rule+discovery`` for an HRC
+    run, the ``algo`` for a baseline). Only ``summary.json`` is read here; folders without
+    a readable one are left out (the Compare page validates the whole run when it is picked).
+    """
+    from hrc.engine.compare import method_of
+
+    out: dict[str, dict[str, list[Path]]] = {}
+    if not BENCHMARK_RUNS_DIR.is_dir():
+        return out
+    for world in sorted(p for p in BENCHMARK_RUNS_DIR.iterdir() if p.is_dir()):
+        methods: dict[str, list[Path]] = {}
+        for run in sorted(p for p in world.iterdir() if (p / "summary.json").is_file()):
+            try:
+                s = json.loads((run / "summary.json").read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                continue
+            method = method_of(s) if isinstance(s, dict) else None
+            if method is None:
+                continue
+            methods.setdefault(method[0], []).append(run)
+        if methods:
+            out[world.name] = methods
+    return out
 
 
 def load_shipped(name: str) -> LoadedRun:

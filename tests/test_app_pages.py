@@ -175,6 +175,29 @@ def test_compare_overlays_the_shipped_runs():
     assert "probes_to_0.5" in table.columns and len(table) >= 2
 
 
+def test_compare_adds_every_seed_of_a_benchmark_method():
+    from app import runs as R
+
+    groups = R.benchmark_groups()
+    assert "minecraft-iron" in groups, "assets/benchmark_runs ships HRC and the baselines on 2D-Minecraft iron"
+    methods = groups["minecraft-iron"]
+    # HRC_h and every baseline of the comparison are there (bench_baselines.py --ship).
+    assert {"hybrid+ssd", "cdhrl", "ppo", "dqn-her", "hac"} <= set(methods)
+    at = _page("compare").run()
+    shown = len(at.dataframe[0].value)
+    at.multiselect(key="compare_bench").set_value(["hybrid+ssd", "cdhrl"]).run()
+    assert not at.exception, at.exception
+    table = at.dataframe[0].value
+    folders = {p.name: m for m in ("hybrid+ssd", "cdhrl") for p in methods[m]}
+    added = table[table["run"].isin(folders)]
+    # One row per seed folder of each method, grouped under the method's own name.
+    assert len(added) == len(folders) == len(methods["hybrid+ssd"]) + len(methods["cdhrl"])
+    assert all(folders[r] == g for r, g in zip(added["run"], added["group"]))
+    assert len(table) == shown + len(added)
+    groups_table = at.dataframe[1].value  # several seeds of one method: the per-group table appears
+    assert "hybrid+ssd" in set(groups_table["group"])
+
+
 def test_compare_refuses_a_bad_zip():
     at = _page("compare", "page.add_run_zip('junk.zip', b'not a zip')").run()
     assert "junk.zip" in " ".join(e.value for e in at.error)

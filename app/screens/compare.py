@@ -1,6 +1,7 @@
 """Compare: overlay the goal-success curves of several runs and tabulate probes to success 0.5.
 
-Runs come from the shipped recorded runs and from uploaded run folders (zip; validated member by
+Runs come from the shipped recorded runs, the shipped benchmark runs (HRC and the baselines on
+one world, every seed; ``assets/benchmark_runs``) and uploaded run folders (zip; validated member by
 member, only JSON / CSV read). Curves and tables are the engine's own (``hrc.engine.compare``), so
 the page and ``hrc compare`` agree: colour = rule, dash = discovery method, mean ± 1 s.d. over seeds.
 """
@@ -135,6 +136,19 @@ def render() -> None:
     with st.sidebar:
         st.markdown("#### Runs")
         picked = st.multiselect("Recorded runs", shipped, default=_default_pick(shipped), key="compare_pick")
+        bench = R.benchmark_groups()
+        bench_folders: list[Path] = []
+        if bench:
+            st.markdown("#### Benchmark runs")
+            world = (st.selectbox("Benchmark world", list(bench), key="compare_bench_world")
+                     if len(bench) > 1 else next(iter(bench)))
+            methods = bench[world]
+            chosen = st.multiselect(
+                f"Methods on {world} (every seed)", list(methods), key="compare_bench",
+                format_func=lambda m: f"{m} · {len(methods[m])} seed{'s' if len(methods[m]) != 1 else ''}",
+                help="HRC and the baselines as measured by benchmarks/bench_baselines.py: same world, seeds "
+                     "and evaluation. Best read with the training-probes axis.")
+            bench_folders = [run for m in chosen for run in methods[m]]
         st.file_uploader("Add run folders (.zip)", type=["zip"], accept_multiple_files=True, key="compare_files",
                          on_change=_on_upload)
         x = st.radio("x axis", ["probes", "training_probes"], key="compare_x", horizontal=True,
@@ -152,7 +166,8 @@ def render() -> None:
         _progress()
     for msg in ss[K_ERRORS]:
         st.error(msg)
-    folders = [R.RUNS_DIR / n for n in picked] + [Path(p) for p in list(ss[K_UPLOADED].values())]
+    folders = ([R.RUNS_DIR / n for n in picked] + bench_folders
+               + [Path(p) for p in list(ss[K_UPLOADED].values())])
     if not folders:
         st.info("Pick recorded runs in the sidebar or upload run folders (zip of events.jsonl, curve.csv, summary.json).")
         return
