@@ -12,7 +12,12 @@ spread over several invocations. Several invocations may run at once with differ
 the summary file is rebuilt from every run directory on disk after each run.
 
 Writes benchmarks/results/baselines.json and prints a table beside HRC's figures (read from
-benchmarks/results/engine.json when present) and the published ones (HRC.md §8).
+benchmarks/results/engine.json when present) and the published ones (HRC.md §8). It also draws
+every finished baseline run with HRC's own iron runs (benchmarks/results/engine_runs/iron, from
+bench_engine.py) on one plot, success vs training probes, mean ± 1 s.d. over seeds:
+baselines_curves.html (+ .csv table, + .png when Debian's chromium is there). ``--ship`` copies
+those runs' curve, summary and events (no checkpoints) to assets/benchmark_runs/minecraft-iron/,
+where the app's Compare page offers them.
 """
 
 from __future__ import annotations
@@ -34,6 +39,10 @@ RESULTS = ROOT / "benchmarks" / "results"
 RUNS = RESULTS / "baselines_runs"
 OUT_FILE = RESULTS / "baselines.json"
 ENGINE_FILE = RESULTS / "engine.json"
+FIGURE = RESULTS / "baselines_curves.html"
+FIGURE_PNG = FIGURE.with_suffix(".png")
+SHIP_DIR = ROOT / "assets" / "benchmark_runs"
+CHROMIUM = "/usr/bin/chromium"
 
 ENV, GOAL = "minecraft", "iron"
 SEEDS = (0, 1, 2)
@@ -44,6 +53,8 @@ EVAL_EPISODES = 20
 """K = 20 test episodes per evaluation (a 0.5 crossing is then 10 of 20)."""
 MIN_RUN_SECONDS = 120
 """Do not start a run with less time left than this (it would show nothing)."""
+HRC_COMBOS = ("hybrid+ssd", "random+ssd")
+"""HRC's runs drawn beside the baselines: HRC_h and HRC_b of the publication, both with SSD."""
 
 PUBLISHED = {
     "cdhrl": {"probes_to_success_0.5": 1_000_000, "note": "CDHRL ≈ 1.0 M probes to 0.5 (HRC.md §8)"},
@@ -194,6 +205,77 @@ def print_table(data: dict) -> None:
         print("HRC: benchmarks/results/engine.json not present yet")
 
 
+def figure_runs() -> list[Path]:
+    """Every finished run of the figure: HRC's iron runs of :data:`HRC_COMBOS`, then the baselines."""
+    dirs = []
+    hrc_runs = RESULTS / "engine_runs" / GOAL
+    for combo in HRC_COMBOS:
+        for d in sorted(hrc_runs.glob(f"{combo}-s*")):
+            if (d / "summary.json").is_file() and json.loads((d / "summary.json").read_text()).get("finished"):
+                dirs.append(d)
+    for algo in ALGOS:
+        dirs += [run_dir(algo, seed) for seed in SEEDS if finished_summary(algo, seed) is not None]
+    return dirs
+
+
+def write_figure(dirs: list[Path]) -> Path | None:
+    """baselines_curves.html / .csv (and .png when chromium is installed); None without runs."""
+    from hrc.engine.compare import comparison_figure, load_runs, success_tables
+
+    if not dirs:
+        return None
+    infos = load_runs(dirs)
+    fig = comparison_figure(infos, x="training_probes")
+    fig.update_layout(title="2D-Minecraft, goal iron: HRC and the baselines (success vs training probes)",
+                      width=1100, height=560)
+    fig.write_html(FIGURE, include_plotlyjs=True, full_html=True)
+    per_run, per_group = success_tables(infos, x="training_probes")
+    import pandas as pd
+
+    pd.concat([per_run.assign(level="run"), per_group.assign(level="group")], ignore_index=True
+              ).to_csv(FIGURE.with_suffix(".csv"), index=False)
+    snapshot_png(FIGURE, FIGURE_PNG)
+    return FIGURE
+
+
+def snapshot_png(html: Path, png: Path) -> bool:
+    """A picture of the plot for the README, drawn by Debian's chromium (False if it is missing)."""
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        return False
+    if not Path(CHROMIUM).exists():
+        return False
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-gpu"])
+        try:
+            page = browser.new_page(viewport={"width": 1100, "height": 560})
+            page.goto(html.resolve().as_uri())
+            page.wait_for_selector(".main-svg", timeout=30_000)
+            page.screenshot(path=str(png))
+        finally:
+            browser.close()
+    return True
+
+
+def ship(dirs: list[Path]) -> Path:
+    """Copy the figure's runs (curve.csv, summary.json, events.jsonl) to assets for the app."""
+    from hrc.engine.compare import method_of
+
+    target = SHIP_DIR / f"{ENV}-{GOAL}"
+    if target.exists():
+        shutil.rmtree(target)
+    for d in dirs:
+        summary = json.loads((d / "summary.json").read_text())
+        group = method_of(summary)[0].replace("+", "-")
+        seed = (summary.get("config") or {}).get("seed", summary.get("seed"))
+        out = target / f"{group}-seed{seed}"
+        out.mkdir(parents=True)
+        for name in ("curve.csv", "summary.json", "events.jsonl"):
+            shutil.copy2(d / name, out / name)
+    return target
+
+
 def _fmt(v) -> str:
     return f"{v:6.2f}" if isinstance(v, (int, float)) else f"{'-':>6s}"
 
@@ -209,6 +291,8 @@ def main(argv=None) -> int:
     ap.add_argument("--finalize", default=None, metavar="ALGO-seedN",
                     help="accept that interrupted run's recorded curve as its result")
     ap.add_argument("--reason", default="interrupted", help="finish_reason recorded by --finalize")
+    ap.add_argument("--ship", action="store_true",
+                    help="copy the plotted runs (no checkpoints) to assets/benchmark_runs for the app")
     args = ap.parse_args(argv)
     algos = [a.strip() for a in args.algos.split(",") if a.strip()]
     bad = [a for a in algos if a not in ALGOS]
@@ -235,6 +319,12 @@ def main(argv=None) -> int:
                 one_run(algo, seed, int(args.budget), limit)
                 write_results(invocation)
     print_table(write_results(invocation))
+    dirs = figure_runs()
+    if write_figure(dirs) is not None:
+        print(f"wrote {FIGURE.relative_to(ROOT)} ({len(dirs)} runs)"
+              + (f" and {FIGURE_PNG.relative_to(ROOT)}" if FIGURE_PNG.exists() else ""))
+    if args.ship:
+        print(f"shipped {len(dirs)} runs to {ship(dirs).relative_to(ROOT)}")
     return 0
 
 
