@@ -232,3 +232,22 @@ def test_sidebar_rules_are_the_ranking_packages():
     import hrc.ranking
 
     assert set(ES.rule_names()) == set(hrc.ranking.RULES) and len(ES.rule_names()) == len(hrc.ranking.RULES)
+
+
+def test_replay_frame_counts_the_replay_step_not_the_world_behind_it():
+    import numpy as np
+
+    from app.views import world as W
+    from hrc.envs import make_batched
+    from hrc.envs.render import render_replay_frame
+
+    w = make_batched("minecraft", 1, seed=3)
+    layout = w.describe_layout(0)
+    step = {"agent": [int(v) for v in w.agent_pos[0]], "items": [], "action": 0}
+    frame = W.frame_from_replay(layout, step, 7)
+    np.testing.assert_array_equal(frame, render_replay_frame(layout, step["agent"], [], 7))
+    # Same state, another step: only the counter differs, so the frames must differ.
+    assert not np.array_equal(frame, W.frame_from_replay(layout, step, 8))
+    # A layout the renderer cannot draw (no item names) gives None: the page draws the SVG instead.
+    broken = {k: v for k, v in layout.items() if k != "item_names"}
+    assert W.frame_from_replay(broken, step, 7) is None

@@ -42,7 +42,6 @@ K_NOTICE = "explore_notice"
 K_UPLOAD = "explore_upload"            # (file name, env spec, description) of a valid upload
 K_UPLOAD_ERR = "explore_upload_error"
 K_TMP = "explore_tmpdir"
-K_REPLAY_WORLDS = "explore_replay_worlds"
 
 
 # ------------------------------------------------------------------------- cached, immutable things
@@ -84,7 +83,7 @@ def _init_state() -> None:
         ss[K_RECORDED] = _default_run()
         ss[K_TRUTH] = None
     for key, value in ((K_LIVE, None), (K_SOURCE, "recorded"), (K_FOLLOW, True), (K_ERROR, None),
-                       (K_NOTICE, None), (K_UPLOAD, None), (K_UPLOAD_ERR, None), (K_REPLAY_WORLDS, {})):
+                       (K_NOTICE, None), (K_UPLOAD, None), (K_UPLOAD_ERR, None)):
         if key not in ss:
             ss[key] = value
     if K_TMP not in ss:
@@ -385,23 +384,6 @@ def _status_strip(view: RunView, snap: S.Snapshot) -> None:
     st.markdown('<div class="hrc-strip">' + "".join(cards) + "</div>", unsafe_allow_html=True)
 
 
-def _replay_world(spec: str):
-    """A one-world crafting env used only to draw replay frames (per session: set_state mutates it)."""
-    worlds = st.session_state[K_REPLAY_WORLDS]
-    if spec not in worlds:
-        world = None
-        if spec and not spec.startswith(("tree", "semi-er", "graph", "sample")):
-            try:
-                from hrc.envs import make_batched
-                world = make_batched(spec, 1, 0)
-                if not hasattr(world, "object_names"):
-                    world = None
-            except Exception:  # no renderer for this world: the SVG drawing is used
-                world = None
-        worlds[spec] = world
-    return worlds[spec]
-
-
 def _world_panel(view: RunView, snap: S.Snapshot) -> None:
     st.markdown("##### The world")
     goal = view.true_graph.goal_name if view.true_graph is not None else None
@@ -434,11 +416,8 @@ def _world_panel(view: RunView, snap: S.Snapshot) -> None:
                    "a synthetic world's state is its subgoal bits:")
         st.markdown(W.backpack_html(names, step.get("items", []), goal), unsafe_allow_html=True)
         return
-    frame = None
-    if layout:
-        world = _replay_world(view.env_spec)
-        if world is not None:
-            frame = W.frame_from_replay(world, layout, step)
+    # The frame's own counter: the world's step after this replay step's action.
+    frame = W.frame_from_replay(layout, step, t + 1) if layout else None
     if frame is not None:
         st.image(frame, width="stretch")
     else:

@@ -1,5 +1,5 @@
-"""Pictures of the world: the environment's own render where a crafting world can be rebuilt,
-an SVG drawing of a replay step otherwise, and the backpack strip (the EV item bits).
+"""Pictures of the world: the environment's own render where the replay's layout names its
+objects and items, an SVG drawing of a replay step otherwise, and the backpack strip (the EV item bits).
 
 Replay steps come from ``InterventionSampled.replay``: ``{"layout": {height, width, object_names,
 objects: [[row, col, name]]}, "steps": [{"agent": [r, c], "items": [names], "action": int}]}``.
@@ -20,23 +20,15 @@ _OBJECT_PALETTE = ("#8D6E63", "#90A4AE", "#FFB74D", "#4DB6AC", "#BA68C8", "#F062
                    "#FFD54F", "#A1887F", "#7986CB", "#E57373")
 
 
-def frame_from_replay(world, layout: dict, step: dict) -> np.ndarray | None:
-    """Draw one replay step with the crafting world's own renderer (set_state then render);
-    None when the world cannot hold this layout."""
+def frame_from_replay(layout: dict, step: dict, t: int) -> np.ndarray | None:
+    """Draw one replay step with the crafting world's own renderer
+    (:func:`hrc.envs.render.render_replay_frame`); its counter shows ``t``, the replay's step.
+    None when the layout cannot be drawn that way (the caller falls back to the SVG)."""
+    from hrc.envs.render import render_replay_frame
+
     try:
-        names = list(world.object_names)
-        H, W = int(layout["height"]), int(layout["width"])
-        if (H, W) != (world.height, world.width):
-            return None
-        objects = np.full(H * W, -1, dtype=np.int64)
-        for r, c, name in layout["objects"]:
-            objects[int(r) * W + int(c)] = names.index(name)
-        r, c = step["agent"]
-        held = set(step.get("items", []))
-        items = np.array([[n in held for n in world.ev_names]], dtype=bool)
-        world.set_state({"objects": objects[None], "pos": np.array([int(r) * W + int(c)]), "items": items})
-        return world.render(0)
-    except Exception:  # a replay the world cannot hold: the caller falls back to the SVG drawing
+        return render_replay_frame(layout, step["agent"], step.get("items", []), t)
+    except (KeyError, ValueError):
         return None
 
 
