@@ -184,18 +184,19 @@ def test_compare_adds_every_seed_of_a_benchmark_method():
     # HRC_h and every baseline of the comparison are there (bench_baselines.py --ship).
     assert {"hybrid+ssd", "cdhrl", "ppo", "dqn-her", "hac"} <= set(methods)
     at = _page("compare").run()
-    shown = len(at.dataframe[0].value)
     at.multiselect(key="compare_bench").set_value(["hybrid+ssd", "cdhrl"]).run()
     assert not at.exception, at.exception
     table = at.dataframe[0].value
-    folders = {p.name: m for m in ("hybrid+ssd", "cdhrl") for p in methods[m]}
-    added = table[table["run"].isin(folders)]
-    # One row per seed folder of each method, grouped under the method's own name.
-    assert len(added) == len(folders) == len(methods["hybrid+ssd"]) + len(methods["cdhrl"])
-    assert all(folders[r] == g for r, g in zip(added["run"], added["group"]))
-    assert len(table) == shown + len(added)
+    for m in ("hybrid+ssd", "cdhrl"):
+        rows = table[table["group"] == m]
+        # Every seed of the method once, under the method's own name (cdhrl is not random+sdi).
+        assert sorted(rows["seed"]) == sorted({int(p.name.rsplit("seed", 1)[1]) for p in methods[m]})
+    # The shipped demo run minecraft-iron-hybrid is the very run of benchmark seed 0: shown once, and said.
+    twins = " ".join(c.value for c in at.caption if c.value.startswith("Left out, the same run"))
+    assert "hybrid-ssd-seed0" in twins
     groups_table = at.dataframe[1].value  # several seeds of one method: the per-group table appears
-    assert "hybrid+ssd" in set(groups_table["group"])
+    g = groups_table.set_index("group")
+    assert g.loc["hybrid+ssd", "runs"] == len(methods["hybrid+ssd"]) and g.loc["cdhrl", "runs"] == len(methods["cdhrl"])
 
 
 def test_compare_refuses_a_bad_zip():

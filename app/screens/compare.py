@@ -126,6 +126,24 @@ def _recorded(path: Path):
     return describe_run(load_run(path))
 
 
+def _without_twins(infos: list) -> tuple[list, list[str]]:
+    """Drop runs that are the same run as an earlier one: same method, seed, world, goal and
+    curve (e.g. a shipped demo run that is also seed 0 of a benchmark method)."""
+    seen, kept, twins = set(), [], []
+    for info in infos:
+        cfg = info.run.summary.get("config") or {}
+        c = info.run.curve
+        key = (info.group, info.seed, str(cfg.get("env")), str(cfg.get("goal")),
+               tuple(c["training_probes"].tolist()) if "training_probes" in c else None,
+               tuple(c["success"].tolist()) if "success" in c else None)
+        if key in seen:
+            twins.append(info.run.name)
+            continue
+        seen.add(key)
+        kept.append(info)
+    return kept, twins
+
+
 def render() -> None:
     _init()
     ss = st.session_state
@@ -184,6 +202,10 @@ def render() -> None:
             bad.append(f"{folder.name}: {e}")
     for msg in bad:
         st.error(msg)
+    infos, twins = _without_twins(infos)
+    if twins:
+        st.caption("Left out, the same run as one already shown (a seed must count once in a mean): "
+                   + ", ".join(twins) + ".")
     if not infos:
         return
     fig = comparison_figure(infos, x=x, threshold=THRESHOLD)
