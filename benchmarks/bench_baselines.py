@@ -220,20 +220,13 @@ def figure_runs() -> list[Path]:
 
 def write_figure(dirs: list[Path]) -> Path | None:
     """baselines_curves.html / .csv (and .png when chromium is installed); None without runs."""
-    from hrc.engine.compare import comparison_figure, load_runs, success_tables
+    from hrc.engine.compare import write_comparison
 
     if not dirs:
         return None
-    infos = load_runs(dirs)
-    fig = comparison_figure(infos, x="training_probes")
-    fig.update_layout(title="2D-Minecraft, goal iron: HRC and the baselines (success vs training probes)",
-                      width=1100, height=560)
-    fig.write_html(FIGURE, include_plotlyjs=True, full_html=True)
-    per_run, per_group = success_tables(infos, x="training_probes")
-    import pandas as pd
-
-    pd.concat([per_run.assign(level="run"), per_group.assign(level="group")], ignore_index=True
-              ).to_csv(FIGURE.with_suffix(".csv"), index=False)
+    write_comparison(dirs, FIGURE, x="training_probes", layout={
+        "title": "2D-Minecraft, goal iron: HRC and the baselines (success vs training probes)",
+        "width": 1100, "height": 560})
     snapshot_png(FIGURE, FIGURE_PNG)
     return FIGURE
 

@@ -102,3 +102,9 @@ def test_a_baseline_that_is_an_engine_configuration_is_grouped_by_its_algo(tmp_p
     infos = load_runs([make_run(tmp_path / "c1", [(0, 0.0), (10, 0.7)], cdhrl),
                        make_run(tmp_path / "r1", [(0, 0.0), (10, 0.2)], {"config": cdhrl["config"]})])
     assert [(i.group, i.discovery, i.seed) for i in infos] == [("cdhrl", "sdi", 1), ("random+sdi", "sdi", 1)]
+
+
+def test_compare_layout_updates_reach_the_html(runs, tmp_path):
+    out = tmp_path / "titled.html"
+    write_comparison(runs, out, layout={"title": "iron: HRC and the baselines"})
+    assert "iron: HRC and the baselines" in out.read_text()

@@ -212,9 +212,11 @@ def success_tables(infos: Sequence[RunInfo], x: str = "probes",
 
 
 def write_comparison(dirs: Iterable[str | Path], out: str | Path, x: str = "probes",
-                     threshold: float = SUCCESS_THRESHOLD, table: str | Path | None = None
-                     ) -> tuple[pd.DataFrame, pd.DataFrame, Path]:
+                     threshold: float = SUCCESS_THRESHOLD, table: str | Path | None = None,
+                     layout: dict | None = None) -> tuple[pd.DataFrame, pd.DataFrame, Path]:
     """Load the runs, write the HTML plot and the CSV table; returns (per run, per group, table path).
+
+    ``layout``: plotly layout updates of the figure (e.g. a title naming the world).
 
     Decision: the CSV table holds the per-run rows followed by the per-group rows (a "level"
     column says which); by default it is written next to the HTML with the same stem.
@@ -228,6 +230,8 @@ def write_comparison(dirs: Iterable[str | Path], out: str | Path, x: str = "prob
     table_path = Path(table) if table is not None else out.with_suffix(".csv")
     infos = load_runs(dirs)
     fig = comparison_figure(infos, x, threshold)
+    if layout:
+        fig.update_layout(**layout)
     per_run, per_group = success_tables(infos, x, threshold)
     out.parent.mkdir(parents=True, exist_ok=True)
     table_path.parent.mkdir(parents=True, exist_ok=True)
