@@ -64,6 +64,7 @@ def _check_run_files(out, summary, algo, budget):
     assert summary["final_success"] == pytest.approx(float(run.curve["success"].iloc[-1]))
 
 
+@pytest.mark.slow
 def test_hac_learns_minicraft_pickaxe(tmp_path):
     """HAC with its default settings on Mini-Craft's pickaxe (3 subgoals deep).
 
@@ -78,6 +79,7 @@ def test_hac_learns_minicraft_pickaxe(tmp_path):
     assert summary["final_success"] >= LEARNED > chance
 
 
+@pytest.mark.slow
 def test_ppo_learns_minicraft_pickaxe(tmp_path):
     """Flat PPO needs ~300 k probes for gold ore (70 s idle; the benchmark measures the long
     runs), so the end-to-end test uses Mini-Craft's pickaxe (3 subgoals deep). Longer rollouts
@@ -90,6 +92,7 @@ def test_ppo_learns_minicraft_pickaxe(tmp_path):
     assert summary["final_success"] >= LEARNED > chance
 
 
+@pytest.mark.slow
 def test_dqn_her_learns_minicraft_pickaxe(tmp_path):
     """Measured on seed 0: success 0.55 at 24 k and 0.5 at 40 k training probes."""
     budget = 40_000

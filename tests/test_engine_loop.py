@@ -80,6 +80,7 @@ def test_same_seed_same_event_stream_minecraft_short_budget():
     assert stream(ea) == stream(eb)
 
 
+@pytest.mark.slow
 def test_resumed_run_continues_exactly(tmp_path):
     cfg = small(env="minicraft", budget=30_000)
     whole = HRCEngine(cfg)
@@ -116,6 +117,7 @@ def test_run_until_intervention_and_probe_budget():
         eng.run("forever")
 
 
+@pytest.mark.slow
 def test_minicraft_end_to_end_reaches_the_goal():
     # Mini-Craft (wood, stone -> pickaxe -> gold ore) with SSD discovery and the hybrid rule.
     # Measured: success 0.5 after ~115 k training probes and 0.9 at ~130 k (seed 0, 64 worlds);
