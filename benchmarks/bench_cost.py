@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import tempfile
 import time
@@ -100,6 +101,7 @@ def main() -> int:
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="hrc_cost_"))
     tree_graphs, ser_graphs = (2, 10) if args.quick else (None, None)
 
+    load_before = os.getloadavg()
     t_all = time.perf_counter()
     timings = {}
     frames = []
@@ -121,7 +123,7 @@ def main() -> int:
     per_rule = (df.groupby(["family", "n", "rule", "error_model"])["seconds"].mean().reset_index())
     print(f"\nfull default sweep: {sweep_s:.1f} s with {args.workers} workers "
           f"(target ≤ {TIME_TARGET_S:.0f} s) -> {'OK' if sweep_s <= TIME_TARGET_S else 'MISS'}")
-    print("\ntime per graph (all 7 rule/error-model runs), ms:")
+    print(f"\ntime per graph (all {len(SweepConfig().runs())} rule/error-model runs), ms:")
     for _, r in per_graph.iterrows():
         c = "" if pd.isna(r["c"]) else f" c={r['c']:g}"
         print(f"  {r['family']:8s}{c:7s} n={int(r['n']):5d}: {1000 * r['seconds']:8.2f}")
@@ -153,6 +155,10 @@ def main() -> int:
           f"n=9,841 {1000 * rr['9841']:.2f} ms")
 
     summary = summarize(df)
+    ratios = ratios_to_random(summary, n=100)
+    print("\nmean cost / random's at semi-ER n=100 (issue 11 target: ece error-free ≤ 0.12):")
+    for r in ratios:
+        print(f"  c={r['c']:g} {r['rule']:14s} {r['error_model']:6s} {r['ratio']:.3f}")
     result = {
         "sweep_seconds": sweep_s, "sweep_seconds_by_family": timings, "workers": args.workers,
         "target_seconds": TIME_TARGET_S, "met_target": sweep_s <= TIME_TARGET_S,
@@ -164,6 +170,8 @@ def main() -> int:
                         "error_model": r["error_model"], "ms": 1000 * float(r["seconds"])}
                        for _, r in per_rule.iterrows()],
         "exponents": doc["exponents"],
+        "ratios_to_random_semi_er_n100": ratios,
+        "load_average_before": list(load_before), "load_average_after": list(os.getloadavg()),
         "reference_points": refs,
         "random_run_seconds": rr, "published_random_run_seconds_1093": PUBLISHED_RANDOM_SECONDS_1093,
         "means": [{k: (None if isinstance(v, float) and math.isnan(v) else v)
@@ -174,6 +182,21 @@ def main() -> int:
     RESULTS.write_text(json.dumps(result, indent=2, default=_json))
     print(f"\nwrote {RESULTS} (tables and figures in {out})")
     return 0
+
+
+def ratios_to_random(summary, n: int) -> list[dict]:
+    """Mean cost of every targeted curve divided by random's, semi-ER graphs of size n."""
+    part = summary[(summary["family"] == "semi-er") & (summary["n"] == n)]
+    out = []
+    for c, by_c in part.groupby("c"):
+        base = by_c.loc[by_c["rule"] == "random", "mean"]
+        if base.empty:
+            continue
+        for _, r in by_c[by_c["rule"] != "random"].iterrows():
+            out.append({"c": float(c), "rule": r["rule"], "error_model": r["error_model"],
+                        "mean": float(r["mean"]), "random_mean": float(base.iloc[0]),
+                        "ratio": float(r["mean"] / base.iloc[0])})
+    return out
 
 
 def _json(o):

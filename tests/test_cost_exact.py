@@ -203,7 +203,7 @@ def test_hybrid_plans_are_sufficient_exact_and_greedy():
 def test_incremental_necessary_set_matches_definition_along_runs():
     for seed in range(6):
         g = CostGraph.from_subgoal_graph(semi_er_graph(40, 0.5 + 0.1 * seed, seed=seed))
-        loop = _Loop(g, "ece", "decay", np.random.default_rng(seed))
+        loop = _Loop(g, "ece-limit", "decay", np.random.default_rng(seed))
         while not loop.in_cs[g.goal]:
             assert loop.nec[g.goal] == necessary_for_goal(g, loop.is_mask)
             loop._intervene(loop._pick(loop._preferred()))

@@ -18,23 +18,34 @@ intervened parent, an AND node only once all its parents are intervened on. Henc
 at least one; no parents: child of the action ``A``, always). Training is perfect in this
 study, so reachable = controllable, and CS(IS) = {i ∉ IS : condition_i(IS)}.
 
-Decision (ECE on the true graph, exact criterion): ECE(A, B) is evaluated in the
-long-exploration limit (Δ long enough that every node whose AND/OR condition can be met is
-eventually turned on by random actions), so each conditional expectation is 0 or 1:
+Decision (ECE on the true graph, two meanings; HRC.md §5). ECE(A, B) compares the goal's
+activation within Δ steps of random exploration with IS ∪ A clamped on (B off) against IS
+clamped on and A ∪ B off. Which nodes have non-zero effect depends on how long exploration is:
 
-    ECE(A, B) = [goal ∈ closure(IS ∪ A; B off)] − [goal ∈ closure(IS; A ∪ B off)]
+* ``ece`` (the default, the publication's simulation): **finite exploration**. Random
+  actions turn a node on with probability below one per step, so any directed path from x
+  to the goal can carry an effect within Δ (Δ ≥ the path's length): ECE({x}, {}) ≠ 0 ⇔ x
+  has a directed path to the goal that avoids IS (a path through an intervened node is
+  blocked: that node is clamped on whatever x does). :func:`goal_ancestors_avoiding`
+  computes that set; the rule prefers CS ∩ it. In an all-AND graph it coincides with the
+  limit meaning below; on mixed AND/OR graphs it keeps the signal that the limit loses.
+* ``ece-limit``: the **long-exploration limit** (every node whose AND/OR condition can be met
+  is eventually on), so each expectation is 0 or 1:
 
-where closure(ON; OFF) is the set of nodes that can become on when ON is clamped on and OFF
-clamped off (AND: all parents on; OR: one). Consequences, derived in the docstrings below:
+      ECE(A, B) = [goal ∈ closure(IS ∪ A; B off)] − [goal ∈ closure(IS; A ∪ B off)]
 
-* ECE({x}, {}) ≠ 0 ⇔ x is *necessary* for the goal given IS: every way of turning the goal
-  on passes through x. :func:`necessary_for_goal` computes the necessary set exactly in one
-  topological pass: Nec(v) = ∅ for v ∈ IS, else {v} ∪ (AND: ∪ Nec(parents); OR: ∩ Nec(parents)).
-  In an all-AND graph that is every ancestor of the goal with a path avoiding IS (the
-  publication's "only ancestors have non-zero effect"); in OR graphs with alternative routes
-  it is often only the goal itself, and the rule falls back to a uniform choice.
-* ECE(S, CS∖S) ≠ 0 ⇔ goal ∈ closure(IS ∪ S; CS∖S off): the second term is always 0 because
-  with every controllable node off no node outside IS ∪ CS can turn on.
+  where closure(ON; OFF) is the set of nodes that can become on when ON is clamped on and
+  OFF clamped off (AND: all parents on; OR: one). Then ECE({x}, {}) ≠ 0 ⇔ x is *necessary*
+  for the goal given IS: every way of turning the goal on passes through x.
+  :func:`necessary_for_goal` computes the necessary set exactly in one topological pass:
+  Nec(v) = ∅ for v ∈ IS, else {v} ∪ (AND: ∪ Nec(parents); OR: ∩ Nec(parents)). In OR graphs
+  with alternative routes it is often only the goal itself, and the rule falls back to a
+  uniform choice (on semi-ER n = 100, c = 0.5 about 3× the cost of ``ece``).
+* The hybrid rule's condition ECE(S, CS∖S) ≠ 0 is the same under both meanings:
+  ⇔ goal ∈ closure(IS ∪ S; CS∖S off). The second term is always 0 (with every controllable
+  node off no node outside IS ∪ CS can turn on), and with all other controllable nodes
+  clamped off a finite exploration turns the goal on with positive probability exactly when
+  the closure contains it. Decision: so the hybrid rule has no ``-limit`` variant.
 """
 
 from __future__ import annotations
@@ -45,10 +56,11 @@ from typing import Sequence
 from hrc.cost.graph import INF, CostGraph, bits
 
 RANDOM = "random"
-ECE = "ece"
+ECE = "ece"                # finite exploration: every controllable ancestor carries effect
+ECE_LIMIT = "ece-limit"    # long-exploration limit: only necessary nodes carry effect
 SHORTEST_PATH = "shortest-path"
 HYBRID = "hybrid"
-RULES = (RANDOM, ECE, SHORTEST_PATH, HYBRID)
+RULES = (RANDOM, ECE, SHORTEST_PATH, HYBRID, ECE_LIMIT)
 
 ERRORS = "decay"      # the 1/(1+t) error model of HRC.md §5
 NO_ERRORS = "none"    # error-free: always inside the preferred set
@@ -108,6 +120,23 @@ def ece_nonzero(g: CostGraph, is_mask: int, a: int, b: int = 0) -> bool:
     return bool(with_a and not without_a)
 
 
+def goal_ancestors_avoiding(g: CostGraph, is_mask: int) -> int:
+    """Bitset of the nodes outside IS with a directed path to the goal whose nodes all lie
+    outside IS (the goal included): the nodes with non-zero finite-exploration ECE({x}, {}).
+    A backward search from the goal that never enters IS; O(edges among the goal's ancestors)."""
+    if is_mask >> g.goal & 1:
+        return 0
+    seen = 1 << g.goal
+    stack = [g.goal]
+    while stack:
+        v = stack.pop()
+        for p in g.parents[v]:
+            if not (seen | is_mask) >> p & 1:
+                seen |= 1 << p
+                stack.append(p)
+    return seen
+
+
 def necessary_for_goal(g: CostGraph, is_mask: int) -> int:
     """Bitset of the nodes that every activation of the goal passes through, given IS.
 
@@ -162,10 +191,13 @@ def choice_distribution(cs: Sequence[int], preferred: Sequence[int] | None, t: i
 
 
 # ----------------------------------------------------------------------------- rules
-def ece_preferred(g: CostGraph, is_mask: int, cs_mask: int) -> int:
-    """ECE rule: argmax of ECE({x}, {}) over CS = the controllable nodes with ECE 1,
-    i.e. CS ∩ necessary_for_goal (empty: every score is 0, so no preference)."""
-    return cs_mask & necessary_for_goal(g, is_mask)
+def ece_preferred(g: CostGraph, is_mask: int, cs_mask: int, rule: str = ECE) -> int:
+    """ECE rule: argmax of ECE({x}, {}) over CS = the controllable nodes with non-zero
+    effect (empty: every score is 0, so no preference). ``ece``: CS ∩
+    goal_ancestors_avoiding; ``ece-limit``: CS ∩ necessary_for_goal (module docstring)."""
+    if rule == ECE_LIMIT:
+        return cs_mask & necessary_for_goal(g, is_mask)
+    return cs_mask & goal_ancestors_avoiding(g, is_mask)
 
 
 def shortest_path_preferred(g: CostGraph, cs: Sequence[int], g_cost: Sequence[float]) -> list[int]:
@@ -372,8 +404,8 @@ def preferred_reference(rule: str, g: CostGraph, is_mask: int, g_cost: Sequence[
     cs = bits(cs_mask)
     if rule == RANDOM:
         return cs
-    if rule == ECE:
-        return bits(ece_preferred(g, is_mask, cs_mask))
+    if rule in (ECE, ECE_LIMIT):
+        return bits(ece_preferred(g, is_mask, cs_mask, rule))
     if rule == SHORTEST_PATH:
         return shortest_path_preferred(g, cs, g_cost)
     if rule == HYBRID:

@@ -17,8 +17,9 @@ and count its own cost; later training would not be part of reaching it.
 
 Cost of one run: O(edges) for the bookkeeping (each edge is touched once when its source
 enters IS), plus per iteration the rule's own work: O(1) for random, O(log n) amortised for
-shortest-path (a heap of f-values), incremental change propagation of the necessary set for
-ECE, and the subset search of the hybrid rule on the region that can still reach the goal.
+shortest-path (a heap of f-values), for ECE a backward search over the goal's ancestors
+each time an ancestor enters IS (ece) or incremental change propagation of the necessary set
+(ece-limit), and the subset search of the hybrid rule on the region that can still reach the goal.
 """
 
 from __future__ import annotations
@@ -29,8 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from hrc.cost.graph import INF, CostGraph
-from hrc.cost.rules import (ECE, HYBRID, NO_ERRORS, RANDOM, SHORTEST_PATH, check_error_model,
-                            check_rule, hybrid_plan)
+from hrc.cost.rules import (ECE, ECE_LIMIT, HYBRID, NO_ERRORS, RANDOM, SHORTEST_PATH,
+                            check_error_model, check_rule, goal_ancestors_avoiding, hybrid_plan)
 
 
 @dataclass(frozen=True)
@@ -59,12 +60,14 @@ class _Loop:
         self.k = 0                        # |IS|
         self.trained = 0
         self.greedy_plans = 0
-        self.use_masks = rule in (ECE, HYBRID)
+        self.use_masks = rule in (ECE, ECE_LIMIT, HYBRID)
         self.is_mask = 0
         self.cs_mask = 0
         if rule == SHORTEST_PATH:
             self.heap: list[tuple[float, int]] = []
         if rule == ECE:
+            self.effect = goal_ancestors_avoiding(g, 0)
+        if rule == ECE_LIMIT:
             self._init_necessary()
         self._join(list(g.roots))
 
@@ -107,11 +110,14 @@ class _Loop:
             self.is_count[c] += 1
             if self.is_count[c] == g.need[c]:
                 new.append(c)
-        if self.rule == ECE:
+        if self.rule == ECE and self.effect >> x & 1:
+            # Only paths through x are cut, so only then can the set shrink.
+            self.effect = goal_ancestors_avoiding(g, self.is_mask)
+        if self.rule == ECE_LIMIT:
             self._update_necessary(x)
         self._join(new)
 
-    # ------------------------------------------------------------- ECE, incrementally
+    # ------------------------------------------------------------- ECE-limit, incrementally
     def _init_necessary(self) -> None:
         """Nec(v) for every ancestor v of the goal (rules.necessary_for_goal, IS = ∅)."""
         g = self.g
@@ -169,8 +175,8 @@ class _Loop:
         rule = self.rule
         if rule == RANDOM:
             return None
-        if rule == ECE:
-            m = self.cs_mask & self.nec[self.g.goal]
+        if rule in (ECE, ECE_LIMIT):
+            m = self.cs_mask & (self.effect if rule == ECE else self.nec[self.g.goal])
             out = []
             while m:
                 low = m & -m

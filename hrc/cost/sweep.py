@@ -70,7 +70,7 @@ KEY_COLUMNS = ("family", "c", "size", "graph", "rule", "error_model")
 
 # Stable integer codes for seeding (never list positions: adding a rule must not reseed).
 _FAMILY_CODE = {TREE: 1, SEMI_ER: 2}
-_RULE_CODE = {"random": 1, "ece": 2, "shortest-path": 3, "hybrid": 4}
+_RULE_CODE = {"random": 1, "ece": 2, "shortest-path": 3, "hybrid": 4, "ece-limit": 5}
 _ERROR_CODE = {"decay": 1, "none": 2}
 _C_SCALE = 1_000_000
 
