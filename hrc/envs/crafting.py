@@ -23,6 +23,10 @@ Decision: each reset draws a fresh layout (object cells and agent cell uniformly
 random, without overlap) from the world's seeded generator. Default object counts are
 the book's (Mining: 2 workspaces, 2 furnaces, 1 jewelershop, 2 of each resource).
 ``layout="task"`` places only the objects that the goal and its ancestors use.
+``layout="reference"`` is the published code's map (:data:`REFERENCE_LAYOUTS`): only the
+object types that the diamond task needs, several copies of each (4 workspaces, 4 furnaces,
+3 of each resource), whatever the goal. Decision: ``counts=`` still overrides single
+entries of it; a goal that needs an object the reference map lacks is refused.
 
 Observation (float32, length 5·K + 4 + n; K map-object types in book order, n items).
 Decision: the reference's "nearest/any of that type" flags are defined on the nearest
@@ -61,7 +65,14 @@ ACTION_NAMES = ("up", "down", "left", "right", "pickup", "transform")
 N_ACTIONS = len(ACTION_NAMES)
 DIRECTION_FLAGS = ("right", "left", "below", "above", "under")
 WALL_FLAGS = ("wall_up", "wall_down", "wall_left", "wall_right")
-LAYOUTS = ("full", "task")
+LAYOUTS = ("full", "task", "reference")
+# The published code's 2D-Minecraft map, per book name: the objects of the diamond task
+# (wood, stone, workspace, coal, iron ore, furnace, diamond), 4 of each station, 3 of each
+# resource; every other object type is absent.
+REFERENCE_LAYOUTS: dict[str, dict[str, int]] = {
+    "mining": {"workspace": 4, "furnace": 4, "wood": 3, "stone": 3, "coal": 3,
+               "iron ore": 3, "diamond": 3},
+}
 _MOVES = ((-1, 0), (1, 0), (0, -1), (0, 1))  # (d_row, d_col) for up, down, left, right
 _NO_KEY = np.int32(2**31 - 1)  # packed nearest-object key of an empty slot
 _TABLE_CHUNK_ELEMENTS = 1 << 23  # bound on the temporary (worlds, types, slots, cells) arrays
@@ -79,7 +90,8 @@ class BatchedCraftingWorld:
         seed: seed of the world's generator (layouts, start cells); or pass ``rng``.
         goal: final-goal item (name or index; default the book's goal). Decides the
             subgoal graph's goal and, with ``layout="task"``, which objects are placed.
-        layout: ``"full"`` (every object type) or ``"task"`` (only what the goal needs).
+        layout: ``"full"`` (every object type), ``"task"`` (only what the goal needs) or
+            ``"reference"`` (the published map, 2D-Minecraft only).
         counts: per object name, how many to place (overrides the book's defaults).
         max_steps: episode step limit (default the book's; Mining 100).
         rng: a numpy Generator to draw from (shared with a Gymnasium env's ``np_random``).
@@ -133,6 +145,8 @@ class BatchedCraftingWorld:
     # ------------------------------------------------------------- set-up
     def _resolve_counts(self, counts: Mapping[str, int] | None) -> dict[str, int]:
         out = self.book.default_counts
+        if self.layout == "reference":
+            out = self._reference_counts(out)
         if counts:
             if not isinstance(counts, Mapping):
                 raise ValueError(f"counts must map object names to integers, got {counts!r}")
@@ -150,6 +164,18 @@ class BatchedCraftingWorld:
             raise ValueError(f"{total} objects and the agent do not fit in the {self.book.interior_cells} "
                              f"free cells of the {self.height}x{self.width} grid")
         return out
+
+    def _reference_counts(self, defaults: dict[str, int]) -> dict[str, int]:
+        table = REFERENCE_LAYOUTS.get(self.book.name)
+        if table is None or not set(table) <= set(defaults):
+            raise ValueError(f"layout 'reference' is defined for the books "
+                             f"{', '.join(REFERENCE_LAYOUTS)} only, not for {self.book.name!r}; "
+                             f"use layout=full or task")
+        missing = [o for o in self.book.objects_needed(self.goal) if not table.get(o)]
+        if missing:
+            raise ValueError(f"layout 'reference' places no {', '.join(missing)}, which goal "
+                             f"{self.subgoal_graph.goal_name!r} needs; use layout=full or task")
+        return {k: table.get(k, 0) for k in defaults}
 
     def _build_static_tables(self) -> None:
         H, W, C = self.height, self.width, self.n_cells

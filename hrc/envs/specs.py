@@ -4,7 +4,7 @@ Grammar: ``KIND`` or ``KIND:key=value,key=value`` and, for the file kinds,
 ``KIND:PATH`` or ``KIND:PATH,key=value``. Kinds:
 
 ========== ============================================================================
-minecraft  2D-Minecraft (Mining book) — goal=, layout=full|task, max_steps=
+minecraft  2D-Minecraft (Mining book) — goal=, layout=full|task|reference, max_steps=
 minicraft  Mini-Craft — goal=, layout=, max_steps=
 recipes    any recipe book JSON: ``recipes:PATH`` — goal=, layout=, max_steps=
 tree       synthetic world over a full b-ary tree: b=, d= (types=, seed=, noise=, false=, goal=, max_steps=)
@@ -44,7 +44,7 @@ DEFAULT_GRAPH_SEED = 0
 
 ENV_SPECS: list[tuple[str, str, tuple[str, ...]]] = [
     ("minecraft", "2D-Minecraft (hrc/Minecraft2D-v0): 10x10 Mining world, 18 items, 100 steps; "
-                  "layout=full (default) or task", tuple(builtin_book("mining").items)),
+                  "layout=full (default), task or reference", tuple(builtin_book("mining").items)),
     ("minicraft", "Mini-Craft (hrc/MiniCraft-v0): 6x6 teaching world, wood + stone -> pickaxe -> gold ore, "
                   "60 steps", tuple(builtin_book("minicraft").items)),
     ("recipes:PATH", "a crafting world from any recipe book JSON (hrc/CraftingWorld-v0)",
