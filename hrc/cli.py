@@ -14,6 +14,7 @@ SUBCOMMAND_MODULES = (
     "hrc.discovery.cli",   # discover
     "hrc.engine.cli",      # run, compare
     "hrc.cost.cli",        # cost
+    "hrc.sweep.cli",       # sweep
     "hrc.baselines.cli",   # baseline
 )
 

@@ -29,7 +29,6 @@ import json
 import math
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable, Sequence
@@ -43,6 +42,7 @@ from hrc.cost.rules import (ERROR_MODELS, NO_ERRORS, RANDOM, RULES, check_error_
 from hrc.cost.simulate import simulate_cost
 from hrc.graphs import semi_er_graph, tree_graph
 from hrc.graphs.generators import tree_size
+from hrc.parallel import run_tasks
 
 TREE = "tree"
 SEMI_ER = "semi-er"
@@ -342,8 +342,9 @@ def run_sweep(config: SweepConfig, out_dir: str | Path | None = None,
 
     With ``out_dir`` rows are appended to ``out_dir/results.csv`` as cells finish, and a
     rerun skips the finished ones. ``progress(done_cells, total_cells)`` is called after
-    each cell (and once at the start). Backends: ``config.ray`` set → Ray; else
-    ``config.workers`` > 1 → a local process pool; else this process.
+    each cell (and once at the start). Backends (:func:`hrc.parallel.run_tasks`):
+    ``config.ray`` set → Ray; else ``config.workers`` > 1 → a local process pool; else
+    this process.
     """
     results: ResultsFile | None = None
     previous: list[dict] = []
@@ -372,13 +373,7 @@ def run_sweep(config: SweepConfig, out_dir: str | Path | None = None,
             progress(done, total)
 
     try:
-        if config.ray is not None:
-            _run_ray(tasks, config, collect)
-        elif config.workers > 1 and len(tasks) > 1:
-            _run_pool(tasks, config.workers, collect)
-        else:
-            for i, task in enumerate(tasks, 1):
-                collect(run_cell(task), i)
+        run_tasks(run_cell, tasks, collect, workers=config.workers, ray=config.ray)
     finally:
         if results is not None:
             results.close()
@@ -392,81 +387,6 @@ def to_frame(rows: list[dict]) -> pd.DataFrame:
     df["c"] = df["c"].astype(float)
     df = df.sort_values(["family", "c", "size", "graph", "rule", "error_model"], na_position="first")
     return df.reset_index(drop=True)
-
-
-# Tasks per worker submitted ahead, so the pool stays busy without queueing every cell.
-_POOL_AHEAD = 4
-
-
-def _run_pool(tasks: list[CellTask], workers: int, collect) -> None:
-    pool = ProcessPoolExecutor(max_workers=workers)
-    try:
-        pending = set()
-        it = iter(tasks)
-        done = 0
-        for task in it:
-            pending.add(pool.submit(run_cell, task))
-            if len(pending) >= workers * _POOL_AHEAD:
-                break
-        while pending:
-            fut = next(as_completed(pending))
-            pending.discard(fut)
-            done += 1
-            collect(fut.result(), done)
-            nxt = next(it, None)
-            if nxt is not None:
-                pending.add(pool.submit(run_cell, nxt))
-    except BaseException:
-        # Interrupted (Ctrl-C, a failing cell): drop queued cells instead of finishing them;
-        # finished ones are already in results.csv and a rerun resumes from there.
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    pool.shutdown(wait=True)
-
-
-def _import_ray():
-    try:
-        import ray  # noqa: PLC0415 - optional extra, imported only when asked for
-    except ImportError:
-        raise ValueError("--ray needs the optional Ray extra: pip install 'hrc[ray]'") from None
-    return ray
-
-
-def _run_ray(tasks: list[CellTask], config: SweepConfig, collect) -> None:
-    """Submit every cell as a Ray task (num_cpus=1), collect with ray.wait as they finish.
-
-    Decision: "auto" connects to a running cluster if there is one, else starts a local
-    instance with ``config.workers`` CPUs; "local" always starts a local instance; any
-    other value is a cluster address. An instance this call started is shut down after.
-    """
-    ray = _import_ray()
-    started = False
-    if not ray.is_initialized():
-        address = config.ray
-        if address == "local":
-            ray.init(num_cpus=config.workers, include_dashboard=False, log_to_driver=False)
-        elif address == "auto":
-            try:
-                ray.init(address="auto", log_to_driver=False)
-            except (ConnectionError, RuntimeError):
-                ray.init(num_cpus=config.workers, include_dashboard=False, log_to_driver=False)
-        else:
-            try:
-                ray.init(address=address, log_to_driver=False)
-            except (ConnectionError, RuntimeError, ValueError) as e:
-                raise ValueError(f"cannot connect to the Ray cluster at {address!r}: {e}") from None
-        started = True
-    try:
-        remote = ray.remote(num_cpus=1)(run_cell)
-        refs = [remote.remote(t) for t in tasks]
-        done = 0
-        while refs:
-            ready, refs = ray.wait(refs, num_returns=1)
-            done += 1
-            collect(ray.get(ready[0]), done)
-    finally:
-        if started:
-            ray.shutdown()
 
 
 def default_workers() -> int:

@@ -1,0 +1,101 @@
+"""One executor for every sweep (``hrc cost``, ``hrc sweep``): in this process, on a local
+process pool, or on Ray, with results handed back one by one as they finish.
+
+:func:`run_tasks` calls ``fn(task)`` for every task and ``collect(result, done)`` in the
+calling process after each one (``done`` = results so far), so the caller can append to its
+results file and update its progress bar while the rest runs. ``fn`` and the tasks must be
+picklable (module-level function, plain dataclasses).
+
+Decision (Ray addresses): "auto" connects to a running cluster if there is one, else starts
+a local instance with ``workers`` CPUs; "local" always starts a local instance; any other
+value is a cluster address. An instance this call started is shut down after; one the
+caller started is left running. Every task asks for one CPU.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Any, Callable, Sequence
+
+# Tasks per worker submitted ahead, so the pool stays busy without queueing every task.
+_POOL_AHEAD = 4
+
+Collect = Callable[[Any, int], None]
+
+
+def run_tasks(fn: Callable[[Any], Any], tasks: Sequence[Any], collect: Collect, *,
+              workers: int = 1, ray: str | None = None) -> None:
+    """Run ``fn`` on every task: on Ray if ``ray`` is set, else on ``workers`` local
+    processes (more than one worker and more than one task), else in this process."""
+    if ray is not None:
+        _run_ray(fn, tasks, collect, ray, workers)
+    elif workers > 1 and len(tasks) > 1:
+        _run_pool(fn, tasks, collect, workers)
+    else:
+        for i, task in enumerate(tasks, 1):
+            collect(fn(task), i)
+
+
+def _run_pool(fn, tasks, collect: Collect, workers: int) -> None:
+    pool = ProcessPoolExecutor(max_workers=workers)
+    try:
+        pending = set()
+        it = iter(tasks)
+        done = 0
+        for task in it:
+            pending.add(pool.submit(fn, task))
+            if len(pending) >= workers * _POOL_AHEAD:
+                break
+        while pending:
+            fut = next(as_completed(pending))
+            pending.discard(fut)
+            done += 1
+            collect(fut.result(), done)
+            nxt = next(it, None)
+            if nxt is not None:
+                pending.add(pool.submit(fn, nxt))
+    except BaseException:
+        # Interrupted (Ctrl-C, a failing task): drop queued tasks instead of finishing them;
+        # finished ones are already collected and a rerun resumes from there.
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+
+
+def import_ray():
+    try:
+        import ray  # noqa: PLC0415 - optional extra, imported only when asked for
+    except ImportError:
+        raise ValueError("--ray needs the optional Ray extra: pip install 'hrc[ray]'") from None
+    return ray
+
+
+def _run_ray(fn, tasks, collect: Collect, address: str, workers: int) -> None:
+    """Submit every task as a Ray task (num_cpus=1), collect with ray.wait as they finish."""
+    ray = import_ray()
+    started = False
+    if not ray.is_initialized():
+        if address == "local":
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        elif address == "auto":
+            try:
+                ray.init(address="auto", log_to_driver=False)
+            except (ConnectionError, RuntimeError):
+                ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        else:
+            try:
+                ray.init(address=address, log_to_driver=False)
+            except (ConnectionError, RuntimeError, ValueError) as e:
+                raise ValueError(f"cannot connect to the Ray cluster at {address!r}: {e}") from None
+        started = True
+    try:
+        remote = ray.remote(num_cpus=1)(fn)
+        refs = [remote.remote(t) for t in tasks]
+        done = 0
+        while refs:
+            ready, refs = ray.wait(refs, num_returns=1)
+            done += 1
+            collect(ray.get(ready[0]), done)
+    finally:
+        if started:
+            ray.shutdown()

@@ -1,0 +1,158 @@
+"""The sweep table: one row per ended run, written as CSV and JSON, read by :func:`read_sweep`.
+
+Columns (:data:`COLUMNS`):
+
+* ``world``, ``rule``, ``discovery``, ``seed``: what ran;
+* ``probes_to_success``: *training* probes (sampling + exploration + training, HRC.md §3)
+  at the first evaluation with success ≥ 0.5, or ``"never"``;
+* ``final_success`` (last evaluation), ``finish_reason`` (the engine's, e.g. "goal
+  controllable", "budget"), ``training_probes`` (total), ``wall_seconds``;
+* ``choices``: InterventionChosen events; ``nonzero_ece_fraction``: the fraction of them
+  with a candidate whose ECE is non-zero (empty when the rule computed no ECE, e.g. random);
+  ``single_candidate_fraction``: the fraction with exactly one candidate (a forced choice);
+* ``interventions``: subgoals intervened on; ``off_ancestry``: how many of them are not
+  ancestors of the goal in the true graph (never needed for it);
+* ``run``: the run directory, relative to the sweep folder.
+
+Decision: JSON and CSV hold the same rows; "never" is written as the string in both (the
+table is for people first); :func:`read_sweep` turns it into NaN and adds ``reached``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import pandas as pd
+
+TABLE_CSV = "table.csv"
+TABLE_JSON = "table.json"
+NEVER = "never"
+COLUMNS = ("world", "rule", "discovery", "seed", "probes_to_success", "final_success",
+           "finish_reason", "nonzero_ece_fraction", "single_candidate_fraction", "choices",
+           "interventions", "off_ancestry", "training_probes", "wall_seconds", "run")
+
+
+def choice_statistics(events: Sequence[dict]) -> dict:
+    """Counts over the InterventionChosen events of one run (dicts, as in events.jsonl)."""
+    chosen = [e for e in events if e.get("kind") == "InterventionChosen"]
+    with_ece = 0
+    nonzero = 0
+    single = 0
+    for e in chosen:
+        cands = e.get("candidates") or []
+        eces = [c.get("ece") for c in cands if isinstance(c.get("ece"), (int, float))]
+        if eces:
+            with_ece += 1
+            nonzero += any(abs(v) > 0 for v in eces)
+        single += len(cands) == 1
+    n = len(chosen)
+    return {"choices": n,
+            "nonzero_ece_fraction": nonzero / n if n and with_ece else None,
+            "single_candidate_fraction": single / n if n else None}
+
+
+def off_ancestry(world: str, goal: str | None, intervened: Sequence[str]) -> list[str]:
+    """The intervened subgoals that are not ancestors of ``goal`` in the world's true graph."""
+    from hrc.envs import ground_truth_graph
+    g = ground_truth_graph(world)
+    if goal is not None and goal in g.names:
+        g = g.with_goal(goal)
+    ancestors = {g.names[i] for i in g.ancestors(g.goal)}
+    return [x for x in intervened if x not in ancestors]
+
+
+def row_for_run(task) -> dict:
+    """The table row of one (ended) run of a sweep, read from its run directory."""
+    from hrc.engine.runs import load_run
+    from hrc.sweep.runner import run_name
+
+    run = load_run(task.directory)
+    s = run.summary
+    to_success = s.get("training_probes_to_success")
+    intervened = list(s.get("intervention_order") or [])
+    return {
+        "world": task.world, "rule": task.rule, "discovery": task.discovery, "seed": task.seed,
+        "probes_to_success": NEVER if to_success is None else to_success,
+        "final_success": s.get("final_success"),
+        "finish_reason": s.get("finish_reason") or ("stopped" if not s.get("finished") else ""),
+        **choice_statistics(run.events),
+        "interventions": len(intervened),
+        "off_ancestry": len(off_ancestry(task.world, s.get("goal"), intervened)),
+        "training_probes": s.get("training_probes"),
+        "wall_seconds": s.get("wall_seconds"),
+        "run": run_name(task),
+    }
+
+
+def table_rows(directory: str | Path) -> dict[str, dict]:
+    """Rows already in a sweep folder's table.json, keyed by run ({} when there is none)."""
+    path = Path(directory) / TABLE_JSON
+    if not path.exists():
+        return {}
+    return {r["run"]: r for r in _load_rows(path)}
+
+
+def write_table(directory: str | Path, rows: Iterable[dict]) -> None:
+    """table.json and table.csv, atomically, rows sorted by world, rule, seed."""
+    out = Path(directory)
+    rows = sorted(({k: r.get(k) for k in COLUMNS} for r in rows),
+                  key=lambda r: (str(r["world"]), str(r["rule"]), int(r["seed"])))
+    _atomic(out / TABLE_JSON, json.dumps({"format": "hrc-sweep-table", "columns": list(COLUMNS),
+                                          "rows": rows}, indent=1, allow_nan=False) + "\n")
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: "" if r[k] is None else r[k] for k in COLUMNS})
+    _atomic(out / TABLE_CSV, buf.getvalue())
+
+
+def _atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def _load_rows(path: Path) -> list[dict]:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as e:
+        raise ValueError(f"{path} is not a readable sweep table ({e})") from None
+    if not isinstance(data, dict) or data.get("format") != "hrc-sweep-table" \
+            or not isinstance(data.get("rows"), list):
+        raise ValueError(f"{path} is not a sweep table (no 'hrc-sweep-table' format with rows)")
+    for r in data["rows"]:
+        if not isinstance(r, dict) or not {"world", "rule", "seed", "run"} <= set(r):
+            raise ValueError(f"{path}: a row lacks world, rule, seed or run")
+    return data["rows"]
+
+
+def read_sweep(directory: str | Path) -> pd.DataFrame:
+    """The table of a sweep folder (what ``hrc sweep --out DIR`` wrote), one row per run.
+
+    Columns: :data:`COLUMNS`, with ``probes_to_success`` a float (NaN where the run never
+    reached success 0.5), plus ``reached`` (bool) and ``run_dir`` (the run directory's full
+    path, for :func:`hrc.engine.runs.load_run`). Raises ValueError naming the folder when it
+    holds no sweep table.
+    """
+    d = Path(directory)
+    path = d / TABLE_JSON
+    if not path.is_file():
+        raise ValueError(f"{str(d)!r} holds no sweep table ({TABLE_JSON}); run hrc sweep --out {d} first")
+    df = pd.DataFrame(_load_rows(path), columns=list(COLUMNS))
+    reached = df["probes_to_success"].map(lambda v: v is not None and v != NEVER
+                                          and not (isinstance(v, float) and math.isnan(v)))
+    df["probes_to_success"] = [float(v) if ok else math.nan
+                               for v, ok in zip(df["probes_to_success"], reached)]
+    df["reached"] = reached.astype(bool)
+    df["run_dir"] = [str(d / r) for r in df["run"]]
+    for col in ("final_success", "nonzero_ece_fraction", "single_candidate_fraction",
+                "training_probes", "wall_seconds"):
+        df[col] = pd.to_numeric(df[col], errors="coerce")
+    return df
