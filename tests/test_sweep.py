@@ -18,7 +18,7 @@ from hrc.sweep.runner import SPEC_FILE
 WORLD = "tree:b=2,d=2"
 BUDGET = 30_000
 SETTINGS = ("num_envs=16",)
-TIMING = ["wall_seconds"]          # the only column allowed to differ between equal runs
+TIMING = ["wall_seconds", "cpu_seconds"]   # the only columns allowed to differ between equal runs
 
 
 def spec(**kw) -> SweepSpec:

@@ -25,6 +25,7 @@ import argparse
 import hashlib
 import json
 import re
+import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable, Sequence
@@ -158,6 +159,7 @@ def execute_run(task: RunTask) -> dict:
     from hrc.engine.runs import CHECKPOINT_DIR
     from hrc.sweep.table import row_for_run
 
+    cpu0 = time.process_time()
     state = run_state(task)
     d = Path(task.directory)
     if state != "finished":
@@ -173,7 +175,10 @@ def execute_run(task: RunTask) -> dict:
             d.mkdir(parents=True, exist_ok=True)
         if not engine.finished:
             record_run(engine, d, resume=True, progress=False)
-    return row_for_run(task)
+    row = row_for_run(task)
+    # CPU of this process for this call (a resumed run: only the part run now).
+    row["cpu_seconds"] = round(time.process_time() - cpu0, 2)
+    return row
 
 
 def _check_same_config(task: RunTask, saved: dict | None) -> None:
@@ -235,6 +240,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int = 1, ray: st
     for t in tasks:
         if run_state(t) == "finished":
             row = row_for_run(t)
+            row["cpu_seconds"] = rows.get(row["run"], {}).get("cpu_seconds")
             rows[row["run"]] = row
         else:
             todo.append(t)

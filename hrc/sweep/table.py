@@ -12,6 +12,8 @@ Columns (:data:`COLUMNS`):
   ``single_candidate_fraction``: the fraction with exactly one candidate (a forced choice);
 * ``interventions``: subgoals intervened on; ``off_ancestry``: how many of them are not
   ancestors of the goal in the true graph (never needed for it);
+* ``cpu_seconds``: CPU time of the worker for the call that ended the run (a resumed run
+  counts only its last part; empty when unknown);
 * ``run``: the run directory, relative to the sweep folder.
 
 Decision: JSON and CSV hold the same rows; "never" is written as the string in both (the
@@ -35,7 +37,7 @@ TABLE_JSON = "table.json"
 NEVER = "never"
 COLUMNS = ("world", "rule", "discovery", "seed", "probes_to_success", "final_success",
            "finish_reason", "nonzero_ece_fraction", "single_candidate_fraction", "choices",
-           "interventions", "off_ancestry", "training_probes", "wall_seconds", "run")
+           "interventions", "off_ancestry", "training_probes", "wall_seconds", "cpu_seconds", "run")
 
 
 def choice_statistics(events: Sequence[dict]) -> dict:
@@ -153,6 +155,6 @@ def read_sweep(directory: str | Path) -> pd.DataFrame:
     df["reached"] = reached.astype(bool)
     df["run_dir"] = [str(d / r) for r in df["run"]]
     for col in ("final_success", "nonzero_ece_fraction", "single_candidate_fraction",
-                "training_probes", "wall_seconds"):
+                "training_probes", "wall_seconds", "cpu_seconds"):
         df[col] = pd.to_numeric(df[col], errors="coerce")
     return df
