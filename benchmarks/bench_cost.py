@@ -1,7 +1,7 @@
 """Benchmark of the training-cost study (issue 5, HRC.md §5).
 
 Runs the default full sweep (trees b=3 depth 3…9, 10 trials; semi-ER n=10…500, c ∈ {0.5, 1},
-100 graphs; every rule and error model) on a local process pool, and prints / writes to
+100 graphs; every rule, the ece-limit variant included, and every error model) on a local process pool, and prints / writes to
 benchmarks/results/cost.json:
 
 * the sweep's wall time (target ≤ 5 min on the 2-core machine),
@@ -35,6 +35,7 @@ sys.path.insert(0, str(ROOT))
 
 from hrc.cost import CostGraph, SweepConfig, exact_expected_cost, run_sweep, simulate_cost  # noqa: E402
 from hrc.cost.analysis import summarize, write_outputs  # noqa: E402
+from hrc.cost.rules import ALL_RULES  # noqa: E402
 from hrc.cost.sweep import DEFAULT_SEMI_ER_SIZES, DEFAULT_TREE_DEPTHS, default_workers  # noqa: E402
 from hrc.graphs import tree_graph  # noqa: E402
 
@@ -107,7 +108,7 @@ def main() -> int:
     frames = []
     for fam, sizes, graphs in (("tree", DEFAULT_TREE_DEPTHS, tree_graphs),
                                ("semi-er", DEFAULT_SEMI_ER_SIZES, ser_graphs)):
-        cfg = SweepConfig(family=fam, sizes=sizes, graphs=graphs, workers=args.workers)
+        cfg = SweepConfig(family=fam, sizes=sizes, graphs=graphs, rules=ALL_RULES, workers=args.workers)
         t0 = time.perf_counter()
         frames.append(run_sweep(cfg, out / fam))
         timings[fam] = time.perf_counter() - t0
@@ -123,7 +124,7 @@ def main() -> int:
     per_rule = (df.groupby(["family", "n", "rule", "error_model"])["seconds"].mean().reset_index())
     print(f"\nfull default sweep: {sweep_s:.1f} s with {args.workers} workers "
           f"(target ≤ {TIME_TARGET_S:.0f} s) -> {'OK' if sweep_s <= TIME_TARGET_S else 'MISS'}")
-    print(f"\ntime per graph (all {len(SweepConfig().runs())} rule/error-model runs), ms:")
+    print(f"\ntime per graph (all {len(SweepConfig(rules=ALL_RULES).runs())} rule/error-model runs), ms:")
     for _, r in per_graph.iterrows():
         c = "" if pd.isna(r["c"]) else f" c={r['c']:g}"
         print(f"  {r['family']:8s}{c:7s} n={int(r['n']):5d}: {1000 * r['seconds']:8.2f}")

@@ -311,6 +311,8 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--ray", default=None, help="auto, local or a cluster address")
     ap.add_argument("--out", default=None, help="sweep folder (default benchmarks/results/targeting[_smoke]_runs)")
+    ap.add_argument("--results", default=None,
+                    help="JSON path (default benchmarks/results/targeting.json; --smoke: targeting_smoke.json); the SVG goes beside it")
     ap.add_argument("--smoke", action="store_true",
                     help=f"{' and '.join(SMOKE_WORLDS)}, seeds {SMOKE_SEEDS}, budget {SMOKE_BUDGET:,}")
     args = ap.parse_args()
@@ -368,7 +370,7 @@ def main() -> int:
         "workers": args.workers,
         "load_average_before": list(load_before), "load_average_after": list(os.getloadavg()),
     }
-    path = RESULTS / f"targeting{suffix}.json"
+    path = Path(args.results) if args.results else RESULTS / f"targeting{suffix}.json"
     path.write_text(json.dumps(result, indent=1, allow_nan=False) + "\n")
     write_svg(per_world, path.with_suffix(".svg"), budget)
     _print(result)

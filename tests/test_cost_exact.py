@@ -10,12 +10,12 @@ import pytest
 
 from hrc.cost import CostGraph, exact_expected_cost, simulate_cost
 from hrc.cost.graph import bits, mask_of
-from hrc.cost.rules import (ERROR_MODELS, RULES, closure, controllable_set, ece_nonzero,
+from hrc.cost.rules import (ALL_RULES, ERROR_MODELS, closure, controllable_set, ece_nonzero,
                             hybrid_plan, necessary_for_goal)
 from hrc.cost.simulate import _Loop
 from hrc.graphs import SubgoalGraph, semi_er_graph, tree_graph
 
-RULE_MODELS = [(r, e) for r in RULES for e in ERROR_MODELS]
+RULE_MODELS = [(r, e) for r in ALL_RULES for e in ERROR_MODELS]   # ece-limit included
 
 
 def cg(parents, types=None, goal=None) -> CostGraph:
@@ -132,7 +132,7 @@ def test_simulated_mean_matches_exact_on_many_small_graphs():
     for gi, g in enumerate(_small_graphs()):
         for rule, model in RULE_MODELS:
             exact = exact_expected_cost(g, rule, model)
-            rng = np.random.default_rng([gi, RULES.index(rule), ERROR_MODELS.index(model)])
+            rng = np.random.default_rng([gi, ALL_RULES.index(rule), ERROR_MODELS.index(model)])
             costs = np.array([simulate_cost(g, rule, model, rng).cost for _ in range(SIM_RUNS)])
             se = costs.std(ddof=1) / math.sqrt(SIM_RUNS)
             if se == 0:  # deterministic case: every run must give the exact value

@@ -31,9 +31,9 @@ def local_semi_er() -> pd.DataFrame:
 
 def test_sweep_rows_are_tidy_and_complete(local_semi_er):
     df = local_semi_er
-    # 2 sizes × 2 c × 4 graphs = 16 graphs; per graph random once + 4 rules × 2 models = 9.
-    assert len(df) == 16 * 9
-    assert set(df["rule"]) == {"random", "ece", "shortest-path", "hybrid", "ece-limit"}
+    # 2 sizes × 2 c × 4 graphs = 16 graphs; per graph random once + 3 rules × 2 models = 7.
+    assert len(df) == 16 * 7
+    assert set(df["rule"]) == {"random", "ece", "shortest-path", "hybrid"}
     assert (df.loc[df["rule"] == "random", "error_model"] == "none").all()
     assert (df["cost"] >= df["n"].clip(upper=1)).all()
     # A run trains at least the goal and the roots, never more nodes than exist.
@@ -81,11 +81,11 @@ def test_interrupted_sweep_resumes_without_recomputing(tmp_path, workers):
             raise Interrupt
     with pytest.raises(Interrupt):
         run_sweep(cfg, tmp_path, progress=stop_after_four)
-    # Four cells (9 rows each) were written before the interruption; tear the last line
+    # Four cells (7 rows each) were written before the interruption; tear the last line
     # as a kill during a write would.
     path = tmp_path / RESULTS_FILE
     text = path.read_text()
-    assert text.count("\n") == 1 + 4 * 9
+    assert text.count("\n") == 1 + 4 * 7
     path.write_text(text + "tree,3,,4,40,39")
     seen = []
     resumed = run_sweep(cfg, tmp_path, progress=lambda d, t: seen.append(t))
@@ -130,7 +130,7 @@ def test_exponent_fit_and_figure(tmp_path, local_semi_er):
     row = summary.iloc[0]
     assert row["ci_low"] <= row["mean"] <= row["ci_high"]
     fits = exponents(summary)
-    assert len(fits) == 2 * 9                # 2 values of c × 9 curves
+    assert len(fits) == 2 * 7                # 2 values of c × 7 curves
     fig = cost_figure(summary, "semi-er", 0.5)
     names = [t.name for t in fig.data]
     assert any("random bound Ω(n²), scaled through random" in s for s in names)
@@ -138,7 +138,7 @@ def test_exponent_fit_and_figure(tmp_path, local_semi_er):
     doc = write_outputs(local_semi_er, tmp_path)
     assert sorted(doc["figures"]) == ["cost_semi-er_c0.5.html", "cost_semi-er_c1.html"]
     saved = json.loads((tmp_path / "summary.json").read_text())
-    assert len(saved["exponents"]) == 18
+    assert len(saved["exponents"]) == 14
     assert (tmp_path / "results.parquet").exists()
 
 

@@ -11,7 +11,7 @@ Public API (what the app's Cost-study page and the CLI use):
 """
 
 from hrc.cost.graph import CostGraph
-from hrc.cost.rules import ERROR_MODELS, ERRORS, NO_ERRORS, RULES
+from hrc.cost.rules import ALL_RULES, ERROR_MODELS, ERRORS, NO_ERRORS, RULE_VARIANTS, RULES
 from hrc.cost.simulate import RunResult, simulate_cost
 from hrc.cost.exact import EXACT_MAX_NODES, exact_expected_cost
 from hrc.cost.sweep import SEMI_ER, TREE, SweepConfig, run_sweep
@@ -19,7 +19,7 @@ from hrc.cost.sweep import SEMI_ER, TREE, SweepConfig, run_sweep
 _ANALYSIS = ("cost_figure", "exponents", "summarize", "write_outputs")
 
 __all__ = [
-    "CostGraph", "RULES", "ERROR_MODELS", "ERRORS", "NO_ERRORS", "RunResult", "simulate_cost",
+    "CostGraph", "RULES", "RULE_VARIANTS", "ALL_RULES", "ERROR_MODELS", "ERRORS", "NO_ERRORS", "RunResult", "simulate_cost",
     "EXACT_MAX_NODES", "exact_expected_cost", "TREE", "SEMI_ER", "SweepConfig", "run_sweep",
     *_ANALYSIS,
 ]

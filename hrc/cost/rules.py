@@ -60,7 +60,9 @@ ECE = "ece"                # finite exploration: every controllable ancestor car
 ECE_LIMIT = "ece-limit"    # long-exploration limit: only necessary nodes carry effect
 SHORTEST_PATH = "shortest-path"
 HYBRID = "hybrid"
-RULES = (RANDOM, ECE, SHORTEST_PATH, HYBRID, ECE_LIMIT)
+RULES = (RANDOM, ECE, SHORTEST_PATH, HYBRID)      # the default sweep's rules
+RULE_VARIANTS = (ECE_LIMIT,)                        # named variants, run when asked for
+ALL_RULES = RULES + RULE_VARIANTS
 
 ERRORS = "decay"      # the 1/(1+t) error model of HRC.md §5
 NO_ERRORS = "none"    # error-free: always inside the preferred set
@@ -72,8 +74,8 @@ HYBRID_EXACT_WORK = 50_000
 
 
 def check_rule(rule: str) -> str:
-    if rule not in RULES:
-        raise ValueError(f"unknown rule {rule!r}; known rules: {', '.join(RULES)}")
+    if rule not in ALL_RULES:
+        raise ValueError(f"unknown rule {rule!r}; known rules: {', '.join(ALL_RULES)}")
     return rule
 
 

@@ -37,7 +37,7 @@ import numpy as np
 import pandas as pd
 
 from hrc.cost.graph import CostGraph
-from hrc.cost.rules import (ERROR_MODELS, NO_ERRORS, RANDOM, RULES, check_error_model,
+from hrc.cost.rules import (ALL_RULES, ERROR_MODELS, NO_ERRORS, RANDOM, RULES, check_error_model,
                             check_rule)
 from hrc.cost.simulate import simulate_cost
 from hrc.graphs import semi_er_graph, tree_graph
@@ -116,7 +116,7 @@ class SweepConfig:
         if not isinstance(self.graphs, int) or self.graphs < 1:
             raise ValueError(f"graphs per size must be an integer ≥ 1, got {self.graphs!r}")
         if not self.rules:
-            raise ValueError(f"no rules given; known rules: {', '.join(RULES)}")
+            raise ValueError(f"no rules given; known rules: {', '.join(ALL_RULES)}")
         for r in self.rules:
             check_rule(r)
         if not self.error_models:
