@@ -140,7 +140,7 @@ def test_process_pool_and_ray_give_the_in_process_table(tmp_path, in_process):
 def test_bad_input_is_refused_before_running(tmp_path):
     with pytest.raises(ValueError, match="unknown|rule"):
         run_sweep(spec(rules=("greedy",)), tmp_path / "a")
-    assert not (tmp_path / "a" / "runs").exists()
+    assert not (tmp_path / "a").exists()              # nothing written for a bad sweep
     with pytest.raises(ValueError, match="listed twice"):
         spec(seeds=(0, 0))
     with pytest.raises(ValueError, match="budget must be a positive"):

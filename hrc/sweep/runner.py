@@ -232,9 +232,9 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int = 1, ray: st
     from hrc.sweep.table import read_sweep, row_for_run, table_rows, write_table
 
     out = Path(out_dir)
+    tasks = plan_runs(spec, out)       # validates every configuration before anything is written
     out.mkdir(parents=True, exist_ok=True)
     _check_spec_file(spec, out)
-    tasks = plan_runs(spec, out)
     rows = table_rows(out)             # earlier parts of this folder stay in the table
     todo = []
     for t in tasks:
