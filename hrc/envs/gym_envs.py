@@ -113,7 +113,7 @@ class CraftingEnv(_WorldEnv):
 
     ## Arguments
     ``book`` (a RecipeBook, a built-in name "mining"/"minicraft" or a JSON path), ``goal``,
-    ``layout`` ("full" | "task"), ``counts`` ({object: count}), ``max_steps``, ``render_mode``.
+    ``layout`` ("full" | "task" | "reference"), ``counts`` ({object: count}), ``max_steps``, ``render_mode``.
 
     ## Registered ids
     ``hrc/Minecraft2D-v0`` (Mining book), ``hrc/MiniCraft-v0``, ``hrc/CraftingWorld-v0`` (any book).
