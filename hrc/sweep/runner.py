@@ -173,8 +173,9 @@ def execute_run(task: RunTask) -> dict:
             # Nothing resumable: any files a killed first iteration left are rewritten.
             engine = HRCEngine(HRCConfig.from_dict(dict(task.config)))
             d.mkdir(parents=True, exist_ok=True)
-        if not engine.finished:
-            record_run(engine, d, resume=True, progress=False)
+        # A finished engine (killed after its last checkpoint, before its summary) only gets
+        # its files and summary rewritten: record_run steps nothing then.
+        record_run(engine, d, resume=True, progress=False)
     row = row_for_run(task)
     # CPU of this process for this call (a resumed run: only the part run now).
     row["cpu_seconds"] = round(time.process_time() - cpu0, 2)
