@@ -1,7 +1,7 @@
 """Benchmark of the training-cost study (issue 5, HRC.md §5).
 
 Runs the default full sweep (trees b=3 depth 3…9, 10 trials; semi-ER n=10…500, c ∈ {0.5, 1},
-100 graphs; every rule and error model) on a local process pool, and prints / writes to
+100 graphs; every rule, the ece-limit variant included, and every error model) on a local process pool, and prints / writes to
 benchmarks/results/cost.json:
 
 * the sweep's wall time (target ≤ 5 min on the 2-core machine),
@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import tempfile
 import time
@@ -34,6 +35,7 @@ sys.path.insert(0, str(ROOT))
 
 from hrc.cost import CostGraph, SweepConfig, exact_expected_cost, run_sweep, simulate_cost  # noqa: E402
 from hrc.cost.analysis import summarize, write_outputs  # noqa: E402
+from hrc.cost.rules import ALL_RULES  # noqa: E402
 from hrc.cost.sweep import DEFAULT_SEMI_ER_SIZES, DEFAULT_TREE_DEPTHS, default_workers  # noqa: E402
 from hrc.graphs import tree_graph  # noqa: E402
 
@@ -100,12 +102,13 @@ def main() -> int:
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="hrc_cost_"))
     tree_graphs, ser_graphs = (2, 10) if args.quick else (None, None)
 
+    load_before = os.getloadavg()
     t_all = time.perf_counter()
     timings = {}
     frames = []
     for fam, sizes, graphs in (("tree", DEFAULT_TREE_DEPTHS, tree_graphs),
                                ("semi-er", DEFAULT_SEMI_ER_SIZES, ser_graphs)):
-        cfg = SweepConfig(family=fam, sizes=sizes, graphs=graphs, workers=args.workers)
+        cfg = SweepConfig(family=fam, sizes=sizes, graphs=graphs, rules=ALL_RULES, workers=args.workers)
         t0 = time.perf_counter()
         frames.append(run_sweep(cfg, out / fam))
         timings[fam] = time.perf_counter() - t0
@@ -121,7 +124,7 @@ def main() -> int:
     per_rule = (df.groupby(["family", "n", "rule", "error_model"])["seconds"].mean().reset_index())
     print(f"\nfull default sweep: {sweep_s:.1f} s with {args.workers} workers "
           f"(target ≤ {TIME_TARGET_S:.0f} s) -> {'OK' if sweep_s <= TIME_TARGET_S else 'MISS'}")
-    print("\ntime per graph (all 7 rule/error-model runs), ms:")
+    print(f"\ntime per graph (all {len(SweepConfig(rules=ALL_RULES).runs())} rule/error-model runs), ms:")
     for _, r in per_graph.iterrows():
         c = "" if pd.isna(r["c"]) else f" c={r['c']:g}"
         print(f"  {r['family']:8s}{c:7s} n={int(r['n']):5d}: {1000 * r['seconds']:8.2f}")
@@ -153,6 +156,10 @@ def main() -> int:
           f"n=9,841 {1000 * rr['9841']:.2f} ms")
 
     summary = summarize(df)
+    ratios = ratios_to_random(summary, n=100)
+    print("\nmean cost / random's at semi-ER n=100 (issue 11 target: ece error-free ≤ 0.12):")
+    for r in ratios:
+        print(f"  c={r['c']:g} {r['rule']:14s} {r['error_model']:6s} {r['ratio']:.3f}")
     result = {
         "sweep_seconds": sweep_s, "sweep_seconds_by_family": timings, "workers": args.workers,
         "target_seconds": TIME_TARGET_S, "met_target": sweep_s <= TIME_TARGET_S,
@@ -164,6 +171,8 @@ def main() -> int:
                         "error_model": r["error_model"], "ms": 1000 * float(r["seconds"])}
                        for _, r in per_rule.iterrows()],
         "exponents": doc["exponents"],
+        "ratios_to_random_semi_er_n100": ratios,
+        "load_average_before": list(load_before), "load_average_after": list(os.getloadavg()),
         "reference_points": refs,
         "random_run_seconds": rr, "published_random_run_seconds_1093": PUBLISHED_RANDOM_SECONDS_1093,
         "means": [{k: (None if isinstance(v, float) and math.isnan(v) else v)
@@ -174,6 +183,21 @@ def main() -> int:
     RESULTS.write_text(json.dumps(result, indent=2, default=_json))
     print(f"\nwrote {RESULTS} (tables and figures in {out})")
     return 0
+
+
+def ratios_to_random(summary, n: int) -> list[dict]:
+    """Mean cost of every targeted curve divided by random's, semi-ER graphs of size n."""
+    part = summary[(summary["family"] == "semi-er") & (summary["n"] == n)]
+    out = []
+    for c, by_c in part.groupby("c"):
+        base = by_c.loc[by_c["rule"] == "random", "mean"]
+        if base.empty:
+            continue
+        for _, r in by_c[by_c["rule"] != "random"].iterrows():
+            out.append({"c": float(c), "rule": r["rule"], "error_model": r["error_model"],
+                        "mean": float(r["mean"]), "random_mean": float(base.iloc[0]),
+                        "ratio": float(r["mean"] / base.iloc[0])})
+    return out
 
 
 def _json(o):
