@@ -5,130 +5,510 @@ log. A resumed engine continues exactly as the uninterrupted one: every generato
 is saved. The last discovery result is not stored: it is refitted from the saved data
 (discovery is deterministic given the data).
 
-Files are written to a temporary sibling folder and renamed into place, so a crash
-mid-save leaves the previous checkpoint intact; a corrupted checkpoint is refused with a
-clear message and nothing in the run directory is touched.
+A checkpoint is a folder ``checkpoint/`` holding ``state.json``, ``torch.pt``,
+``arrays.npz`` and ``events.jsonl``. It is written only between two engine steps (a phase
+boundary: every counter, buffer and event agrees), into ``checkpoint.tmp/`` first: every
+file is fsynced, ``state.json`` is written last and records the size and SHA-256 of the
+others, then the folder is renamed into place. So a crash, a kill or a full disk mid-save
+leaves the previous checkpoint intact, and a half-written one is never read. (If the
+process dies between the two renames of the swap, the complete ``checkpoint.tmp/`` is read
+and later renamed into place.)
+
+Loading validates everything before anything is written: the files against their recorded
+checksums, the configuration and its world, and every value of the state (phase names,
+subgoal indices, counts, array shapes and ranges, the event log's probes agreeing with the
+probe counters). A checkpoint that fails any check is refused with one line (ValueError)
+and the run directory is left as it is.
+
+Adding engine state: append one :class:`Field` to :data:`FIELDS` (how to write it to JSON
+and how to read and check it back). Arrays go in :func:`_engine_arrays` /
+:func:`_load_arrays`.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import math
+import os
 import shutil
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Callable
 
 import numpy as np
 import torch
 
 from hrc.engine.config import HRCConfig
-from hrc.engine.events import event_from_dict
+from hrc.engine.events import PHASES as PROBE_PHASES, Evaluated, event_from_dict
 
-CHECKPOINT_VERSION = 1
+CHECKPOINT_VERSION = 2
+"""2: state.json records each file's size and SHA-256. Version 1 checkpoints (no manifest) still load."""
+READABLE_VERSIONS = (1, 2)
 FILES = ("state.json", "torch.pt", "arrays.npz", "events.jsonl")
+DATA_FILES = FILES[1:]
+ENGINE_PHASES = ("choose", "sample", "discover", "train", "evaluate", "finish", "done")
 
 
-def _int_keys(d: dict) -> dict:
-    return {int(k): v for k, v in d.items()}
+class CheckpointError(ValueError):
+    """A checkpoint cannot be written or read; the message names the folder and the problem."""
+
+
+# =========================================================================== state fields
+@dataclass(frozen=True)
+class Ctx:
+    """What a field's reader checks values against: the engine built from the checkpoint's config."""
+
+    n: int
+    names: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Field:
+    """One engine attribute in state.json: ``dump`` makes it JSON, ``load`` checks and converts it
+    back (raising ValueError with a message that names the problem)."""
+
+    name: str
+    dump: Callable[[Any], Any]
+    load: Callable[[Any, Ctx], Any]
+
+
+def _fail(name: str, problem: str) -> None:
+    raise ValueError(f"{name} {problem}")
+
+
+def _int(v: Any, name: str, lo: int | None = 0, hi: int | None = None) -> int:
+    if not isinstance(v, int) or isinstance(v, bool):
+        _fail(name, f"must be an integer, got {v!r}")
+    if lo is not None and v < lo:
+        _fail(name, f"must be ≥ {lo}, got {v}")
+    if hi is not None and v >= hi:
+        _fail(name, f"must be < {hi}, got {v}")
+    return int(v)
+
+
+def _float(v: Any, name: str, lo: float | None = None, hi: float | None = None) -> float:
+    if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+        _fail(name, f"must be a finite number, got {v!r}")
+    if (lo is not None and v < lo) or (hi is not None and v > hi):
+        _fail(name, f"must lie in [{lo}, {hi}], got {v}")
+    return float(v)
+
+
+def _list(v: Any, name: str) -> list:
+    if not isinstance(v, list):
+        _fail(name, f"must be a list, got {type(v).__name__}")
+    return v
+
+
+def _dict(v: Any, name: str) -> dict:
+    if not isinstance(v, dict):
+        _fail(name, f"must be an object, got {type(v).__name__}")
+    return v
+
+
+def _index(v: Any, ctx: Ctx, name: str) -> int:
+    if not isinstance(v, int) or isinstance(v, bool) or not 0 <= v < ctx.n:
+        _fail(name, f"holds {v!r}, which is not a subgoal index of this world (0..{ctx.n - 1})")
+    return int(v)
+
+
+def _key(k: str, ctx: Ctx, name: str) -> int:
+    if not isinstance(k, str) or not k.isdigit():
+        _fail(name, f"has key {k!r}, which is not a subgoal index")
+    return _index(int(k), ctx, name)
+
+
+def _indices(v: Any, ctx: Ctx, name: str) -> list[int]:
+    out = [_index(i, ctx, name) for i in _list(v, name)]
+    if len(set(out)) != len(out):
+        _fail(name, f"lists a subgoal twice: {out}")
+    return out
+
+
+def _parents_map(v: Any, ctx: Ctx, name: str) -> dict[int, tuple[int, ...]]:
+    return {_key(k, ctx, name): tuple(_indices(ps, ctx, f"{name}[{k}]")) for k, ps in _dict(v, name).items()}
+
+
+def _dump_parents(d: dict) -> dict:
+    return {str(k): list(v) for k, v in d.items()}
+
+
+def _load_phase(v: Any, ctx: Ctx) -> str:
+    if v not in ENGINE_PHASES:
+        _fail("phase", f"{v!r} is not one of {', '.join(ENGINE_PHASES)}")
+    return v
+
+
+def _load_stats(v: Any, ctx: Ctx) -> dict[int, dict]:
+    out = {}
+    for k, st in _dict(v, "stats").items():
+        i = _key(k, ctx, "stats")
+        st = dict(_dict(st, f"stats[{k}]"))
+        st["window"] = [bool(_int(int(w) if isinstance(w, bool) else w, f"stats[{k}].window", 0, 2))
+                        for w in _list(st.get("window"), f"stats[{k}].window")]
+        for c in ("attempts", "probes", "round_attempts", "round_probes"):
+            if c in st or c in ("attempts", "probes"):
+                st[c] = _int(st.get(c), f"stats[{k}].{c}")
+        if "round_start_ratio" in st:
+            st["round_start_ratio"] = _float(st["round_start_ratio"], f"stats[{k}].round_start_ratio", 0, 1)
+        out[i] = st
+    return out
+
+
+def _load_probes(v: Any, ctx: Ctx) -> dict[str, int]:
+    d = _dict(v, "probes")
+    if sorted(d) != sorted(PROBE_PHASES):
+        _fail("probes", f"must have exactly the counters {', '.join(PROBE_PHASES)}, got {sorted(d)}")
+    return {k: _int(d[k], f"probes.{k}") for k in PROBE_PHASES}
+
+
+def _load_edges(v: Any, ctx: Ctx) -> list[tuple[str, str]]:
+    known = set(ctx.names) | {"A"}
+    out = []
+    for e in _list(v, "edges"):
+        if not isinstance(e, list) or len(e) != 2 or not all(isinstance(x, str) and x in known for x in e):
+            _fail("edges", f"holds {e!r}, which is not a pair of this world's node names")
+        out.append((e[0], e[1]))
+    return out
+
+
+def _load_names(v: Any, ctx: Ctx) -> list[str]:
+    out = _list(v, "trained_order")
+    bad = [x for x in out if x not in ctx.names]
+    if bad:
+        _fail("trained_order", f"names {bad[:3]}, not subgoals of this world")
+    return list(out)
+
+
+def _load_reason(v: Any, ctx: Ctx) -> str | None:
+    if v is not None and not isinstance(v, str):
+        _fail("finish_reason", f"must be a string or null, got {v!r}")
+    return v
+
+
+_same = (lambda v: v)
+FIELDS: tuple[Field, ...] = (
+    Field("phase", _same, _load_phase),
+    Field("iteration", _same, lambda v, c: _int(v, "iteration")),
+    Field("intervened", list, lambda v, c: _indices(v, c, "intervened")),
+    Field("controllable", list, lambda v, c: _indices(v, c, "controllable")),
+    Field("hierarchy", _dump_parents, lambda v, c: _parents_map(v, c, "hierarchy")),
+    Field("candidates", list, lambda v, c: _indices(v, c, "candidates")),
+    Field("set_aside", _dump_parents, lambda v, c: _parents_map(v, c, "set_aside")),
+    Field("stats", lambda d: {str(k): v for k, v in d.items()}, _load_stats),
+    Field("g_costs", lambda d: {str(k): v for k, v in d.items()},
+          lambda v, c: {_key(k, c, "g_costs"): _float(x, f"g_costs[{k}]") for k, x in _dict(v, "g_costs").items()}),
+    Field("cum_cost", _same, lambda v, c: _float(v, "cum_cost", 0)),
+    Field("plan", list, lambda v, c: _indices(v, c, "plan")),
+    Field("probes", dict, _load_probes),
+    Field("round_attempts", _same, lambda v, c: _int(v, "round_attempts")),
+    Field("stall_rounds", _same, lambda v, c: _int(v, "stall_rounds")),
+    Field("goal_extra_used", _same, lambda v, c: _int(v, "goal_extra_used")),
+    Field("success", _same, lambda v, c: _float(v, "success", 0, 1)),
+    Field("finish_reason", _same, _load_reason),
+    Field("edges", lambda es: [list(e) for e in es], _load_edges),
+    Field("trained_order", list, _load_names),
+)
+"""Every piece of the engine's loop state that state.json holds, in one place."""
+
+
+def _check_state(engine) -> None:
+    """Relations between fields that each field's reader cannot see alone."""
+    both = set(engine.intervened) & set(engine.controllable)
+    if both:
+        raise ValueError(f"subgoals {sorted(both)} are both intervened on and controllable")
+    seen: dict[int, int] = {}  # 1 = on the stack, 2 = done: a hierarchy must be acyclic (levels recurse)
+
+    def visit(i: int) -> None:
+        if seen.get(i) == 2:
+            return
+        if seen.get(i) == 1:
+            raise ValueError(f"hierarchy has a cycle through subgoal {i}")
+        seen[i] = 1
+        for p in engine.hierarchy.get(i, ()):
+            visit(p)
+        seen[i] = 2
+
+    for i in list(engine.hierarchy):
+        visit(i)
+
+
+# =========================================================================== writing
+def _engine_arrays(engine) -> dict[str, np.ndarray]:
+    arrays = {"data_x": engine.data_x, "data_xn": engine.data_xn, "data_a": engine.data_a}
+    arrays.update(engine.learner.replay_arrays())
+    return arrays
+
+
+def _fsync_dir(path: Path) -> None:
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _write_synced(path: Path, write: Callable[[Any], None]) -> None:
+    with open(path, "wb") as f:
+        write(f)
+        f.flush()
+        os.fsync(f.fileno())
 
 
 def save_engine(engine, directory: Path) -> Path:
+    """Write the checkpoint atomically (see the module docstring). Call it between two steps only.
+
+    A failed write (a full disk, an unwritable folder) removes its temporary folder, keeps the
+    previous checkpoint and raises CheckpointError."""
     directory = Path(directory)
-    tmp = directory.with_name(directory.name + ".tmp")
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    tmp.mkdir(parents=True)
-    state = {
-        "version": CHECKPOINT_VERSION,
-        "config": engine.config.to_dict(),
-        "phase": engine.phase, "iteration": engine.iteration,
-        "intervened": engine.intervened, "controllable": engine.controllable,
-        "hierarchy": {str(k): list(v) for k, v in engine.hierarchy.items()},
-        "candidates": engine.candidates,
-        "set_aside": {str(k): list(v) for k, v in engine.set_aside.items()},
-        "stats": {str(k): v for k, v in engine.stats.items()},
-        "g_costs": {str(k): v for k, v in engine.g_costs.items()},
-        "cum_cost": engine.cum_cost, "plan": engine.plan, "probes": engine.probes,
-        "round_attempts": engine.round_attempts, "stall_rounds": engine.stall_rounds,
-        "goal_extra_used": engine.goal_extra_used, "success": engine.success,
-        "finish_reason": engine.finish_reason, "edges": [list(e) for e in engine.edges],
-        "trained_order": engine.trained_order, "wall": engine.wall,
-        "rng": {"engine": engine.rng.bit_generator.state, "world": engine.world_rng.bit_generator.state,
-                "policy": engine.policy_rng.bit_generator.state},
-    }
-    (tmp / "state.json").write_text(json.dumps(state))
-    torch.save(engine.learner.torch_state(), tmp / "torch.pt")
-    arrays = {"data_x": engine.data_x, "data_xn": engine.data_xn, "data_a": engine.data_a}
-    arrays.update(engine.learner.replay_arrays())
-    np.savez(tmp / "arrays.npz", **arrays)
-    with open(tmp / "events.jsonl", "w") as f:
-        for ev in engine.events:
-            f.write(json.dumps(ev.to_dict()) + "\n")
+    tmp, old = _siblings(directory)
+    _promote(directory)
+    try:
+        if tmp.exists():
+            shutil.rmtree(tmp)
+        tmp.mkdir(parents=True)
+        state: dict[str, Any] = {"version": CHECKPOINT_VERSION, "config": engine.config.to_dict()}
+        state.update({f.name: f.dump(getattr(engine, f.name)) for f in FIELDS})
+        state["wall"] = engine.wall
+        state["rng"] = {"engine": engine.rng.bit_generator.state, "world": engine.world_rng.bit_generator.state,
+                        "policy": engine.policy_rng.bit_generator.state}
+        _write_synced(tmp / "torch.pt", lambda f: torch.save(engine.learner.torch_state(), f))
+        _write_synced(tmp / "arrays.npz", lambda f: np.savez(f, **_engine_arrays(engine)))
+        _write_synced(tmp / "events.jsonl", lambda f: f.write(
+            "".join(json.dumps(ev.to_dict()) + "\n" for ev in engine.events).encode("utf-8")))
+        state["files"] = {name: {"bytes": (tmp / name).stat().st_size, "sha256": _sha256(tmp / name)}
+                          for name in DATA_FILES}
+        _write_synced(tmp / "state.json", lambda f: f.write(json.dumps(state).encode("utf-8")))  # last: marks it complete
+        _fsync_dir(tmp)
+    except OSError as e:
+        shutil.rmtree(tmp, ignore_errors=True)
+        kept = "the previous checkpoint was kept" if directory.is_dir() else "there is no earlier checkpoint"
+        raise CheckpointError(f"could not write the checkpoint {directory}: {e.strerror or e}; {kept}") from None
     if directory.exists():
-        old = directory.with_name(directory.name + ".old")
         if old.exists():
             shutil.rmtree(old)
         directory.rename(old)
-        tmp.rename(directory)
-        shutil.rmtree(old)
+        tmp.rename(directory)   # a crash between these two renames: loading reads the complete tmp
+        shutil.rmtree(old, ignore_errors=True)
     else:
         tmp.rename(directory)
+    _fsync_dir(directory.parent)
     return directory
 
 
+def _siblings(directory: Path) -> tuple[Path, Path]:
+    return directory.with_name(directory.name + ".tmp"), directory.with_name(directory.name + ".old")
+
+
+def _complete(folder: Path) -> bool:
+    """A folder whose save finished: every file present and matching state.json's manifest."""
+    try:
+        _verify(folder)
+        return True
+    except (ValueError, OSError):
+        return False
+
+
+def _promote(directory: Path) -> None:
+    """After a crash mid-swap (no ``directory``), rename the newest complete save into place."""
+    if directory.exists():
+        return
+    tmp, old = _siblings(directory)
+    for candidate in (tmp, old):
+        if candidate.is_dir() and _complete(candidate):
+            candidate.rename(directory)
+            return
+
+
+# =========================================================================== reading
+def find_checkpoint(path: Path) -> Path:
+    """The checkpoint folder to read for ``path`` (a run directory or a checkpoint folder);
+    CheckpointError (FileNotFoundError-like wording) when there is none. Reads only."""
+    path = Path(path)
+    holds_files = path.is_dir() and any((path / f).exists() for f in FILES if f != "events.jsonl")  # run dirs have one too
+    base = path if holds_files or not path.is_dir() else path / "checkpoint"   # a checkpoint, or a run directory
+    if base.is_dir() and not base.is_symlink():
+        return base
+    tmp, old = _siblings(base)
+    for candidate in (tmp, old):  # a save that died between its two renames
+        if candidate.is_dir() and _complete(candidate):
+            return candidate
+    if tmp.exists():
+        raise CheckpointError(f"{path} has no complete checkpoint: {tmp.name}/ is an unfinished save (the run "
+                              "stopped or the disk filled before its first checkpoint was written); start the run again")
+    raise CheckpointError(f"no checkpoint folder at {base}")
+
+
+def _verify(directory: Path) -> dict:
+    """Read state.json and check the other files against its manifest; returns the state."""
+    for name in FILES:
+        p = directory / name
+        if p.is_symlink():
+            raise ValueError(f"{name} is a symbolic link")
+        if not p.is_file():
+            raise ValueError(f"missing {name}")
+    state = json.loads((directory / "state.json").read_text(encoding="utf-8"))
+    if not isinstance(state, dict):
+        raise ValueError("state.json must hold a JSON object")
+    version = state.get("version")
+    if version not in READABLE_VERSIONS:
+        raise ValueError(f"checkpoint version {version!r}, expected one of {READABLE_VERSIONS}")
+    if version >= 2:
+        files = _dict(state.get("files"), "files")
+        for name in DATA_FILES:
+            rec = _dict(files.get(name), f"files.{name}")
+            size = (directory / name).stat().st_size
+            if size != rec.get("bytes") or _sha256(directory / name) != rec.get("sha256"):
+                raise ValueError(f"{name} does not match the size and checksum recorded in state.json "
+                                 "(the file was changed or its save did not finish)")
+    return state
+
+
+def _read_arrays(path: Path) -> dict[str, np.ndarray]:
+    with np.load(path, allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}
+
+
 def load_engine(cls, directory: Path):
-    directory = Path(directory)
-    if (directory / "checkpoint" / "state.json").is_file():  # a run directory: use its checkpoint
-        directory = directory / "checkpoint"
-    if not directory.is_dir():
-        raise FileNotFoundError(f"no checkpoint folder at {directory}")
+    """Read, validate and rebuild an engine; CheckpointError naming the problem. Writes nothing."""
+    directory = find_checkpoint(Path(directory))
     missing = [f for f in FILES if not (directory / f).is_file()]
     if missing:
-        raise ValueError(f"checkpoint {directory} is incomplete: missing {', '.join(missing)}")
+        raise CheckpointError(f"checkpoint {directory} is incomplete: missing {', '.join(missing)}")
     try:
-        state = json.loads((directory / "state.json").read_text())
-        if state.get("version") != CHECKPOINT_VERSION:
-            raise ValueError(f"checkpoint version {state.get('version')!r}, expected {CHECKPOINT_VERSION}")
+        state = _verify(directory)
         config = HRCConfig.from_dict(state["config"])
         tstate = torch.load(directory / "torch.pt", weights_only=True)
-        with np.load(directory / "arrays.npz", allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
+        arrays = _read_arrays(directory / "arrays.npz")
         events = [event_from_dict(json.loads(line)) for line in
-                  (directory / "events.jsonl").read_text().splitlines() if line.strip()]
+                  (directory / "events.jsonl").read_text(encoding="utf-8").splitlines() if line.strip()]
     except ValueError as e:
-        raise ValueError(f"checkpoint {directory} is corrupted or invalid: {e}") from None
+        raise CheckpointError(f"checkpoint {directory} is corrupted or invalid: {e}") from None
     except Exception as e:  # torch's unpickler, zip and JSON readers each raise their own types on a damaged file
-
-        raise ValueError(f"checkpoint {directory} is corrupted ({type(e).__name__}: {e}); "
-                         "the run directory was left as it is") from None
-    engine = cls(config)
+        raise CheckpointError(f"checkpoint {directory} is corrupted ({type(e).__name__}: {e}); "
+                              "the run directory was left as it is") from None
     try:
-        engine.phase, engine.iteration = state["phase"], int(state["iteration"])
-        engine.intervened = [int(i) for i in state["intervened"]]
-        engine.controllable = [int(i) for i in state["controllable"]]
-        engine.hierarchy = {k: tuple(v) for k, v in _int_keys(state["hierarchy"]).items()}
-        engine.candidates = [int(i) for i in state["candidates"]]
-        engine.set_aside = {k: tuple(v) for k, v in _int_keys(state["set_aside"]).items()}
-        engine.stats = _int_keys(state["stats"])
-        engine.g_costs = {k: float(v) for k, v in _int_keys(state["g_costs"]).items()}
-        engine.cum_cost = float(state["cum_cost"])
-        engine.plan = [int(i) for i in state["plan"]]
-        engine.probes = {k: int(v) for k, v in state["probes"].items()}
-        engine.round_attempts, engine.stall_rounds = int(state["round_attempts"]), int(state["stall_rounds"])
-        engine.goal_extra_used, engine.success = int(state["goal_extra_used"]), float(state["success"])
-        engine.finish_reason = state["finish_reason"]
-        engine.edges = [tuple(e) for e in state["edges"]]
-        engine.trained_order = list(state["trained_order"])
-        engine.rng.bit_generator.state = state["rng"]["engine"]
-        engine.world_rng.bit_generator.state = state["rng"]["world"]
-        engine.policy_rng.bit_generator.state = state["rng"]["policy"]
-        engine.data_x = arrays["data_x"].astype(np.uint8)
-        engine.data_xn = arrays["data_xn"].astype(np.uint8)
-        engine.data_a = arrays["data_a"].astype(np.int64)
-        engine.learner.load_torch_state(tstate)
-        engine.learner.load_replay_arrays(arrays)
-        engine.events = events
-        engine._wall_offset = float(state["wall"])
-    except (KeyError, ValueError, TypeError, RuntimeError) as e:
-        raise ValueError(f"checkpoint {directory} does not fit its configuration ({type(e).__name__}: {e})") from None
+        engine = cls(config)
+    except (ValueError, KeyError, TypeError) as e:
+        raise CheckpointError(f"checkpoint {directory}: its configuration cannot be run: {e}") from None
+    try:
+        _restore(engine, state, tstate, arrays, events)
+    except (KeyError, ValueError, TypeError, RuntimeError, IndexError, OverflowError) as e:
+        what = f"missing {e}" if isinstance(e, KeyError) else str(e)
+        raise CheckpointError(f"checkpoint {directory} holds invalid values: {what}; "
+                              "the run directory was left as it is") from None
     if engine.phase in ("choose", "train", "evaluate", "finish") and engine.intervened is not None:
         engine.result = engine._fit()  # the model the next phases read
     return engine
+
+
+def _restore(engine, state: dict, tstate: dict, arrays: dict, events: list) -> None:
+    ctx = Ctx(engine.n, tuple(engine.names))
+    for f in FIELDS:
+        if f.name not in state:
+            raise KeyError(f.name)
+        setattr(engine, f.name, f.load(state[f.name], ctx))
+    _check_state(engine)
+    rng = _dict(state["rng"], "rng")
+    for key, gen in (("engine", engine.rng), ("world", engine.world_rng), ("policy", engine.policy_rng)):
+        try:
+            gen.bit_generator.state = rng[key]
+        except (TypeError, ValueError, KeyError) as e:
+            raise ValueError(f"rng.{key} is not a generator state ({e})") from None
+    engine._wall_offset = _float(state["wall"], "wall", 0)
+    _load_arrays(engine, arrays)
+    _load_learner(engine, tstate, arrays)
+    _check_events(engine, events)
+    engine.events = events
+
+
+def _array(arrays: dict, key: str, shape: tuple, lo: int | None = None, hi: int | None = None) -> np.ndarray:
+    """An array with the given shape (None = any length) whose values are finite and in [lo, hi)."""
+    if key not in arrays:
+        raise KeyError(f"array {key}")
+    a = arrays[key]
+    if a.ndim != len(shape) or any(s is not None and s != d for s, d in zip(shape, a.shape)):
+        want = "(" + ", ".join("*" if s is None else str(s) for s in shape) + ")"
+        raise ValueError(f"array {key} has shape {a.shape}, expected {want}")
+    if a.dtype.kind not in "biuf":
+        raise ValueError(f"array {key} has dtype {a.dtype}, expected numbers")
+    if a.size and a.dtype.kind == "f" and not np.isfinite(a).all():
+        raise ValueError(f"array {key} holds non-finite numbers")
+    if a.size and lo is not None and (a.min() < lo or a.max() >= hi):
+        raise ValueError(f"array {key} holds values outside {lo}..{hi - 1}")
+    return a
+
+
+def _load_arrays(engine, arrays: dict) -> None:
+    n, n_actions = engine.n, int(engine.world.n_actions)
+    x = _array(arrays, "data_x", (None, n), 0, 2)
+    k = len(x)
+    engine.data_x = x.astype(np.uint8)
+    engine.data_xn = _array(arrays, "data_xn", (k, n), 0, 2).astype(np.uint8)
+    engine.data_a = _array(arrays, "data_a", (k,), 0, n_actions).astype(np.int64)
+
+
+def _load_learner(engine, tstate: dict, arrays: dict) -> None:
+    learner, n = engine.learner, engine.n
+    if not isinstance(tstate, dict) or "n_levels" not in tstate:
+        raise KeyError("torch.pt n_levels")
+    levels = int(tstate["n_levels"])
+    if not 1 <= levels <= n + 1:  # one level per hierarchy depth at most; a huge count would allocate that many nets
+        raise ValueError(f"torch.pt n_levels {levels} is not in 1..{n + 1}")
+    _array(arrays, "h_opt_parents", (n, n), 0, 2)
+    _array(arrays, "h_level_of", (n,), -1, levels)
+    _array(arrays, "h_is_and", (n,), 0, 2)
+    learner.load_torch_state(tstate)
+    for lv_index, lv in enumerate(learner.levels):
+        for group in lv.opt.param_groups:  # optimiser moments must match their parameters, else the first step fails
+            for p in group["params"]:
+                for name, v in lv.opt.state.get(p, {}).items():
+                    if torch.is_tensor(v) and v.dim() > 0 and v.shape != p.shape:
+                        raise ValueError(f"torch.pt level {lv_index} optimiser state {name} has shape "
+                                         f"{tuple(v.shape)}, expected {tuple(p.shape)}")
+        prefix = f"replay{lv_index}."
+        n_out = learner.n_actions if lv_index == 0 else n + 1
+        ps = _array(arrays, prefix + "_pos_size", (2,))
+        size = int(ps[1])
+        _array(arrays, prefix + "goal", (size,), 0, n)
+        _array(arrays, prefix + "action", (size,), 0, n_out)
+        for f in ("reward", "discount"):
+            _array(arrays, prefix + f, (size,))
+        for f in ("obs", "next_obs"):
+            _array(arrays, prefix + f, (size, learner.obs_dim))
+        _array(arrays, prefix + "next_items", (size, n), 0, 2)
+    learner.load_replay_arrays(arrays)
+
+
+def _check_events(engine, events: list) -> None:
+    """The event log must end where the counters stand: a checkpoint is taken between two steps,
+    and the last event records the probes after its step."""
+    total = sum(engine.probes.values())
+    last = events[-1].probes if events else 0
+    if last != total:
+        raise ValueError(f"the event log ends at {last:,} probes but the counters hold {total:,} (the checkpoint "
+                         "was not taken between two steps, so the run cannot resume exactly)")
+    if len(engine.data_a) != max((getattr(e, "total_transitions", 0) for e in events), default=0):
+        raise ValueError(f"the intervention data holds {len(engine.data_a):,} transitions but the event log "
+                         "records a different total")
+    previous = 0
+    for e in events:
+        if isinstance(e, Evaluated):
+            if not 0 <= e.success <= 1 or e.training_probes < 0 or e.probes < previous:
+                raise ValueError(f"event log: an evaluation at iteration {e.iteration} has success {e.success}, "
+                                 f"probes {e.probes} (must lie in [0, 1] and not decrease)")
+            previous = e.probes

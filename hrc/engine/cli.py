@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from dataclasses import fields
 from pathlib import Path
@@ -84,33 +85,60 @@ def build_config(args) -> "HRCConfig":
     return HRCConfig.from_dict(data)
 
 
+RESUME_FIXED = ("env", "goal", "layout", "rule", "discovery", "seed", "config")
+"""Options a resumed run cannot change: it continues with its checkpoint's configuration."""
+
+
 def run_command(args) -> int:
     from hrc.engine.engine import HRCEngine
-    from hrc.engine.recording import record_run
-    from hrc.engine.runs import CHECKPOINT_DIR
+    from hrc.engine.recording import RunInterrupted, record_run
+    from hrc.engine.runs import FolderLock, check_new_run_dir
 
-    if args.resume:
-        directory = Path(args.resume)
-        engine = HRCEngine.load(directory / CHECKPOINT_DIR)
-        if args.budget is not None:
-            if args.budget <= 0:
-                raise ValueError(f"budget must be a positive number of system probes, got {args.budget}")
-            engine.config.budget = args.budget
-        if engine.finished:
-            print(f"hrc run: {directory} has already finished ({engine.finish_reason})", file=sys.stderr)
-            return 0
-        summary = record_run(engine, directory, resume=True, max_probes=args.max_probes, progress=not args.quiet)
-    else:
-        if not args.out:
-            raise ValueError("--out DIR is required (or --resume DIR)")
-        config = build_config(args)
-        from hrc.engine.runs import RunWriter
-        RunWriter(args.out).close()  # refuses an existing run before any work starts
-        engine = HRCEngine(config)
-        summary = record_run(engine, args.out, resume=True, max_probes=args.max_probes, progress=not args.quiet)
+    try:
+        if args.resume:
+            directory = Path(args.resume)
+            _check_resume_options(args, directory)
+            if args.budget is not None and args.budget <= 0:
+                raise ValueError(f"--budget must be a positive number of system probes, got {args.budget}")
+            if not directory.is_dir():
+                raise FileNotFoundError(f"--resume {directory}: no such run folder")
+            # Lock before reading: a checkpoint being written by another process is never half-read.
+            with FolderLock(directory):
+                engine = HRCEngine.load(directory)  # validates everything; nothing written yet
+                if args.budget is not None:
+                    engine.config.budget = args.budget
+                if engine.finished:
+                    print(f"hrc run: {directory} has already finished ({engine.finish_reason})", file=sys.stderr)
+                    return 0
+                summary = record_run(engine, directory, resume=True, max_probes=args.max_probes,
+                                     progress=not args.quiet)
+        else:
+            if not args.out:
+                raise ValueError("--out DIR is required (or --resume DIR)")
+            directory = Path(args.out)
+            check_new_run_dir(directory)   # refuse an existing run before any work starts
+            config = build_config(args)
+            engine = HRCEngine(config)     # validates the config, the world and the goal: nothing written yet
+            summary = record_run(engine, directory, resume=False, max_probes=args.max_probes,
+                                 progress=not args.quiet)
+    except RunInterrupted as e:
+        print(f"hrc run: stopped by {signal.Signals(e.signum).name} at a phase boundary; the checkpoint is saved. "
+              f"Continue exactly where it stopped with: hrc run --resume {e.directory}", file=sys.stderr)
+        return 128 + e.signum
     keys = ("finish_reason", "training_probes_to_success", "final_success", "training_probes", "wall_seconds")
     print(json.dumps({k: summary.get(k) for k in keys}))
     return 0
+
+
+def _check_resume_options(args, directory: Path) -> None:
+    """A resumed run continues in its own folder with its own configuration: refuse options it would ignore."""
+    if args.out and Path(args.out).resolve() != directory.resolve():
+        raise ValueError(f"--out {args.out} cannot be combined with --resume {directory}: a resumed run continues "
+                         f"in its own folder (copy the folder first to continue it elsewhere)")
+    given = [f"--{k}" for k in RESUME_FIXED if getattr(args, k, None) is not None] + (["--set"] if args.set else [])
+    if given:
+        raise ValueError(f"{', '.join(given)} cannot be combined with --resume {directory}: a resumed run "
+                         "continues with its checkpoint's configuration (only --budget and --max-probes may change)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -124,6 +152,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, FileNotFoundError) as e:
         print(f"hrc {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"hrc {args.command}: interrupted; the last checkpoint is kept", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

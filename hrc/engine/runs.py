@@ -6,6 +6,7 @@ A run directory holds::
     curve.csv      probes,training_probes,success[,extra columns...]  one row per evaluation
     summary.json   one JSON object (probes to success, final success, config, ...)
     checkpoint/    (the engine's; not read here)
+    .lock          held by the process writing the folder (hrc.engine.locks); not run data
 
 :class:`RunWriter` appends events and curve rows as they happen (flushed line by line, so a
 crash or an app reading a live run sees every complete line) and writes the summary
@@ -32,6 +33,8 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
+
+from hrc.engine.locks import LOCK_FILE, FolderLock, FolderLockedError  # noqa: F401 - re-exported
 
 EVENTS_FILE = "events.jsonl"
 CURVE_FILE = "curve.csv"
@@ -101,9 +104,14 @@ def _loads(text: str, label: str) -> Any:
 class RunWriter:
     """Write a run directory as the run happens.
 
-    ``resume=False`` (a new run) refuses a directory that already holds run files, so nothing
+    ``resume=False`` (a new run) refuses a directory that already holds a run, so nothing
     is overwritten by mistake; ``resume=True`` appends to the existing files (``hrc run --resume``)
-    and keeps the curve's columns.
+    and keeps the curve's columns. The folder is locked (:mod:`hrc.engine.locks`) from here
+    until :meth:`close`: a second writer, in any process, is refused with one line.
+
+    Decision: a folder "holds a run" when it has a summary.json, a checkpoint, an events.jsonl
+    with at least one event or a curve.csv with at least one row. Empty stubs (a run that
+    stopped before its first event) hold nothing and are overwritten.
 
     Args:
         directory: the run directory (created if needed).
@@ -114,11 +122,18 @@ class RunWriter:
         self.dir = Path(directory)
         if self.dir.exists() and not self.dir.is_dir():
             raise RunError(f"run directory {str(self.dir)!r} exists and is not a directory")
-        existing = [f for f in (EVENTS_FILE, CURVE_FILE, SUMMARY_FILE) if (self.dir / f).exists()]
-        if existing and not resume:
-            raise RunError(f"{str(self.dir)!r} already holds a run ({', '.join(existing)}); "
-                           "choose another output directory or resume it")
-        self.dir.mkdir(parents=True, exist_ok=True)
+        if not resume:
+            check_new_run_dir(self.dir)  # before the lock creates the folder: a refused run writes nothing
+        self._lock = FolderLock(self.dir).acquire()
+        try:
+            self._open(extra_columns, resume)
+        except BaseException:
+            self._lock.release()
+            raise
+
+    def _open(self, extra_columns: Sequence[str], resume: bool) -> None:
+        if not resume:
+            check_new_run_dir(self.dir)  # again, now that no other writer can be creating one
         extra = tuple(extra_columns)
         if resume and (self.dir / CURVE_FILE).exists():
             header = _read_curve_header(self.dir / CURVE_FILE)
@@ -129,9 +144,10 @@ class RunWriter:
         if bad or len(set(extra)) != len(extra):
             raise RunError(f"invalid extra curve column names {list(extra)}")
         self.columns = CURVE_COLUMNS + extra
-        self._events = open(self.dir / EVENTS_FILE, "a", encoding="utf-8")
-        new_curve = not (self.dir / CURVE_FILE).exists()
-        self._curve = open(self.dir / CURVE_FILE, "a", encoding="utf-8", newline="")
+        mode = "a" if resume else "w"  # a new run replaces empty stubs (check_new_run_dir)
+        self._events = open(self.dir / EVENTS_FILE, mode, encoding="utf-8")
+        new_curve = not resume or not (self.dir / CURVE_FILE).exists()
+        self._curve = open(self.dir / CURVE_FILE, mode, encoding="utf-8", newline="")
         self._csv = csv.writer(self._curve, lineterminator="\n")
         if new_curve:
             self._csv.writerow(self.columns)
@@ -169,21 +185,60 @@ class RunWriter:
     # summary --------------------------------------------------------------
     def write_summary(self, summary: Mapping[str, Any]) -> None:
         """Write summary.json atomically (a reader never sees half a file)."""
-        text = dumps(dict(summary))
-        tmp = self.dir / (SUMMARY_FILE + ".tmp")
-        tmp.write_text(text + "\n", encoding="utf-8")
-        os.replace(tmp, self.dir / SUMMARY_FILE)
+        write_text_atomic(self.dir / SUMMARY_FILE, dumps(dict(summary)) + "\n")
 
     def close(self) -> None:
-        for f in (self._events, self._curve):
-            if not f.closed:
-                f.close()
+        try:
+            for f in (getattr(self, "_events", None), getattr(self, "_curve", None)):
+                if f is not None and not f.closed:
+                    f.close()
+        finally:
+            self._lock.release()
 
     def __enter__(self) -> "RunWriter":
         return self
 
     def __exit__(self, *exc: Any) -> None:
         self.close()
+
+
+def check_new_run_dir(directory: str | os.PathLike) -> None:
+    """Refuse (RunError) a folder that already holds a run (see :class:`RunWriter`); writes nothing."""
+    d = Path(directory)
+    if not d.exists():
+        return
+    if not d.is_dir():
+        raise RunError(f"run directory {str(d)!r} exists and is not a directory")
+    held = [f for f in (SUMMARY_FILE, CHECKPOINT_DIR) if (d / f).exists()]
+    held += [f for f, rows in ((EVENTS_FILE, 0), (CURVE_FILE, 1)) if (d / f).is_file() and _has_lines(d / f, rows)]
+    held += [f"{CHECKPOINT_DIR}{s}" for s in (".tmp", ".old") if (d / f"{CHECKPOINT_DIR}{s}").exists()
+             and CHECKPOINT_DIR not in held]
+    if held:
+        raise RunError(f"{str(d)!r} already holds a run ({', '.join(sorted(held))}); "
+                       "choose another output directory or resume it")
+
+
+def _has_lines(path: Path, skip: int) -> bool:
+    """Whether the file has a non-blank line after its first ``skip`` lines (a header)."""
+    with open(path, encoding="utf-8", errors="replace") as f:
+        for k, line in enumerate(f):
+            if k >= skip and line.strip():
+                return True
+    return False
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write a text file so a reader (or a crash) sees the old file or the new one, never half of one."""
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def _num(v: Any) -> Any:
