@@ -5,17 +5,33 @@ Runs are read only through ``hrc.engine.runs.load_run`` (the project's one reade
 while the engine package is absent. Uploaded zips are validated member by member (size, count,
 names, no paths outside the folder) and only JSON / CSV text is read: nothing is unpickled, and
 checkpoint files in an upload are ignored.
+
+Uploads never name server paths. A run's world (its ground-truth graph) is taken from the graph
+stored in its summary.json, or rebuilt from a spec that needs no file (``minecraft``,
+``minicraft``, ``tree:``, ``semi-er:``), or from a world file inside the upload: a
+``graph:PATH`` / ``recipes:PATH`` spec is read only from the zip member with PATH's file name,
+next to events.jsonl; the path itself is never opened. Synthetic specs and stored graphs are
+limited to :data:`MAX_UPLOAD_SUBGOALS` subgoals, so an upload cannot cost seconds of server CPU.
+
+Temporary folders: an uploaded zip is extracted into a temporary folder that is removed as soon
+as the run is read (Explore) or when the session ends (Compare keeps its uploads for the session,
+in the session's folder, :func:`session_temp`).
 """
 
 from __future__ import annotations
 
 import io
 import json
+import logging
+import os
+import shutil
 import tempfile
+import time
+import weakref
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
-from typing import Any
+from typing import Any, MutableMapping
 
 import pandas as pd
 
@@ -32,6 +48,17 @@ MAX_ZIP_BYTES = 50 * 1024 * 1024
 """Largest accepted run zip (a recorded run is a few MB; checkpoints are not needed to view)."""
 MAX_ZIP_MEMBERS = 2000
 MAX_MEMBER_BYTES = 40 * 1024 * 1024
+MAX_UPLOAD_SUBGOALS = 500
+"""Largest world an uploaded run may name or store (the Explore sidebar's largest semi-ER world)."""
+MAX_WORLD_FILE_BYTES = 20 * 1024 * 1024
+"""A world file inside an uploaded run zip (the same limit as an uploaded world file)."""
+WORLD_FILE_SUFFIXES = (".json", ".graphml")
+SESSION_PREFIX = "hrc-session-"
+SESSION_KEY = "hrc_session_tmp"
+MAX_SESSION_FOLDERS = 64
+"""At most this many session folders are kept in the temp dir (oldest removed first), and none older
+than SESSION_MAX_AGE_S: a backstop for servers that were killed before their sessions ended."""
+SESSION_MAX_AGE_S = 24 * 3600
 DEFAULT_RUN_PREFERENCE = ("minecraft-iron-hybrid", "tree-hybrid", "minicraft", "tree", "semi-er")
 """Which shipped run the Explore page opens on (first folder whose name starts with one of these)."""
 
@@ -172,28 +199,86 @@ def load_default_run() -> LoadedRun:
 
 
 # ------------------------------------------------------------------------- the run's worlds
-def true_graph_of(run: LoadedRun) -> SubgoalGraph:
-    """The ground-truth subgoal graph of a run: from the summary if stored, else rebuilt from its env."""
+def true_graph_of(run: LoadedRun, world_dir: Path | None = None) -> SubgoalGraph:
+    """The ground-truth subgoal graph of a run: from the summary if stored, else rebuilt from its env.
+
+    Run data never decides which server file is read: an env spec that names a file
+    (``graph:PATH``, ``recipes:PATH``) is read only from ``world_dir`` (an upload's own folder),
+    by the file name of PATH, and refused otherwise. Worlds over MAX_UPLOAD_SUBGOALS are refused
+    before they are built."""
     for key in ("true_graph", "graph"):
         data = run.summary.get(key)
         if isinstance(data, dict):
+            nodes = data.get("nodes")
+            if isinstance(nodes, list) and len(nodes) > MAX_UPLOAD_SUBGOALS + 1:
+                raise RunError(f"run {run.name!r}: its stored {key} has {len(nodes):,} nodes; the app shows runs "
+                               f"over at most {MAX_UPLOAD_SUBGOALS} subgoals")
             return graph_from_json(data, f"run {run.name!r} {key}")
     env = run.config.get("env") or run.summary.get("env")
-    if not env:
+    if not env or not isinstance(env, str):
         raise RunError(f"run {run.name!r} names no environment and stores no graph")
-    from hrc.envs import make_env  # imported lazily: the page must open fast
-    options: dict[str, Any] = {}
-    goal = run.config.get("goal")
-    if goal:
-        options["goal"] = goal
+    from hrc.envs.specs import ground_truth_graph, parse_env_spec  # lazily: the page must open fast
+
     try:
-        env_obj = make_env(str(env), **options)
-    except TypeError:
-        env_obj = make_env(str(env))
-    graph = env_obj.unwrapped.subgoal_graph
-    if goal and graph.goal_name != goal:
-        graph = graph.with_goal(goal)
-    return graph
+        spec = parse_env_spec(env)
+    except ValueError as e:
+        raise RunError(f"run {run.name!r}: {e}") from None
+    spec = _upload_safe_spec(spec, run.name, world_dir)
+    goal = run.config.get("goal")
+    try:
+        return ground_truth_graph(spec, **({"goal": goal} if goal else {}))
+    except ValueError as e:
+        raise RunError(f"run {run.name!r}: its world {_shown_spec(spec)!r} cannot be rebuilt: "
+                       f"{_scrub(str(e), world_dir)}") from None
+
+
+def _upload_safe_spec(spec, name: str, world_dir: Path | None):
+    """The spec with a file path replaced by the upload's own copy; RunError for anything else."""
+    from hrc.envs.specs import PATH_KINDS, EnvSpec
+
+    p = spec.params
+    if spec.kind in PATH_KINDS:
+        file_name = PurePosixPath(str(p["path"]).replace("\\", "/")).name
+        local = world_dir / WORLD_DIR / file_name if world_dir is not None and file_name else None
+        if local is None or not local.is_file():
+            raise RunError(f"run {name!r}: its world {spec.kind}:{file_name or '?'} is read from a file, and an "
+                           f"uploaded run cannot name files on the server; put {file_name or 'the file'} in the zip "
+                           "next to events.jsonl, or store the graph in summary.json ('true_graph')")
+        return EnvSpec(spec.kind, {**p, "path": str(local)})
+    if spec.kind == "tree":
+        b, d = p.get("b"), p.get("d")
+        if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in (b, d)):
+            raise RunError(f"run {name!r}: tree world needs integers b, d ≥ 1, got b={b!r}, d={d!r}")
+        size = _tree_nodes_capped(b, d, MAX_UPLOAD_SUBGOALS)
+    elif spec.kind == "semi-er":
+        size = p.get("n")
+        if not isinstance(size, int) or isinstance(size, bool):
+            raise RunError(f"run {name!r}: semi-er world needs an integer n, got {size!r}")
+    else:
+        return spec  # the built-in crafting worlds: small and file-free
+    if size > MAX_UPLOAD_SUBGOALS:
+        raise RunError(f"run {name!r}: its world {spec} has more than {MAX_UPLOAD_SUBGOALS} subgoals; "
+                       f"the app shows runs over at most {MAX_UPLOAD_SUBGOALS}")
+    return spec
+
+
+def _tree_nodes_capped(b: int, d: int, cap: int) -> int:
+    """(b^d - 1)/(b - 1) nodes, or cap + 1 as soon as the count passes cap (b^d is never computed)."""
+    total, level = 0, 1
+    for _ in range(d):
+        total += level
+        if total > cap:
+            return cap + 1
+        level *= b
+    return total
+
+
+def _shown_spec(spec) -> str:
+    from hrc.envs.specs import PATH_KINDS
+
+    if spec.kind in PATH_KINDS:
+        return f"{spec.kind}:{Path(str(spec.params['path'])).name}"
+    return str(spec)
 
 
 # ------------------------------------------------------------------------- zips
@@ -204,58 +289,210 @@ def _safe_member(name: str) -> PurePosixPath | None:
     return p
 
 
-def extract_run_zip(data: bytes, label: str = "upload") -> Path:
+WORLD_DIR = "world"
+"""Sub-folder of an extracted upload holding the world file its spec names (if the zip has it)."""
+
+
+def extract_run_zip(data: bytes, label: str = "upload", parent: str | Path | None = None) -> Path:
     """Validate a run zip and extract its text files into a fresh temporary folder; returns the run folder.
 
     The zip may hold the files at its top level or inside one folder. Only events.jsonl, curve.csv
-    and summary.json are extracted (checkpoints are never read from uploads)."""
+    and summary.json are extracted (checkpoints are never read from uploads), plus the world file
+    that summary.json's env spec names (``graph:PATH`` / ``recipes:PATH``), found by its file name
+    next to events.jsonl. The folder is made inside ``parent`` (default: the system temp dir); on
+    any error it is removed again. The caller removes it when done (:func:`remove_upload`)."""
     if len(data) > MAX_ZIP_BYTES:
         raise RunError(f"{label} is too large ({len(data):,} bytes; the limit is {MAX_ZIP_BYTES:,})")
     try:
         zf = zipfile.ZipFile(io.BytesIO(data))
     except zipfile.BadZipFile:
         raise RunError(f"{label} is not a zip file") from None
-    with zf:
-        infos = zf.infolist()
-        if len(infos) > MAX_ZIP_MEMBERS:
-            raise RunError(f"{label} holds {len(infos):,} files; the limit is {MAX_ZIP_MEMBERS:,}")
-        wanted: dict[str, zipfile.ZipInfo] = {}
-        for info in infos:
-            p = _safe_member(info.filename)
-            if info.is_dir() or p is None:
-                continue
-            if p.name in RUN_FILES and len(p.parts) <= 2:
-                if info.file_size > MAX_MEMBER_BYTES:
-                    raise RunError(f"{label}: {info.filename} is too large ({info.file_size:,} bytes)")
-                if p.name in wanted:
-                    raise RunError(f"{label} holds more than one {p.name}; zip one run folder at a time")
-                wanted[p.name] = info
-        if "events.jsonl" not in wanted:
-            raise RunError(f"{label} is not a run folder: events.jsonl is missing")
-        out = Path(tempfile.mkdtemp(prefix="hrc-upload-")) / _slug(PurePosixPath(label).stem)
-        out.mkdir()
-        for fname, info in wanted.items():
-            raw = zf.read(info)
-            try:
-                raw.decode("utf-8")
-            except UnicodeDecodeError:
-                raise RunError(f"{label}: {fname} is not UTF-8 text") from None
-            (out / fname).write_bytes(raw)
-    if (out / "summary.json").exists():
-        try:
-            json.loads((out / "summary.json").read_text(encoding="utf-8"))
-        except json.JSONDecodeError as e:
-            raise RunError(f"{label}: summary.json is not valid JSON ({e.msg}, line {e.lineno})") from None
+    if parent is not None:
+        Path(parent).mkdir(parents=True, exist_ok=True)
+    root = Path(tempfile.mkdtemp(prefix="hrc-upload-", dir=parent))
+    try:
+        with zf:
+            out = _extract(zf, label, root)
+    except BaseException:
+        shutil.rmtree(root, ignore_errors=True)
+        raise
     return out
 
 
+def _extract(zf: zipfile.ZipFile, label: str, root: Path) -> Path:
+    infos = zf.infolist()
+    if len(infos) > MAX_ZIP_MEMBERS:
+        raise RunError(f"{label} holds {len(infos):,} files; the limit is {MAX_ZIP_MEMBERS:,}")
+    wanted: dict[str, zipfile.ZipInfo] = {}
+    others: dict[PurePosixPath, zipfile.ZipInfo] = {}
+    for info in infos:
+        p = _safe_member(info.filename)
+        if info.is_dir() or p is None:
+            continue
+        if p.name in RUN_FILES and len(p.parts) <= 2:
+            if info.file_size > MAX_MEMBER_BYTES:
+                raise RunError(f"{label}: {info.filename} is too large ({info.file_size:,} bytes)")
+            if p.name in wanted:
+                raise RunError(f"{label} holds more than one {p.name}; zip one run folder at a time")
+            wanted[p.name] = info
+        elif len(p.parts) <= 2 and p.suffix.lower() in WORLD_FILE_SUFFIXES:
+            others[p] = info
+    if "events.jsonl" not in wanted:
+        raise RunError(f"{label} is not a run folder: events.jsonl is missing")
+    out = root / _slug(PurePosixPath(label).stem)
+    out.mkdir()
+    texts: dict[str, bytes] = {}
+    for fname, info in wanted.items():
+        raw = zf.read(info)
+        try:
+            raw.decode("utf-8")
+        except UnicodeDecodeError:
+            raise RunError(f"{label}: {fname} is not UTF-8 text") from None
+        (out / fname).write_bytes(raw)
+        texts[fname] = raw
+    summary = None
+    if "summary.json" in texts:
+        try:
+            summary = json.loads(texts["summary.json"].decode("utf-8"))
+        except json.JSONDecodeError as e:
+            raise RunError(f"{label}: summary.json is not valid JSON ({e.msg}, line {e.lineno})") from None
+        except RecursionError:
+            raise RunError(f"{label}: summary.json is nested too deeply") from None
+    world = _world_member(summary, others, PurePosixPath(wanted["events.jsonl"].filename).parent)
+    if world is not None:
+        if world.file_size > MAX_WORLD_FILE_BYTES:
+            raise RunError(f"{label}: {world.filename} is too large ({world.file_size:,} bytes; "
+                           f"the limit is {MAX_WORLD_FILE_BYTES:,})")
+        (out / WORLD_DIR).mkdir()
+        (out / WORLD_DIR / PurePosixPath(world.filename).name).write_bytes(zf.read(world))
+    return out
+
+
+def _world_member(summary: Any, members: dict[PurePosixPath, zipfile.ZipInfo],
+                  folder: PurePosixPath) -> zipfile.ZipInfo | None:
+    """The zip member with the file name of the run's graph:/recipes: path, beside events.jsonl."""
+    if not isinstance(summary, dict):
+        return None
+    cfg = summary.get("config") if isinstance(summary.get("config"), dict) else {}
+    env = cfg.get("env") or summary.get("env")
+    if not isinstance(env, str) or ":" not in env:
+        return None
+    kind, _, rest = env.partition(":")
+    if kind.strip().lower() not in ("graph", "recipes"):
+        return None
+    name = PurePosixPath(rest.split(",")[0].strip().replace("\\", "/")).name
+    return members.get(folder / name) if name else None
+
+
+def remove_upload(folder: str | Path) -> None:
+    """Remove the temporary folder :func:`extract_run_zip` made for ``folder`` (its run folder)."""
+    root = Path(folder).parent
+    if root.name.startswith("hrc-upload-"):
+        shutil.rmtree(root, ignore_errors=True)
+
+
+def _scrub(message: str, *folders: Path | None) -> str:
+    """A message without the server's temporary paths (the user knows the upload by its own name)."""
+    for f in folders:
+        if f is not None:
+            for prefix in (str(f) + os.sep, str(f)):
+                message = message.replace(prefix, "")
+    return message
+
+
 def load_run_zip(data: bytes, label: str = "upload") -> LoadedRun:
+    """Read an uploaded run zip into memory (its ground truth included) and remove its temporary folder."""
     folder = extract_run_zip(data, label)
     name = Path(label).stem or "upload"
     try:
-        return load_run_dir(folder, name)
-    except RunError as e:
-        raise RunError(f"{label}: {e}") from None
+        run = load_run_dir(folder, name)
+        if not any(isinstance(run.summary.get(k), dict) for k in ("true_graph", "graph")):
+            # rebuilt now, while the upload's own world file (if any) is still on disk
+            run.summary["true_graph"] = true_graph_of(run, world_dir=folder).to_dict()
+    except (RunError, GraphError) as e:
+        raise RunError(f"{label}: {_scrub(str(e), folder)}") from None
+    finally:
+        remove_upload(folder)
+    return run
+
+
+def upload_error(label: str, exc: BaseException, *folders: Path | None) -> str:
+    """The app's one-line message for a failed upload (the CLI's boundary, for the page).
+
+    Expected failures (bad data: ValueError and its kin, unreadable files) give their message,
+    prefixed by the user's file name once and stripped of server paths; anything else says it
+    was unexpected, and its traceback goes to the server log, not the page."""
+    if isinstance(exc, RecursionError):
+        msg = "the file is nested too deeply to read"
+    elif isinstance(exc, MemoryError):
+        msg = "the file is too large to read"
+    elif isinstance(exc, (ValueError, zipfile.BadZipFile, KeyError)):
+        msg = str(exc.args[0]) if isinstance(exc, KeyError) and exc.args else str(exc)
+    elif isinstance(exc, OSError):
+        msg = f"could not be read ({exc.strerror or type(exc).__name__})"
+    else:
+        logging.getLogger("hrc.app").error("unexpected error reading upload %r", label, exc_info=exc)
+        msg = f"unexpected error ({type(exc).__name__}); the server log has the details"
+    msg = _scrub(msg.strip().splitlines()[0] if msg.strip() else type(exc).__name__,
+                 *folders, Path(tempfile.gettempdir()))
+    return msg if msg.startswith(label) else f"{label}: {msg}"
+
+
+# ------------------------------------------------------------------------- session folders
+class SessionTemp:
+    """A private temporary folder for one app session.
+
+    Removed when the session's state is dropped (the object is garbage-collected when Streamlit
+    forgets the session) or the server exits; :func:`prune_session_folders` is the backstop for a
+    server that was killed."""
+
+    def __init__(self) -> None:
+        prune_session_folders()
+        self.path = Path(tempfile.mkdtemp(prefix=SESSION_PREFIX))
+        self._finalizer = weakref.finalize(self, shutil.rmtree, str(self.path), True)
+
+    def sub(self, name: str, fresh: bool = False) -> Path:
+        """A sub-folder (emptied first with ``fresh=True``: the session's previous world is replaced)."""
+        d = self.path / name
+        if fresh and d.exists():
+            shutil.rmtree(d, ignore_errors=True)
+        d.mkdir(parents=True, exist_ok=True)
+        return d
+
+    def cleanup(self) -> None:
+        self._finalizer()
+
+    def __fspath__(self) -> str:
+        return str(self.path)
+
+    def __str__(self) -> str:
+        return str(self.path)
+
+
+def session_temp(state: MutableMapping) -> SessionTemp:
+    """The session's temporary folder, made on first use (a session that uploads nothing makes none)."""
+    tmp = state.get(SESSION_KEY)
+    if not isinstance(tmp, SessionTemp) or not tmp.path.is_dir():
+        tmp = state[SESSION_KEY] = SessionTemp()
+    return tmp
+
+
+def prune_session_folders(max_count: int = MAX_SESSION_FOLDERS, max_age_s: float = SESSION_MAX_AGE_S) -> int:
+    """Remove this user's session folders older than ``max_age_s`` and all but the newest
+    ``max_count - 1`` (room for the one about to be made); returns how many were removed."""
+    base = Path(tempfile.gettempdir())
+    try:
+        mine = [p for p in base.glob(SESSION_PREFIX + "*")
+                if p.is_dir() and not p.is_symlink() and p.stat().st_uid == getattr(os, "getuid", lambda: -1)()]
+    except OSError:
+        return 0
+    mine.sort(key=lambda p: p.stat().st_mtime, reverse=True)
+    now = time.time()
+    doomed = mine[max(max_count - 1, 0):] + [p for p in mine[:max(max_count - 1, 0)]
+                                             if now - p.stat().st_mtime > max_age_s]
+    for p in doomed:
+        shutil.rmtree(p, ignore_errors=True)
+    return len(doomed)
 
 
 def zip_directory(directory: str | Path, include_checkpoint: bool = True) -> bytes:
@@ -264,6 +501,8 @@ def zip_directory(directory: str | Path, include_checkpoint: bool = True) -> byt
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
         for path in sorted(d.rglob("*")):
+            if path.name == ".lock":
+                continue  # the writer's lock file (hrc.engine.locks) is not run data
             if path.is_file() and (include_checkpoint or "checkpoint" not in path.relative_to(d).parts):
                 zf.write(path, (PurePosixPath(d.name) / path.relative_to(d).as_posix()).as_posix())
     return buf.getvalue()

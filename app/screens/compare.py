@@ -41,11 +41,15 @@ def add_run_zip(name: str, raw: bytes) -> bool:
     ss = st.session_state
     if name in ss[K_UPLOADED]:
         return True
+    folder = None
     try:
-        folder = R.extract_run_zip(raw, name)
+        # kept for the session (the plot reads it later), in the session's folder: removed when it ends
+        folder = R.extract_run_zip(raw, name, parent=R.session_temp(ss).sub("compare"))
         _recorded(folder)  # validate now with the engine's reader, so the message names the file
     except Exception as e:  # RunError and friends: the upload's fault, say why
-        ss[K_ERRORS].append(f"{name}: {e}")
+        if folder is not None:
+            R.remove_upload(folder)
+        ss[K_ERRORS].append(R.upload_error(name, e, folder))
         return False
     ss[K_UPLOADED][name] = str(folder)
     return True
@@ -88,7 +92,7 @@ def _start_runs() -> None:
         return
     env = QUICK_WORLDS[ss.compare_world]
     pairs = [(r, int(sd)) for r in ss.compare_rules for sd in range(int(ss.compare_seeds))]
-    folder = Path(tempfile.mkdtemp(prefix="hrc-compare-"))
+    folder = Path(tempfile.mkdtemp(prefix="hrc-compare-", dir=R.session_temp(ss).path))  # removed with the session
     uploaded = ss[K_UPLOADED]  # the worker adds finished runs here: a dict write, no Streamlit call
 
     def work(report):

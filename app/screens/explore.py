@@ -86,8 +86,6 @@ def _init_state() -> None:
                        (K_NOTICE, None), (K_UPLOAD, None), (K_UPLOAD_ERR, None)):
         if key not in ss:
             ss[key] = value
-    if K_TMP not in ss:
-        ss[K_TMP] = tempfile.mkdtemp(prefix="hrc-session-")
     defaults = {"world": "Mini-Craft", "goal": ES.DEFAULT_GOAL_MINECRAFT, "rule": "hybrid", "discovery": "ssd",
                 "seed": 0, "budget": ES.DEFAULT_BUDGET, "tree_b": 2, "tree_d": 4, "er_n": 20, "er_c": 0.5,
                 "noise": 0.1}
@@ -157,6 +155,12 @@ def _settings() -> dict:
             "budget": int(ss.ex_budget)}
 
 
+def _env_label(env: str) -> str:
+    """The world as the user knows it: an uploaded file by its own name, never the server's temp path."""
+    upload = st.session_state.get(K_UPLOAD)
+    return f"uploaded {upload[0]}" if upload and env == upload[1] else env
+
+
 def _ensure_live() -> LiveRun:
     """The session's engine for the current settings (a new one when the settings changed)."""
     ss = st.session_state
@@ -167,7 +171,7 @@ def _ensure_live() -> LiveRun:
             raise ValueError("a run is in progress: stop it before changing the settings")
         live = LiveRun(settings)
         ss[K_LIVE] = live
-        ss[K_NOTICE] = f"Started a live run: {settings['env']} · rule {settings['rule']} · seed {settings['seed']}"
+        ss[K_NOTICE] = f"Started a live run: {_env_label(settings['env'])} · rule {settings['rule']} · seed {settings['seed']}"
     ss[K_SOURCE] = "live"
     ss[K_FOLLOW] = True
     return live
@@ -243,12 +247,15 @@ def _on_timeline() -> None:
 def handle_world_upload(name: str, raw: bytes) -> bool:
     """Validate an uploaded graph / recipe file; on failure the page shows the loader's message."""
     ss = st.session_state
-    ss[K_UPLOAD_ERR] = None
+    ss[K_UPLOAD_ERR] = ss[K_ERROR] = None  # a new upload replaces the message of the last one
+    folder = None
     try:
-        spec, kind, desc = ES.validate_upload(name, raw, str(Path(ss[K_TMP]) / "worlds"))
-    except ES.UploadError as e:
+        # the session's previous world file is replaced (a running engine has read its own already)
+        folder = R.session_temp(ss).sub("worlds", fresh=True)
+        spec, kind, desc = ES.validate_upload(name, raw, str(folder))
+    except Exception as e:  # UploadError and anything else: one line, the user's file name, no server path
         ss[K_UPLOAD] = None
-        ss[K_UPLOAD_ERR] = str(e) if name in str(e) else f"{name}: {e}"
+        ss[K_UPLOAD_ERR] = R.upload_error(name, e, folder)
         return False
     ss[K_UPLOAD] = (name, spec, desc)
     ss.ex_world = "Uploaded file"
@@ -267,13 +274,13 @@ def _on_upload() -> None:
 def handle_run_upload(name: str, raw: bytes) -> bool:
     """Validate and show an uploaded run zip; on failure the page shows why."""
     ss = st.session_state
-    ss[K_ERROR] = None
+    ss[K_ERROR] = ss[K_UPLOAD_ERR] = None  # a new upload replaces the message of the last one
     try:
         run = R.load_run_zip(raw, name)
         from hrc.graphs import discoverable_parents
         true = R.true_graph_of(run)
     except Exception as e:  # RunError, GraphError, env errors: all are the upload's fault
-        ss[K_ERROR] = f"Could not load {name}: {e}"
+        ss[K_ERROR] = f"Could not load {R.upload_error(name, e)}"
         return False
     ss[K_RECORDED] = run
     ss[K_TRUTH] = (true, discoverable_parents(true))
@@ -581,9 +588,10 @@ def _save_panel(view: RunView, snap: S.Snapshot) -> None:
         elif not view.live.running:
             if c4.button("Prepare run folder (.zip)", key="btn_save_live"):
                 try:
-                    out = Path(tempfile.mkdtemp(prefix="hrc-save-")) / "live-run"
-                    view.live.save(out)
-                    st.session_state["explore_saved_zip"] = R.zip_directory(out)
+                    with tempfile.TemporaryDirectory(prefix="hrc-save-") as tmp:  # removed once zipped
+                        out = Path(tmp) / "live-run"
+                        view.live.save(out)
+                        st.session_state["explore_saved_zip"] = R.zip_directory(out)
                 except Exception as e:  # saving is the engine's job; report its message
                     st.session_state[K_ERROR] = f"Could not save the run: {e}"
             if st.session_state.get("explore_saved_zip"):

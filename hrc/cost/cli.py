@@ -6,8 +6,8 @@ import argparse
 
 from hrc.cost.rules import ERROR_MODELS, RULES
 from hrc.cost.sweep import (DEFAULT_BRANCHING, DEFAULT_C, DEFAULT_SEMI_ER_SIZES,
-                            DEFAULT_TREE_DEPTHS, FAMILIES, TREE, SweepConfig, default_workers,
-                            run_sweep)
+                            DEFAULT_TREE_DEPTHS, FAMILIES, TREE, SweepConfig, check_sweep_folder,
+                            default_workers, run_sweep)
 
 
 def _int_list(text: str) -> tuple[int, ...]:
@@ -70,6 +70,7 @@ def _handle(args: argparse.Namespace) -> int:
     config = SweepConfig(family=args.family, sizes=sizes, graphs=args.graphs, rules=args.rules,
                          error_models=args.error_models, c=args.c, branching=args.branching,
                          seed=args.seed, workers=args.workers or default_workers(), ray=args.ray)
+    check_sweep_folder(args.out)  # before anything is printed or written
     bar = tqdm(total=0, unit="graph", desc=f"cost {args.family}")
 
     def progress(done: int, total: int) -> None:
@@ -78,11 +79,14 @@ def _handle(args: argparse.Namespace) -> int:
         bar.n = done
         bar.refresh()
 
-    try:
-        df = run_sweep(config, args.out, progress=progress)
-    finally:
-        bar.close()
-    doc = write_outputs(df, args.out)
+    from hrc.engine.locks import FolderLock
+
+    with FolderLock(args.out, "cost-sweep folder"):  # one sweep writes a folder at a time
+        try:
+            df = run_sweep(config, args.out, progress=progress)
+        finally:
+            bar.close()
+        doc = write_outputs(df, args.out)
     print(f"{len(df)} runs in {args.out}/results.csv; figures: {', '.join(doc['figures'])}")
     for e in doc["exponents"]:
         where = "" if e["c"] is None else f" c={e['c']:g}"

@@ -318,9 +318,30 @@ def plan_tasks(config: SweepConfig, done: set[tuple] | None = None) -> list[Cell
     return tasks
 
 
+def check_sweep_folder(out_dir: str | Path) -> None:
+    """Refuse an --out folder that is neither new, empty, nor a sweep's own; reads only.
+
+    Decision: a sweep writes summary.json, summary.csv and results.csv; into a folder that is not
+    a sweep's (an HRC run folder, say) that would overwrite someone else's files. Only a new or
+    empty folder, or one a sweep made (it holds sweep.json), is accepted."""
+    out_dir = Path(out_dir)
+    if not out_dir.exists():
+        return
+    if not out_dir.is_dir():
+        raise ValueError(f"--out {out_dir} exists and is not a folder")
+    if (out_dir / CONFIG_FILE).exists():
+        return
+    others = sorted(p.name for p in out_dir.iterdir() if p.name != ".lock")
+    if others:
+        shown = ", ".join(others[:4]) + (", ..." if len(others) > 4 else "")
+        raise ValueError(f"--out {out_dir} is not empty and holds no cost sweep ({CONFIG_FILE} is missing; "
+                         f"it holds {shown}); choose a new or empty folder")
+
+
 def _check_out_dir(config: SweepConfig, out_dir: Path) -> None:
     cfg_path = out_dir / CONFIG_FILE
     ident = config.identity()
+    check_sweep_folder(out_dir)
     if cfg_path.exists():
         try:
             old = json.loads(cfg_path.read_text()).get("identity")
@@ -398,8 +419,21 @@ def to_frame(rows: list[dict]) -> pd.DataFrame:
 _POOL_AHEAD = 4
 
 
+def _exit_with_parent(parent_pid: int) -> None:
+    """Pool-worker initializer: exit as soon as the sweep's process is gone (even after a SIGKILL,
+    which gives the pool no chance to stop its workers); otherwise they would run on as orphans."""
+    import threading
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="hrc-exit-with-parent", daemon=True).start()
+
+
 def _run_pool(tasks: list[CellTask], workers: int, collect) -> None:
-    pool = ProcessPoolExecutor(max_workers=workers)
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_exit_with_parent, initargs=(os.getpid(),))
     try:
         pending = set()
         it = iter(tasks)
