@@ -29,6 +29,7 @@ import tempfile
 import time
 import weakref
 import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import Any, MutableMapping
@@ -343,7 +344,7 @@ def _extract(zf: zipfile.ZipFile, label: str, root: Path) -> Path:
     out.mkdir()
     texts: dict[str, bytes] = {}
     for fname, info in wanted.items():
-        raw = zf.read(info)
+        raw = _read_member(zf, info, label)
         try:
             raw.decode("utf-8")
         except UnicodeDecodeError:
@@ -364,8 +365,16 @@ def _extract(zf: zipfile.ZipFile, label: str, root: Path) -> Path:
             raise RunError(f"{label}: {world.filename} is too large ({world.file_size:,} bytes; "
                            f"the limit is {MAX_WORLD_FILE_BYTES:,})")
         (out / WORLD_DIR).mkdir()
-        (out / WORLD_DIR / PurePosixPath(world.filename).name).write_bytes(zf.read(world))
+        (out / WORLD_DIR / PurePosixPath(world.filename).name).write_bytes(_read_member(zf, world, label))
     return out
+
+
+def _read_member(zf: zipfile.ZipFile, info: zipfile.ZipInfo, label: str) -> bytes:
+    try:
+        return zf.read(info)
+    except (zipfile.BadZipFile, ValueError, EOFError, OSError, zlib.error, NotImplementedError) as e:
+        raise RunError(f"{label}: {info.filename} cannot be read from the zip (a damaged or unsupported "
+                       f"archive: {e})") from None
 
 
 def _world_member(summary: Any, members: dict[PurePosixPath, zipfile.ZipInfo],

@@ -321,3 +321,52 @@ def test_resume_is_exact_after_sigkill(tmp_path, capsys, reference):
     out, rc, _ = _interrupted_then_resumed(tmp_path, capsys, signal.SIGKILL, wait_lines=6)
     assert rc == -signal.SIGKILL
     _assert_exact_resume(out, reference, capsys)
+
+
+# ----------------------------------------------------------------------------------------- item 11: cost workers
+def _children(pid: int) -> list[int]:
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                stat = (d / "stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                out.append(int(d.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"  # a zombie has exited (in a container nobody may reap it)
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc to find the pool's workers")
+def test_cost_pool_workers_exit_when_the_sweep_is_killed():
+    script = ("from hrc.cost import SweepConfig, run_sweep\n"
+              "run_sweep(SweepConfig(family='tree', sizes=(8,), graphs=200, rules=('random',), "
+              "error_models=('none',), workers=2))\n")
+    parent = subprocess.Popen([sys.executable, "-c", script], env={**os.environ, "PYTHONPATH": str(ROOT)})
+    try:
+        deadline = time.monotonic() + 60
+        workers: list[int] = []
+        while time.monotonic() < deadline and len(workers) < 2:
+            assert parent.poll() is None
+            workers = _children(parent.pid)
+            time.sleep(0.1)
+        assert len(workers) >= 2, "the pool did not start"
+        parent.kill()  # SIGKILL: the pool gets no chance to stop its workers
+        parent.wait()
+        deadline = time.monotonic() + 15
+        while time.monotonic() < deadline and any(_alive(w) for w in workers):
+            time.sleep(0.2)
+        left = [w for w in workers if _alive(w)]
+        assert not left, f"workers {left} outlived the killed sweep"
+    finally:
+        for w in _children(parent.pid) + workers:
+            if _alive(w):
+                os.kill(w, signal.SIGKILL)
