@@ -270,7 +270,7 @@ def reference(tmp_path_factory):
     return {"events": strip_events(events), "summary": to_jsonable(run_summary(engine)), "after_step": after_step}
 
 
-def _interrupted_then_resumed(tmp_path, capsys, sig, wait_lines: int) -> tuple[Path, int, str]:
+def _interrupted_then_resumed(tmp_path, capsys, sig, wait_lines: int, meanwhile=None) -> tuple[Path, int, str]:
     out = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-m", "hrc.cli", "run", *run_args("tree:b=2,d=4"), "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -282,6 +282,9 @@ def _interrupted_then_resumed(tmp_path, capsys, sig, wait_lines: int) -> tuple[P
             break
         time.sleep(0.01)
     assert proc.poll() is None, "the run ended before it could be interrupted"
+    if meanwhile is not None:
+        meanwhile(out, proc.pid)
+        assert proc.poll() is None, "the run ended before it could be interrupted"
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     return out, proc.returncode, err
@@ -318,7 +321,12 @@ def test_resume_is_exact_after_sigint_and_sigterm(tmp_path, capsys, reference, s
 
 @pytest.mark.slow
 def test_resume_is_exact_after_sigkill(tmp_path, capsys, reference):
-    out, rc, _ = _interrupted_then_resumed(tmp_path, capsys, signal.SIGKILL, wait_lines=6)
+    def second_writer(out: Path, pid: int) -> None:
+        # `hrc run --resume R` while the first run of R is still going: refused, nothing interleaved
+        rc, err = cli(["run", "--resume", str(out), "--quiet"], capsys)
+        assert rc == 2 and f"pid {pid}" in err, err
+
+    out, rc, _ = _interrupted_then_resumed(tmp_path, capsys, signal.SIGKILL, wait_lines=6, meanwhile=second_writer)
     assert rc == -signal.SIGKILL
     _assert_exact_resume(out, reference, capsys)
 

@@ -40,9 +40,13 @@ from hrc.engine.runs import (CHECKPOINT_DIR, CURVE_FILE, EVENTS_FILE, FolderLock
                              write_text_atomic)
 
 CURVE_EXTRA = ("reference_probes", "eval_probes", "iteration")
-CHECKPOINT_SECONDS = 30.0
+CHECKPOINT_SECONDS = 60.0
 """Besides every iteration's end, a checkpoint is taken at the first phase boundary this long after the last
-one, so a kill loses at most about this much work plus one phase."""
+one, so a kill loses at most about this much work plus one phase.
+
+Decision: the interval grows to 20 × the last save's duration when saves are slow (a full replay buffer
+of a long 2D-Minecraft run is ~100 MB to write, hash and fsync), so timed saves never cost more than
+about 5 % of the run."""
 
 
 class RunInterrupted(KeyboardInterrupt):
@@ -149,11 +153,13 @@ def _record(engine: HRCEngine, directory: Path, resume: bool, max_probes: int | 
             writer.close()
             _remove_new_run(directory)
             raise
-    saved_at = {"events": len(engine.events), "time": time.monotonic()}
+    saved_at = {"events": len(engine.events), "time": time.monotonic(), "interval": CHECKPOINT_SECONDS}
 
     def save() -> None:
+        t0 = time.monotonic()
         engine.save(checkpoint)
-        saved_at.update(events=len(engine.events), time=time.monotonic())
+        now = time.monotonic()
+        saved_at.update(events=len(engine.events), time=now, interval=max(CHECKPOINT_SECONDS, 20 * (now - t0)))
 
     bar = None
     if progress:
@@ -176,7 +182,7 @@ def _record(engine: HRCEngine, directory: Path, resume: bool, max_probes: int | 
                     bar.n = min(engine.training_probes, engine.config.budget)
                     bar.set_postfix_str(f"it {ev.iteration} {ev.kind} success {engine.success:.2f}", refresh=True)
                 iteration_end = engine.phase == "choose" and not isinstance(ev, InterventionChosen)
-                if iteration_end or time.monotonic() - saved_at["time"] >= CHECKPOINT_SECONDS:
+                if iteration_end or time.monotonic() - saved_at["time"] >= saved_at["interval"]:
                     save()
                 if on_event is not None:
                     on_event(ev)
