@@ -20,7 +20,7 @@ import torch
 from hrc.cli import main as hrc_main
 from hrc.engine import HRCConfig, HRCEngine
 from hrc.engine.checkpoint import CheckpointError, _sha256
-from hrc.engine.locks import FolderLock, FolderLockedError
+from hrc.engine.locks import FolderLock
 from hrc.engine.recording import run_summary
 from hrc.engine.runs import load_run, to_jsonable
 

@@ -407,7 +407,7 @@ def load_engine(cls, directory: Path):
         raise CheckpointError(f"checkpoint {directory}: its configuration cannot be run: {e}") from None
     try:
         _restore(engine, state, tstate, arrays, events)
-    except (KeyError, ValueError, TypeError, RuntimeError, IndexError, OverflowError) as e:
+    except (KeyError, ValueError, TypeError, RuntimeError, IndexError, OverflowError, AttributeError) as e:
         what = f"missing {e}" if isinstance(e, KeyError) else str(e)
         raise CheckpointError(f"checkpoint {directory} holds invalid values: {what}; "
                               "the run directory was left as it is") from None

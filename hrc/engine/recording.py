@@ -24,7 +24,6 @@ run equals the uninterrupted one, and every transition it learned from is counte
 
 from __future__ import annotations
 
-import os
 import signal
 import sys
 import threading
