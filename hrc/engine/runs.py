@@ -211,8 +211,6 @@ def check_new_run_dir(directory: str | os.PathLike) -> None:
         raise RunError(f"run directory {str(d)!r} exists and is not a directory")
     held = [f for f in (SUMMARY_FILE, CHECKPOINT_DIR) if (d / f).exists()]
     held += [f for f, rows in ((EVENTS_FILE, 0), (CURVE_FILE, 1)) if (d / f).is_file() and _has_lines(d / f, rows)]
-    held += [f"{CHECKPOINT_DIR}{s}" for s in (".tmp", ".old") if (d / f"{CHECKPOINT_DIR}{s}").exists()
-             and CHECKPOINT_DIR not in held]
     if held:
         raise RunError(f"{str(d)!r} already holds a run ({', '.join(sorted(held))}); "
                        "choose another output directory or resume it")
