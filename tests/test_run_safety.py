@@ -230,6 +230,37 @@ def test_full_disk_keeps_the_previous_checkpoint_and_the_run_resumes(run_copy, m
     assert rc == 0, err
 
 
+def test_a_disk_that_fills_mid_run_loses_nothing_and_the_run_resumes_exactly(tmp_path, monkeypatch, capsys):
+    from hrc.engine.runs import RunWriter
+
+    out = tmp_path / "run"
+    real_event, written = RunWriter.event, []
+
+    def filling_disk(self, ev):
+        if len(written) == 7:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        written.append(ev)
+        return real_event(self, ev)
+
+    monkeypatch.setattr(RunWriter, "event", filling_disk)
+    with pytest.raises(OSError, match="No space left"):
+        hrc_main_args(["run", *run_args("tree:b=2,d=3"), "--out", str(out)])
+    monkeypatch.setattr(RunWriter, "event", real_event)
+    rc, err = cli(["run", "--resume", str(out), "--quiet"], capsys)
+    assert rc == 0, err
+    whole = HRCEngine(config("tree:b=2,d=3"))
+    whole.run("end")
+    assert strip_events(load_run(out).events) == strip_events([to_jsonable(e.to_dict()) for e in whole.events])
+
+
+def hrc_main_args(argv):
+    """Run a subcommand without the CLI's error boundary (so the raised error itself can be checked)."""
+    from hrc.cli import build_parser
+
+    args = build_parser().parse_args(argv)
+    return args.func(args)
+
+
 def test_a_new_run_whose_first_checkpoint_fails_leaves_no_stubs(tmp_path, monkeypatch, capsys):
     import hrc.engine.checkpoint as ck_module
 
