@@ -147,6 +147,14 @@ def _rehash(ck: Path, name: str) -> None:
     (ck / "state.json").write_text(json.dumps(state))
 
 
+def _edit_events(folder: Path, edit) -> None:
+    ck = folder / "checkpoint"
+    events = [json.loads(line) for line in (ck / "events.jsonl").read_text().splitlines()]
+    edit(events)
+    (ck / "events.jsonl").write_text("".join(json.dumps(e) + "\n" for e in events))
+    _rehash(ck, "events.jsonl")
+
+
 BAD_CHECKPOINTS = {
     "bad phase name": (lambda f: _edit_state(f, lambda s: s.update(phase="dance")), "phase 'dance'"),
     "out-of-range hierarchy index": (lambda f: _edit_state(f, lambda s: s["hierarchy"].update({"0": [99]})),
@@ -161,6 +169,8 @@ BAD_CHECKPOINTS = {
     "replay action out of range": (lambda f: _edit_arrays(f, lambda a: a["replay0.action"].__setitem__(0, 999)),
                                    "outside"),
     "huge level count": (lambda f: _edit_torch(f, lambda t: t.update(n_levels=torch.tensor(10 ** 9))), "n_levels"),
+    "an event with a text probe count": (lambda f: _edit_events(f, lambda evs: evs[-1].update(probes="many")),
+                                         "probes must be an integer"),
     "data changed after its save": (lambda f: (f / "checkpoint" / "events.jsonl").write_text("\n"), "checksum"),
 }
 

@@ -497,6 +497,12 @@ def _load_learner(engine, tstate: dict, arrays: dict) -> None:
 def _check_events(engine, events: list) -> None:
     """The event log must end where the counters stand: a checkpoint is taken between two steps,
     and the last event records the probes after its step."""
+    for k, e in enumerate(events, 1):
+        _int(e.probes, f"event {k} ({e.kind}) probes")
+        _int(e.iteration, f"event {k} ({e.kind}) iteration")
+        if isinstance(e, Evaluated):
+            _float(e.success, f"event {k} (Evaluated) success", 0, 1)
+            _int(e.training_probes, f"event {k} (Evaluated) training_probes")
     total = sum(engine.probes.values())
     last = events[-1].probes if events else 0
     if last != total:
