@@ -166,6 +166,7 @@ page.render()
     return AppTest.from_string(script, default_timeout=120)
 
 
+@pytest.mark.slow  # builds a live engine (imports torch): ~2 s warm, ~30 s cold on a loaded machine
 def test_a_new_upload_clears_the_old_error_and_the_toast_names_the_users_file():
     from app.sample_run import sample_graph
 
