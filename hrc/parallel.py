@@ -14,6 +14,8 @@ caller started is left running. Every task asks for one CPU.
 
 from __future__ import annotations
 
+import os
+import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, Callable, Sequence
 
@@ -36,8 +38,21 @@ def run_tasks(fn: Callable[[Any], Any], tasks: Sequence[Any], collect: Collect, 
             collect(fn(task), i)
 
 
+def _exit_with_parent(parent_pid: int) -> None:
+    """Pool-worker initializer: exit as soon as the parent process is gone (even after a SIGKILL,
+    which gives the pool no chance to stop its workers); otherwise they would run on as orphans."""
+    import threading
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="hrc-exit-with-parent", daemon=True).start()
+
+
 def _run_pool(fn, tasks, collect: Collect, workers: int) -> None:
-    pool = ProcessPoolExecutor(max_workers=workers)
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_exit_with_parent, initargs=(os.getpid(),))
     try:
         pending = set()
         it = iter(tasks)
