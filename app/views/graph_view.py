@@ -221,21 +221,39 @@ def _edge_dict(e: ViewEdge, big: bool) -> dict:
 
 
 _TEMPLATE_ENVS: dict = {}
-JINJA_CACHE_DIR = Path(tempfile.gettempdir()) / "hrc-app-jinja-cache"
-"""Compiled pyvis page templates (jinja2's own bytecode cache, like .pyc files): a fresh server
-process skips lexing and compiling the template (≈0.7 s on a busy 2-core machine)."""
+_JINJA_CACHE_DIR: Path | None = None
+
+
+def jinja_cache_dir() -> Path:
+    """This process's private folder for compiled pyvis page templates (jinja2's bytecode cache).
+
+    Compiled templates are code the process runs, so the folder must be one nobody else can have
+    prepared: ``mkdtemp`` creates a new folder with a random name, owned by this user, mode 0700,
+    and fails rather than reuse an existing one. Decision: no folder is shared between processes
+    (a fixed shared name let whoever created it first plant code); the cache still spares every
+    later graph page of the same process the template compile, and it is removed at exit.
+    """
+    global _JINJA_CACHE_DIR
+    if _JINJA_CACHE_DIR is None:
+        import atexit
+        import shutil
+
+        folder = Path(tempfile.mkdtemp(prefix="hrc-app-jinja-"))
+        atexit.register(shutil.rmtree, folder, ignore_errors=True)
+        _JINJA_CACHE_DIR = folder
+    return _JINJA_CACHE_DIR
 
 
 def _template_env(fresh):
-    """One jinja2 environment per pyvis template folder for the whole process, with a bytecode
-    cache on disk: pyvis makes a new environment per Network and recompiles its template each time."""
+    """One jinja2 environment per pyvis template folder for the whole process, with a private
+    bytecode cache (:func:`jinja_cache_dir`): pyvis makes a new environment per Network and
+    recompiles its template each time."""
     from jinja2 import Environment, FileSystemBytecodeCache, FileSystemLoader
 
     folder = tuple(getattr(fresh.loader, "searchpath", ()))
     if folder not in _TEMPLATE_ENVS:
         try:
-            JINJA_CACHE_DIR.mkdir(parents=True, exist_ok=True)
-            cache = FileSystemBytecodeCache(str(JINJA_CACHE_DIR))
+            cache = FileSystemBytecodeCache(str(jinja_cache_dir()))
         except OSError:  # no writable temp dir: compile in memory as pyvis would
             cache = None
         _TEMPLATE_ENVS[folder] = Environment(loader=FileSystemLoader(list(folder)), bytecode_cache=cache)
