@@ -59,11 +59,15 @@ def test_explore_opens_on_the_recorded_run():
     assert not at.exception
     text = _markdown(at)
     assert "recorded" in text and "Why this intervention?" in text
-    # The graph: one iframe whose srcdoc is the in-line pyvis page with the run's nodes.
+    # The graph: discovered and truth side by side, each an in-line pyvis page (srcdoc).
     frames = at.get("iframe")
-    assert len(frames) == 1
-    html = frames[0].proto.srcdoc
-    assert "vis.DataSet" in html and "cdn.jsdelivr" not in html
+    assert len(frames) == 2
+    for frame in frames:
+        html = frame.proto.srcdoc
+        assert "vis.DataSet" in html and "cdn.jsdelivr" not in html
+    # The overlay is the third view: one pane.
+    at.button_group(key="ex_graph_mode").set_value("overlay").run()
+    assert not at.exception and len(at.get("iframe")) == 1
     # The whole story of the recorded run is shown: the final event is a Finished one.
     assert "finished" in text
     assert len(at.get("plotly_chart")) == 1  # one curve at a time; the selector picks which

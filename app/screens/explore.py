@@ -18,6 +18,7 @@ import streamlit as st
 
 from app import runs as R
 from app.screens import explore_settings as ES
+from app.screens.explore_panels import graph as GP
 from app.session import LiveRun
 from app.warmup import start_engine_warmup
 from app.views import curves as C
@@ -62,18 +63,6 @@ def _truth_for_shipped(name: str):
     run = _shipped(name) if name in R.shipped_runs() else _default_run()
     true = R.true_graph_of(run)
     return true, discoverable_parents(true)
-
-
-@st.cache_data(show_spinner=False, max_entries=256, persist="disk")
-def _graph_html_cached(key: str, renderer: str) -> str:
-    return G.graph_to_html(G.view_from_key(key))
-
-
-def _graph_html(key: str) -> str:
-    """The graph page for a view, cached in memory and on disk (Streamlit's cache folder), so a
-    restarted server draws the default page without importing pyvis. ``RENDERER_VERSION`` (a hash
-    of graph_view.py) keys the cache: a changed renderer never serves an old picture."""
-    return _graph_html_cached(key, G.RENDERER_VERSION)
 
 
 # ------------------------------------------------------------------------- session state
@@ -427,25 +416,7 @@ def _world_panel(view: RunView, snap: S.Snapshot) -> None:
 
 
 def _graph_panel(view: RunView, snap: S.Snapshot) -> None:
-    head, mode_col = st.columns([3, 2], vertical_alignment="bottom")
-    head.markdown("##### Subgoal graph: discovered vs truth")
-    mode = mode_col.segmented_control("show", ["overlay", "discovered", "truth"], default="overlay",
-                                      key="ex_graph_mode", label_visibility="collapsed") or "overlay"
-    if view.true_graph is None:
-        st.info("This world has no ground-truth graph to draw.")
-        return
-    gv = G.overlay_view(view.true_graph, view.disc_graph, snap.edges, snap.intervened, snap.controllable,
-                        snap.reachable, snap.levels, snap.edge_scores,
-                        show={"overlay": "overlay", "discovered": "estimate", "truth": "truth"}[mode])
-    html = _graph_html(gv.key())
-    st.iframe(html, height=G.iframe_height(gv))
-    st.markdown(G.legend_html(), unsafe_allow_html=True)
-    c = gv.counts
-    st.caption(f"edges: {c.get('correct', 0)} correct · {c.get('missing', 0)} missing · {c.get('extra', 0)} extra · "
-               f"{c.get('undiscoverable', 0)} not discoverable. " + EXPLAIN["hierarchy"]
-               + (" Large graph: edges are told apart by colour only (no dashes), labels show when "
-                  "zoomed in." if len(gv.nodes) >= G.LARGE_GRAPH_NODES else ""))
-    st.markdown(f'<div class="hrc-explain">{_md_bold(EXPLAIN["undiscoverable"])}</div>', unsafe_allow_html=True)
+    GP.render(view.true_graph, view.disc_graph, snap)
 
 
 def _md_bold(text: str) -> str:
@@ -654,12 +625,12 @@ def render() -> None:
         st.markdown(f"**{S.KIND_ICONS.get(snap.event.get('kind'), '•')} {S.describe_event(snap.event)}**")
     _status_strip(view, snap)
 
+    _graph_panel(view, snap)
     left, right = st.columns([2, 3], gap="medium")
     with left:
         _world_panel(view, snap)
     with right:
-        _graph_panel(view, snap)
-    _ranking_panel(view, snap)
+        _ranking_panel(view, snap)
     c1, c2 = st.columns([1, 1], gap="medium")
     with c1:
         _curves_panel(view, snap)

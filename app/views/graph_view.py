@@ -46,6 +46,12 @@ class ViewNode:
     goal: bool = False
     est_level: int | None = None
     title: str = ""
+    x: float | None = None
+    """Fixed position (px); None: :func:`layered_positions` places the node. :func:`overlay_view`
+    always fixes it, from the true graph alone, so every pane of one moment has the same layout."""
+    y: float | None = None
+    style: tuple = ()
+    """Extra vis-network node options as (key, value) pairs, applied last (see :func:`styled`)."""
 
 
 @dataclass(frozen=True)
@@ -54,6 +60,8 @@ class ViewEdge:
     target: str
     status: str        # correct | missing | extra | undiscoverable
     score: float | None = None
+    style: tuple = ()
+    """Extra vis-network edge options as (key, value) pairs, applied last (e.g. dashes)."""
 
 
 @dataclass(frozen=True)
@@ -99,40 +107,80 @@ def edge_statuses(estimated: Iterable[tuple[str, str]], true_edges: Iterable[tup
     return out
 
 
+VIEW_MODES = ("overlay", "estimate", "truth")
+
+
+def _style_pairs(style: dict | None) -> tuple:
+    """A style dict as hashable, JSON-stable (key, value) pairs."""
+    return tuple(sorted((str(k), v) for k, v in (style or {}).items()))
+
+
 def overlay_view(true_graph, discoverable_graph, estimated_edges, intervened=(), controllable=(),
                  reachable=(), est_levels=None, edge_scores=None, show: str = "overlay",
-                 height: int | None = None) -> GraphView:
-    """The discovered graph drawn over the ground truth.
+                 height: int | None = None, node_styles: dict | None = None,
+                 edge_styles: dict | None = None) -> GraphView:
+    """One pane of the subgoal-graph picture.
 
-    ``show``: "overlay" (estimate and truth, edges by status), "estimate" (estimated edges only) or
-    "truth" (true edges only, not-discoverable ones marked).
+    ``show``: "overlay" (estimate and truth, edges by status), "estimate" (the discovered graph:
+    estimated edges only, correct or extra) or "truth" (the true edges only: correct where HRC has
+    discovered them, missing where it has not yet, not discoverable where no method can).
+
+    Every pane of one moment has the same node positions (:func:`true_positions`), so panes drawn
+    side by side line up and nothing moves when the mode changes.
+
+    ``node_styles`` (name → vis options) and ``edge_styles`` ((source, target) → vis options) are
+    applied on top of the role / status look, for worlds that need more than the four statuses
+    (hidden subgoals drawn grey, marginalised edges dashed).
     """
+    if show not in VIEW_MODES:
+        raise ValueError(f"graph view: show must be one of {', '.join(VIEW_MODES)}, not {show!r}")
     names = list(true_graph.names)
     levels = true_graph.levels()
     roles = node_roles(names, intervened, controllable, reachable)
     est_levels = est_levels or {}
-    nodes = [ViewNode(ACTION, "action", "action", -1, title="A: the action variable (random primitive actions)")]
+    node_styles, edge_styles = node_styles or {}, edge_styles or {}
+    true_edges = true_graph.edge_names(include_action=True)
+    pos = true_positions(names, levels, true_edges)
+    nodes = [ViewNode(ACTION, "action", "action", -1, title="A: the action variable (random primitive actions)",
+                      x=pos[ACTION][0], y=pos[ACTION][1], style=_style_pairs(node_styles.get(ACTION)))]
     for i, name in enumerate(names):
         el = est_levels.get(name)
         tip = (f"{name} · {true_graph.types[i].upper()} · {ROLE_LABELS[roles[name]]}"
                f" · true level {levels[i]}" + (f" · estimated level {el}" if el is not None else ""))
-        nodes.append(ViewNode(name, true_graph.types[i], roles[name], levels[i], i == true_graph.goal, el, tip))
-    true_edges = true_graph.edge_names(include_action=True)
+        nodes.append(ViewNode(name, true_graph.types[i], roles[name], levels[i], i == true_graph.goal, el, tip,
+                              x=pos[name][0], y=pos[name][1], style=_style_pairs(node_styles.get(name))))
     disc_edges = discoverable_graph.edge_names(include_action=True)
     status = edge_statuses(estimated_edges, true_edges, disc_edges)
     if show == "estimate":
         status = {e: s for e, s in status.items() if s in ("correct", "extra")}
     elif show == "truth":
-        status = {e: ("correct" if s in ("correct", "missing") else s) for e, s in status.items()
-                  if s != "extra"}
-        status.update({e: "undiscoverable" for e in set(true_edges) - set(disc_edges)})
+        # Only discovered true edges count as correct; the rest of the truth is missing or
+        # not discoverable, exactly as in the overlay (which adds the extra edges).
+        status = {e: s for e, s in status.items() if s != "extra"}
     scores = edge_scores or {}
-    edges = tuple(ViewEdge(s, t, st, scores.get(f"{s}->{t}")) for (s, t), st in sorted(status.items()))
+    edges = tuple(ViewEdge(s, t, st, scores.get(f"{s}->{t}"), _style_pairs(edge_styles.get((s, t))))
+                  for (s, t), st in sorted(status.items()))
     counts = {k: sum(1 for e in edges if e.status == k) for k in EDGE_COLORS}
     if height is None:
         rows = (max(levels) if levels else 0) + 2  # A's row and levels 0..max
         height = int(min(MAX_CANVAS_PX, max(MIN_CANVAS_PX, rows * LEVEL_GAP_PX + 60)))
     return GraphView(tuple(nodes), edges, height, counts)
+
+
+def side_by_side_views(true_graph, discoverable_graph, estimated_edges, *args, **kwargs) -> tuple[GraphView, GraphView]:
+    """The discovered graph and the ground truth as two panes with one layout and one height."""
+    return (overlay_view(true_graph, discoverable_graph, estimated_edges, *args, show="estimate", **kwargs),
+            overlay_view(true_graph, discoverable_graph, estimated_edges, *args, show="truth", **kwargs))
+
+
+def true_positions(names: Sequence[str], levels: Sequence[int],
+                   true_edges: Iterable[tuple[str, str]]) -> dict[str, tuple[float, float]]:
+    """Node positions from the true graph alone (levels and true edges), so they do not depend on
+    the estimate or on the pane: the same node sits at the same x/y in every view of a world."""
+    nodes = [ViewNode(ACTION, "action", "action", -1)] + [ViewNode(n, "and", "untouched", lv)
+                                                        for n, lv in zip(names, levels)]
+    edges = tuple(ViewEdge(s, t, "correct") for s, t in sorted(set(map(tuple, true_edges))))
+    return layered_positions(GraphView(tuple(nodes), edges))
 
 
 # ------------------------------------------------------------------------- layout
@@ -148,6 +196,8 @@ def layered_positions(view: GraphView) -> dict[str, tuple[float, float]]:
     big = len(view.nodes) >= LARGE_GRAPH_NODES
     gap = NODE_GAP_PX * (0.6 if big else 1.0)
     pos: dict[str, tuple[float, float]] = {}
+    if all(n.x is not None and n.y is not None for n in view.nodes):
+        return {n.name: (float(n.x), float(n.y)) for n in view.nodes}
     for level in sorted(rows):
         row = rows[level]
         def bary(name: str, row=row) -> float:
@@ -200,6 +250,17 @@ def _node_dict(n: ViewNode, x: float, y: float, big: bool) -> dict:
          "margin": 6 if big else 9}
     if n.goal:
         d["shadow"] = {"enabled": True, "color": "rgba(240,196,25,0.55)", "size": 14, "x": 0, "y": 0}
+    return d
+
+
+def styled(d: dict, style: tuple) -> dict:
+    """Apply style overrides (key, value pairs) on top of a vis node/edge dict; dict values merge
+    one level deep (e.g. ``color``), anything else replaces."""
+    for k, v in style:
+        if isinstance(v, dict) and isinstance(d.get(k), dict):
+            d[k] = {**d[k], **v}
+        else:
+            d[k] = v
     return d
 
 
@@ -271,11 +332,11 @@ def graph_to_html(view: GraphView) -> str:
     pos = layered_positions(view)
     for n in view.nodes:
         x, y = pos[n.name]
-        d = _node_dict(n, x, y, big)
+        d = styled(_node_dict(n, x, y, big), n.style)
         nid = d.pop("id")
         net.add_node(nid, **d)
     for e in view.edges:
-        d = _edge_dict(e, big)
+        d = styled(_edge_dict(e, big), e.style)
         net.add_edge(d.pop("from"), d.pop("to"), **d)
     options = {
         "physics": {"enabled": False},
@@ -317,6 +378,8 @@ def legend_html() -> str:
 def view_from_key(key: str) -> GraphView:
     """Inverse of :meth:`GraphView.key` (lets the HTML cache take a plain string)."""
     data = json.loads(key)
-    nodes = tuple(ViewNode(**n) for n in data["n"])
-    edges = tuple(ViewEdge(**e) for e in data["e"])
+    def pairs(d: dict) -> dict:
+        return {**d, "style": tuple((k, v) for k, v in d.get("style") or ())}
+    nodes = tuple(ViewNode(**pairs(n)) for n in data["n"])
+    edges = tuple(ViewEdge(**pairs(e)) for e in data["e"])
     return GraphView(nodes, edges, data["h"])
