@@ -247,8 +247,16 @@ def test_compare_runs_rules_in_the_background():
     job.join(TIMEOUT)
     assert job.error is None and job.result == 1  # one rule x one seed
     at.run()
-    runs = set(at.dataframe[0].value["run"])
-    assert "tree-random-seed0" in runs  # the new run joins the shipped ones in the table
+    assert not at.exception, at.exception
+    # The new tree run gets a world of its own: its own plot and table, never pooled with the
+    # 2D-Minecraft runs picked by default (the bug put it into their "random+ssd" group).
+    tables = [set(d.value["run"]) for d in at.dataframe if "run" in d.value.columns]
+    tree = next(t for t in tables if "tree-random-seed0" in t)
+    assert tree == {"tree-random-seed0"}
+    assert any("minecraft-iron-random" in t for t in tables)
+    assert len(at.get("plotly_chart")) == 2
+    heads = _markdown(at)
+    assert "World: tree:b=2,d=4,seed=0" in heads and "World: minecraft · goal iron" in heads
 
 
 def test_live_run_saves_a_run_folder_the_engine_reads(tmp_path):

@@ -14,6 +14,7 @@ import pandas as pd
 import streamlit as st
 
 from app import runs as R
+from app.views.compare_groups import with_world_groups
 
 K_UPLOADED = "compare_uploaded"   # {file name: run folder path}
 K_JOB = "compare_job"
@@ -144,6 +145,33 @@ def _without_twins(infos: list) -> tuple[list, list[str]]:
     return kept, twins
 
 
+def _world_section(world: str, infos: list, x: str, k: int):
+    """One world's figure and tables (groups already keyed by method and branch)."""
+    from hrc.engine.compare import comparison_figure, success_tables
+
+    st.markdown(f"#### World: {world}")
+    fig = comparison_figure(infos, x=x, threshold=THRESHOLD)
+    for trace in fig.data:  # a branch shares its original's rule colour: draw it dash-dotted
+        if " · branch at" in str(trace.legendgroup or ""):
+            trace.line.dash = "dashdot"
+    fig.update_layout(height=460, margin=dict(l=10, r=10, t=90, b=10),
+                      font=dict(family="Source Sans Pro, sans-serif", size=12),
+                      legend=dict(orientation="h", yanchor="bottom", y=1.02, xanchor="left", x=0))
+    st.plotly_chart(fig, key=f"compare_fig_{k}", config={"displayModeBar": False})
+    per_run, per_group = success_tables(infos, x=x, threshold=THRESHOLD)
+    col = f"{x}_to_{THRESHOLD:g}"
+    st.markdown(f"##### Probes to success {THRESHOLD:g}")
+    st.caption("The first evaluation at which the final goal's success ratio reached 0.5 (empty: never).")
+    show = per_run.drop(columns=["path"], errors="ignore")
+    st.dataframe(show, hide_index=True, width="stretch", key=f"compare_table_{k}",
+                 column_config={col: st.column_config.NumberColumn(format="%d"),
+                                "final_success": st.column_config.NumberColumn(format="%.2f")})
+    if len(per_group) and (per_group["runs"] > 1).any():
+        st.markdown("##### Per group")
+        st.dataframe(per_group, hide_index=True, width="stretch", key=f"compare_groups_{k}")
+    return per_run, per_group
+
+
 def render() -> None:
     _init()
     ss = st.session_state
@@ -190,7 +218,7 @@ def render() -> None:
         st.info("Pick recorded runs in the sidebar or upload run folders (zip of events.jsonl, curve.csv, summary.json).")
         return
     try:
-        from hrc.engine.compare import comparison_figure, success_tables
+        from hrc.engine.compare import comparison_figure, success_tables  # noqa: F401
     except ImportError as e:
         st.warning(f"The engine's comparison module is not available: {e}")
         return
@@ -208,20 +236,12 @@ def render() -> None:
                    + ", ".join(twins) + ".")
     if not infos:
         return
-    fig = comparison_figure(infos, x=x, threshold=THRESHOLD)
-    fig.update_layout(height=460, margin=dict(l=10, r=10, t=50, b=10),
-                      font=dict(family="Source Sans Pro, sans-serif", size=12))
-    st.plotly_chart(fig, key="compare_fig", config={"displayModeBar": False})
-    per_run, per_group = success_tables(infos, x=x, threshold=THRESHOLD)
-    col = f"{x}_to_{THRESHOLD:g}"
-    st.markdown(f"##### Probes to success {THRESHOLD:g}")
-    st.caption("The first evaluation at which the final goal's success ratio reached 0.5 (empty: never).")
-    show = per_run.drop(columns=["path"], errors="ignore")
-    st.dataframe(show, hide_index=True, width="stretch", key="compare_table",
-                 column_config={col: st.column_config.NumberColumn(format="%d"),
-                                "final_success": st.column_config.NumberColumn(format="%.2f")})
-    if len(per_group) and (per_group["runs"] > 1).any():
-        st.markdown("##### Per group")
-        st.dataframe(per_group, hide_index=True, width="stretch", key="compare_groups")
-    st.download_button("Table (CSV)", pd.concat([per_run.assign(level="run"), per_group.assign(level="group")])
-                       .to_csv(index=False), file_name="comparison.csv", mime="text/csv", on_click="ignore")
+    worlds = with_world_groups(infos)
+    if len(worlds) > 1:
+        st.caption(f"{len(worlds)} worlds: each has its own plot and table (probes of different worlds do "
+                   "not compare, so their runs are never pooled).")
+    tables = []
+    for k, (world, members) in enumerate(worlds.items()):
+        per_run, per_group = _world_section(world, members, x, k)
+        tables += [per_run.assign(world=world, level="run"), per_group.assign(world=world, level="group")]
+    st.download_button("Table (CSV)", pd.concat(tables).to_csv(index=False), file_name="comparison.csv", mime="text/csv", on_click="ignore")

@@ -19,6 +19,7 @@ import streamlit as st
 from app import runs as R
 from app.screens import explore_settings as ES
 from app.screens.explore_panels import graph as GP
+from app.screens.explore_panels import ranking as RP
 from app.session import LiveRun
 from app.warmup import start_engine_warmup
 from app.views import curves as C
@@ -420,55 +421,11 @@ def _graph_panel(view: RunView, snap: S.Snapshot) -> None:
 
 
 def _md_bold(text: str) -> str:
-    parts = text.split("**")
-    return "".join(f"<b>{p}</b>" if i % 2 else p for i, p in enumerate(parts))
+    return GP.md_bold(text)
 
 
 def _ranking_panel(view: RunView, snap: S.Snapshot) -> None:
-    st.markdown("##### Why this intervention?")
-    st.markdown(f'<div class="hrc-explain">{_md_bold(EXPLAIN["intervention"])} {_md_bold(EXPLAIN["ece"])}</div>',
-                unsafe_allow_html=True)
-    choice = snap.last_choice
-    if choice is None:
-        st.info("No intervention chosen yet: the first iteration intervenes on nothing (random actions only) "
-                "to find the root subgoals. Step on to see the first ranking.")
-        return
-    chosen = choice.get("chosen")
-    rows = []
-    for c in choice.get("candidates") or []:
-        subset = c.get("subset")
-        rows.append({"": "★" if c.get("subgoal") == chosen else "", "candidate": c.get("subgoal"),
-                     "ECE": c.get("ece"), "± se": c.get("ece_se"), "g": c.get("g"), "h": c.get("h"),
-                     "g + h": (c.get("g") or 0) + (c.get("h") or 0) if c.get("g") is not None else None,
-                     "subset": "{" + ", ".join(map(str, subset)) + "}" if subset else "",
-                     "score": c.get("score")})
-    df = pd.DataFrame(rows)
-    c1, c2 = st.columns([3, 2])
-    with c1:
-        st.markdown(f"Rule **{choice.get('rule', view.rule)}** chose **{chosen}** at iteration "
-                    f"{choice.get('iteration', snap.iteration)}.")
-        if len(df):
-            # Plain dataframe + column formats (a pandas Styler costs ~0.4 s to import on a cold start);
-            # the chosen row carries the star and is listed first.
-            df = pd.concat([df[df["candidate"] == chosen], df[df["candidate"] != chosen]], ignore_index=True)
-            df = df.drop(columns=[c for c in ("score", "subset") if df[c].isna().all() or (df[c] == "").all()])
-            num = st.column_config.NumberColumn
-            st.dataframe(df, hide_index=True, width="stretch", key="ex_ranking_table",
-                         column_config={"": st.column_config.TextColumn(width=30, help="the chosen candidate"),
-                                        "ECE": num(format="%.3f"), "± se": num(format="%.3f"),
-                                        "g": num(format="%.0f"), "h": num(format="%.0f"),
-                                        "g + h": num(format="%.0f"), "score": num(format="%.3f")})
-        tie = choice.get("tie_break")
-        if tie:
-            st.markdown(f'<div class="hrc-tie">⚖️ <b>Tie-break:</b> {tie}</div>', unsafe_allow_html=True)
-    with c2:
-        if len(df) and any(float(c.get("ece") or 0) > 0 for c in choice.get("candidates") or []):
-            st.plotly_chart(C.ranking_figure(choice), key="ex_ranking_fig", config={"displayModeBar": False})
-        elif len(df):
-            st.markdown('<div class="hrc-explain" style="margin-top:2.2rem">Every candidate has ECE 0 here: '
-                        "the goal is not yet connected to the estimated graph, so no intervention is known to "
-                        "raise its chance. The rule falls back to path costs g + h and the tie-break.</div>",
-                        unsafe_allow_html=True)
+    RP.render(snap.last_choice, view.rule, snap.iteration)
 
 
 def _curves_panel(view: RunView, snap: S.Snapshot) -> None:

@@ -1,0 +1,68 @@
+"""The teaching features' UI-free logic: Compare groups by world and method, the ranking table's
+h and g + h as the decision used them, "be the rule" overrides, branches and drawn worlds."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from app.screens.explore_panels.ranking import INFINITY, candidate_rows, headline  # noqa: E402
+from app.views.compare_groups import branch_label, with_world_groups, world_of  # noqa: E402
+
+
+# ------------------------------------------------------------------ Compare grouping
+class _Run:
+    def __init__(self, name, summary):
+        self.name, self.summary = name, summary
+        self.curve = pd.DataFrame({"probes": [10, 20], "training_probes": [5, 10], "success": [0.0, 1.0]})
+
+
+def _info(name, env, rule, seed, goal=None, branch=None):
+    from hrc.engine.compare import describe_run
+    summary = {"config": {"env": env, "goal": goal, "rule": rule, "discovery": "ssd", "seed": seed}}
+    if branch:
+        summary["branch"] = branch
+    return describe_run(_Run(name, summary))
+
+
+def test_compare_never_pools_worlds_and_keeps_branches_apart():
+    infos = [_info("mc0", "minecraft", "hybrid", 0, goal="iron"), _info("mc1", "minecraft", "hybrid", 1, goal="iron"),
+             _info("t0", "tree:b=2,d=4,seed=0", "hybrid", 0), _info("t1", "tree:b=2,d=4,seed=0", "hybrid", 1),
+             _info("t0b", "tree:b=2,d=4,seed=0", "hybrid", 0, branch={"iteration": 3, "choice": "x4", "of": "t0"})]
+    worlds = with_world_groups(infos)
+    assert list(worlds) == ["minecraft · goal iron", "tree:b=2,d=4,seed=0"]
+    # Same method on two worlds: two groups, one per world (the bug pooled them as "5 seeds").
+    assert {i.group for i in worlds["minecraft · goal iron"]} == {"hybrid+ssd"}
+    tree_groups = [i.group for i in worlds["tree:b=2,d=4,seed=0"]]
+    # A branch is not another seed of its original: it is a group of its own.
+    assert tree_groups == ["hybrid+ssd", "hybrid+ssd", "hybrid+ssd · branch at it 3: x4"]
+    assert world_of({}) == "unknown world" and branch_label({"branch": "x"}) is None
+
+
+# ------------------------------------------------------------------ ranking table
+def test_ranking_table_shows_the_h_and_f_the_decision_used():
+    choice = {"chosen": "b", "rule": "hybrid", "iteration": 4, "candidates": [
+        {"subgoal": "a", "ece": 0.0, "ece_se": 0.0, "g": 3, "h": None, "f": None, "has_path": False},
+        {"subgoal": "b", "ece": 0.2, "ece_se": 0.1, "g": 4, "h": 2, "f": 6, "has_path": True}]}
+    rows = candidate_rows(choice)
+    assert [r["candidate"] for r in rows] == ["b", "a"]  # chosen first
+    assert rows[0]["h"] == "2" and rows[0]["g + h"] == "6" and rows[0][""] == "★"
+    # No estimated path: ∞, never a made-up h = 1 and g + h = 4 (the contradiction of issue 12).
+    assert rows[1]["h"] == INFINITY and rows[1]["g + h"] == INFINITY
+    # An old event without f: summed as before.
+    old = candidate_rows({"chosen": "a", "candidates": [{"subgoal": "a", "g": 3, "h": 1}]})
+    assert old[0]["g + h"] == "4"
+
+
+def test_ranking_headline_says_who_chose():
+    user = {"chosen": "a", "rule_pick": "b", "chosen_by": "user", "rule": "hybrid", "iteration": 2,
+            "candidates": [{"subgoal": "a"}, {"subgoal": "b"}]}
+    assert headline(user, "hybrid", 2).startswith("**You** chose **a**")
+    assert "would have chosen **b**" in headline(user, "hybrid", 2)
+    assert [r[""] for r in candidate_rows(user)] == ["★", "rule"]
+    assert headline({"chosen": "a", "iteration": 1}, "ece", 1) == "Rule **ece** chose **a** at iteration 1."
