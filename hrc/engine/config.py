@@ -16,6 +16,10 @@ ORACLE_DISCOVERY = "oracle"
 """Discovery name meaning "use the true graph" (tests, upper bounds)."""
 
 
+RANK_MODELS = ("all-data", "clean-rows")
+"""Valid ``rank_model`` values (see the field's docstring)."""
+
+
 def discovery_names() -> tuple[str, ...]:
     """Valid ``discovery`` values: the discovery package's methods plus ``oracle``."""
     try:
@@ -83,6 +87,10 @@ class HRCConfig:
     """Monte-Carlo rollouts per ECE estimate of the ranking rules."""
     rank_max_enumerate: int = 10
     """Hybrid rule: exhaustive subset search up to this many relevant controllable subgoals, greedy beyond."""
+    rank_model: str = "clean-rows"
+    """Model the ECE rollouts of the ece/hybrid rules read: ``all-data`` (every EV, fitted on every row of D, hrc.ranking.data_model) or ``clean-rows`` (the discovery result's clean-row mechanisms, the earlier behaviour). Decision: all-data, see hrc.ranking.data_model."""
+    tie_break: str = "lowest-g"
+    """Ranking fallback when the rule's own score cannot decide: ``lowest-g`` (f = g + h, then g) or ``first-accepted`` (the published stable sort). Decision: lowest-g, see hrc.ranking.rules."""
     oracle_activation_prob: float = 0.05
     """oracle-* rules in crafting worlds: probability that a random action performs a due activation in the true model's ECE rollouts."""
     n_replay: int = 3
@@ -102,6 +110,11 @@ class HRCConfig:
         rules = rule_names()
         if self.rule not in rules:
             raise ValueError(f"unknown rule {self.rule!r}; valid: {', '.join(rules)}")
+        if self.rank_model not in RANK_MODELS:
+            raise ValueError(f"unknown rank_model {self.rank_model!r}; valid: {', '.join(RANK_MODELS)}")
+        from hrc.ranking import TIE_BREAKS
+        if self.tie_break not in TIE_BREAKS:
+            raise ValueError(f"unknown tie_break {self.tie_break!r}; valid: {', '.join(TIE_BREAKS)}")
         methods = discovery_names()
         if self.discovery not in methods:
             raise ValueError(f"unknown discovery method {self.discovery!r}; valid: {', '.join(methods)}")

@@ -154,15 +154,37 @@ class HRCEngine:
         return ok
 
     # ================================================================== the loop
-    def step(self) -> Event:
-        """Advance one phase of Algorithm 1; returns its event."""
+    def step(self, choice: int | str | None = None) -> Event:
+        """Advance one phase of Algorithm 1; returns its event.
+
+        ``choice`` (only in the choose phase): a subgoal name or subgoal index of a member of
+        CS; the engine intervenes on it instead of the rule's pick (see :meth:`_choose`).
+        """
         if self.phase == "done":
             raise RuntimeError(f"the run has finished ({self.finish_reason}); nothing left to step")
-        handler = {"choose": self._choose, "sample": self._sample, "discover": self._discover,
-                   "train": self._train, "evaluate": self._evaluate, "finish": self._finish}[self.phase]
-        event = handler()
+        if choice is not None:
+            if self.phase != "choose":
+                raise ValueError(f"a choice can only be given when the engine is choosing an intervention; "
+                                 f"it is in the {self.phase!r} phase")
+            event = self._choose(self._resolve_choice(choice))
+        else:
+            handler = {"choose": self._choose, "sample": self._sample, "discover": self._discover,
+                       "train": self._train, "evaluate": self._evaluate, "finish": self._finish}[self.phase]
+            event = handler()
         self.events.append(event)
         return event
+
+    def _resolve_choice(self, choice: int | str) -> int:
+        valid = ", ".join(self.names[i] for i in self.controllable)
+        if isinstance(choice, str) and choice in self.names:
+            x = self.names.index(choice)
+        elif isinstance(choice, (int, np.integer)) and not isinstance(choice, bool) and 0 <= int(choice) < self.n:
+            x = int(choice)
+        else:
+            raise ValueError(f"choice {choice!r} is not a subgoal name or index; valid candidates: {valid}")
+        if x not in self.controllable:
+            raise ValueError(f"choice {self.names[x]!r} is not in the controllable set; valid candidates: {valid}")
+        return x
 
     def run(self, until: str | int = "end", max_probes: int | None = None,
             callback: Callable[[Event], None] | None = None) -> list[Event]:
@@ -187,30 +209,92 @@ class HRCEngine:
         return out
 
     # ------------------------------------------------------------------ choose (RANK)
-    def _choose(self) -> Event:
-        from hrc.ranking import rank
+    def _choose(self, choice: int | None = None) -> Event:
+        """RANK, then IS += x, CS -= x.
 
-        cfg, names = self.config, self.names
-        if self.plan and self.plan[0] in self.controllable:
-            x = self.plan.pop(0)
-            ev_rule, candidates, plan = cfg.rule, [], [names[p] for p in self.plan]
-            tie_break = f"following the hybrid plan: {names[x]} is the next member of the chosen subset"
+        Decision (user override): with ``choice`` the rule is still evaluated exactly as without
+        it (same RNG consumption), so a run is a deterministic function of (seed, choices); the
+        event records ``chosen_by`` = "user" and the rule's own pick in ``rule_pick``. A choice
+        that differs from the rule's pick clears the hybrid plan (the plan was built for the
+        rule's subset); a choice equal to it keeps the plan.
+        """
+        names = self.names
+        pick = self._rule_pick(self.rng)
+        x_rule, res = pick["x"], pick["result"]
+        if res is None:                  # following the hybrid plan
+            self.plan.pop(0)
         else:
-            res = rank(cfg.rule, self.controllable, self.intervened, self._ranking_model(), self.goal,
-                       {i: self.g_costs[i] for i in self.controllable}, self.rng,
-                       n_rollouts=cfg.rank_rollouts, horizon=cfg.delta, max_enumerate=cfg.rank_max_enumerate)
-            x = int(res.chosen)
-            self.plan = [int(p) for p in res.plan if int(p) != x and int(p) in self.controllable]
-            ev_rule, tie_break, plan = res.rule, res.tie_break, [names[p] for p in res.plan]
-            candidates = [c.to_dict(names) for c in res.candidates]
+            self.plan = [int(p) for p in res.plan if int(p) != x_rule and int(p) in self.controllable]
+        x = x_rule if choice is None else choice
+        if x != x_rule:
+            self.plan = []
         self.intervened.append(x)
         self.controllable.remove(x)
         self.phase = "sample"
-        return InterventionChosen(**self._common(), rule=ev_rule, candidates=candidates, tie_break=tie_break,
-                                  chosen=names[x], plan=plan)
+        return InterventionChosen(**self._common(), rule=pick["rule"], candidates=pick["candidates"],
+                                  tie_break=pick["tie_break"], chosen=names[x], plan=pick["plan"],
+                                  chosen_by="rule" if choice is None else "user", rule_pick=names[x_rule],
+                                  ece_defined=pick["ece_defined"])
+
+    def _rule_pick(self, rng: np.random.Generator, rule: str | None = None, follow_plan: bool = True) -> dict:
+        """What ``rule`` (default: the configured one) picks now, consuming ``rng`` like the step does.
+
+        With ``follow_plan`` and a hybrid plan still in CS, the pick is the plan's next member and
+        nothing is ranked (``result`` None, no candidates, no randomness used).
+        """
+        from hrc.ranking import rank
+
+        cfg, names = self.config, self.names
+        rule = cfg.rule if rule is None else rule
+        if follow_plan and self.plan and self.plan[0] in self.controllable:
+            x = self.plan[0]
+            return {"x": x, "result": None, "rule": rule, "candidates": [], "plan": [names[p] for p in self.plan[1:]],
+                    "tie_break": f"following the hybrid plan: {names[x]} is the next member of the chosen subset",
+                    "ece_defined": self._goal_in_data()}
+        res = rank(rule, self.controllable, self.intervened, self._ranking_model(), self.goal,
+                   {i: self.g_costs[i] for i in self.controllable}, rng, n_rollouts=cfg.rank_rollouts,
+                   horizon=cfg.delta, max_enumerate=cfg.rank_max_enumerate, tie_break=cfg.tie_break,
+                   goal_in_data=self._goal_in_data())
+        return {"x": int(res.chosen), "result": res, "rule": res.rule,
+                "candidates": [c.to_dict(names) for c in res.candidates], "plan": [names[p] for p in res.plan],
+                "tie_break": res.tie_break, "ece_defined": res.ece_defined}
+
+    def preview_choice(self) -> dict:
+        """The coming choice, without changing the engine: a JSON-able dict for "be the rule".
+
+        Keys: ``iteration``, ``rule``, ``rule_pick`` (what ``step()`` would choose), ``following_plan``
+        (the pick is the next member of a hybrid plan: the step then ranks nothing), ``plan``,
+        ``tie_break`` (the rule's sentence), ``ece_defined`` (False: the goal has not appeared in the
+        data yet), ``candidates`` (as the rule scores them now, each {subgoal, ece, ece_se, g, h, f,
+        has_path, h_kind, subset, score}; infinite h/f/score are null, ``has_path`` False where h is
+        infinite), ``valid_choices`` (names accepted by ``step(choice=...)``) and ``base_rules``
+        ({random, ece, shortest-path, hybrid} → the name each would pick, on the same model).
+        Every ranking here runs on a copy of the engine's generator: the run is left untouched.
+        """
+        if self.phase != "choose":
+            raise ValueError(f"preview_choice needs the engine in the choose phase; it is in the {self.phase!r} phase")
+        import copy
+
+        from hrc.ranking import BASE_RULES
+
+        names = self.names
+        pick = self._rule_pick(copy.deepcopy(self.rng))
+        following = pick["result"] is None
+        scored = self._rule_pick(copy.deepcopy(self.rng), follow_plan=False) if following else pick
+        base = {r: names[self._rule_pick(copy.deepcopy(self.rng), rule=r, follow_plan=False)["x"]] for r in BASE_RULES}
+        return {"iteration": self.iteration, "rule": self.config.rule, "rule_pick": names[pick["x"]],
+                "following_plan": following, "plan": pick["plan"], "tie_break": pick["tie_break"],
+                "ece_defined": pick["ece_defined"], "candidates": scored["candidates"],
+                "valid_choices": [names[i] for i in self.controllable], "base_rules": base}
+
+    def _goal_in_data(self) -> bool:
+        """Has the goal ever turned on in D? (oracle rules rank on the true model: always defined)."""
+        if self.config.rule.startswith("oracle-"):
+            return True
+        return bool(self.data_xn[:, self.goal].any() or self.data_x[:, self.goal].any())
 
     def _ranking_model(self):
-        from hrc.ranking import LearnedModel, TrueModel
+        from hrc.ranking import LearnedModel
 
         if self.config.rule.startswith("oracle-"):
             return self._true_model()

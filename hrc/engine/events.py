@@ -39,10 +39,13 @@ class Event:
 @dataclass
 class InterventionChosen(Event):
     rule: str = ""
-    candidates: list[dict] = field(default_factory=list)   # {subgoal, ece, ece_se, g, h, subset, score}
+    candidates: list[dict] = field(default_factory=list)   # {subgoal, ece, ece_se, g, h, f, has_path, h_kind, subset, score}
     tie_break: str = ""
     chosen: str = ""
     plan: list[str] = field(default_factory=list)
+    chosen_by: str = "rule"          # "rule" | "user" (HRCEngine.step(choice=...))
+    rule_pick: str = ""              # what the rule chose (equals chosen unless the user overrode it)
+    ece_defined: bool = True         # False: the goal has not appeared in the data yet (ECE undefined)
     kind: ClassVar[str] = "InterventionChosen"
 
 

@@ -35,6 +35,23 @@ Decision (ties and the unknown): every rule ends with a stated, seeded chain:
   shortest-path chain over single subgoals decides and the plan has one member.
 * ``random``: one seeded uniform draw.
 
+Decision (tie_break option): ``lowest-g`` (default) is the chain above; ``first-accepted``
+is the published order (a stable sort of CS in the order its members were accepted, top-1):
+once the rule's own score (highest ECE; f for shortest-path; g(S) + h(S), larger ECE and
+fewer members for hybrid) cannot decide, the candidate accepted first wins. Pass CS as a
+list in acceptance order for it. In the engine g strictly increases in acceptance order,
+so "lowest g" *is* "first accepted"; the two differ only in that ``lowest-g`` consults
+f = g + h (the estimated path to the goal) before the acceptance order. It is the default
+because it uses the estimated graph where the published order ignores it, and it is
+identical to the published order whenever no candidate has an estimated path.
+
+Decision (ECE undefined): when the goal has never turned on in the data
+(``goal_in_data=False``), ECE toward it is undefined (HRC.md §4): no rollouts are run, every
+candidate's ``ece`` is None, :attr:`RankResult.ece_defined` is False, the tie-break sentence
+starts with "the goal has not appeared in the data yet" and the stated fallback decides.
+The rollouts' uniform block is still drawn, so the amount of randomness a ranking consumes
+does not depend on the data.
+
 Decision: "non-zero ECE" means an estimate strictly above ``min_effect`` (default 0). With the
 common random numbers of :mod:`hrc.ranking.ece`, a treatment that cannot reach the goal in the
 model scores exactly 0, so the default separates "no effect" from "some effect" without a
@@ -73,6 +90,13 @@ MAX_HORIZON = 10_000
 
 RULES_NEEDING_MECHANISMS = ("ece", "hybrid")
 
+TIE_BREAKS = ("lowest-g", "first-accepted")
+"""Fallback chains when the rule's own score cannot decide (see the module docstring)."""
+UNDEFINED_ECE = "the goal has not appeared in the data yet"
+"""The exact wording used when ECE toward the goal is undefined (HRC.md §4)."""
+H_WEIGHTED_PATH = "weighted path to the goal"
+H_NODES_ON_PATHS = "nodes on the paths from S to the goal"
+
 
 @dataclass(frozen=True)
 class RankOptions:
@@ -88,6 +112,11 @@ class RankOptions:
     """An ECE estimate counts as non-zero when strictly above this."""
     max_batch_elements: int = MAX_BATCH_ELEMENTS
     """Memory bound of one rollout block (rollouts × nodes)."""
+    tie_break: str = "lowest-g"
+    """Fallback chain: ``lowest-g`` (f = g + h, then g, then seeded random) or ``first-accepted``
+    (the published stable sort: the first accepted candidate)."""
+    goal_in_data: bool = True
+    """False when the goal has never turned on in the data: ECE toward it is undefined."""
 
     def __post_init__(self) -> None:
         _check_int("n_rollouts", self.n_rollouts, 2, MAX_ROLLOUTS)
@@ -97,6 +126,10 @@ class RankOptions:
         if not (isinstance(self.min_effect, (int, float)) and math.isfinite(self.min_effect)
                 and 0 <= self.min_effect < 1):
             raise ValueError(f"min_effect must be a number in [0, 1), got {self.min_effect!r}")
+        if self.tie_break not in TIE_BREAKS:
+            raise ValueError(f"unknown tie_break {self.tie_break!r}; valid: {', '.join(TIE_BREAKS)}")
+        if not isinstance(self.goal_in_data, bool):
+            raise ValueError(f"goal_in_data must be True or False, got {self.goal_in_data!r}")
 
     @classmethod
     def from_kwargs(cls, options: Mapping[str, Any]) -> "RankOptions":
@@ -112,11 +145,19 @@ class CandidateScore:
     """The scores of one controllable subgoal.
 
     ece / ece_se: ECE estimate and its Monte-Carlo standard error (``ece``: ECE({x}, {});
-    ``hybrid``: ECE(subset, CS∖subset)); None where the rule did not estimate it.
-    g: cost (``hybrid``: g(subset)); h: path cost (``shortest-path``/``ece``/``random``: weighted
-    shortest path to the goal; ``hybrid``: nodes on the paths from the subset); inf = no path.
+    ``hybrid``: ECE(subset, CS∖subset)); None where the rule did not estimate it (``random``,
+    ``shortest-path``, or the goal not yet in the data).
+    g, h, f: exactly the numbers the decision read, f = g + h. ``h_kind`` says which h:
+    ``weighted path to the goal`` (shortest-path, ece, random, and hybrid when no subset has an
+    effect and it falls back to shortest-path) or ``nodes on the paths from S to the goal``
+    (hybrid ranking subsets; g is then g(S)). h = f = inf where there is no estimated path.
     subset: the subset the numbers are for (``hybrid``: the best subset containing the subgoal);
-    score: what the rule ranked by (ECE, f = g + h, g(S) + h(S); inf = not eligible; None for random).
+    score: what the rule ranked by first (ECE, f = g + h, g(S) + h(S); inf = not eligible;
+    None for random).
+
+    Decision (serialisation): :meth:`to_dict` writes every infinite or missing number as
+    JSON null (never the string "inf"), and ``has_path`` (h finite) says which null means
+    "no estimated path".
     """
 
     subgoal: int
@@ -126,13 +167,16 @@ class CandidateScore:
     h: float
     subset: tuple[int, ...]
     score: float | None
+    f: float | None = None
+    h_kind: str = H_WEIGHTED_PATH
 
     def to_dict(self, names: Sequence[str] | None = None) -> dict:
         """JSON-able; with ``names``, subgoals are names; non-finite numbers become None."""
         name = (lambda i: names[i]) if names is not None else (lambda i: int(i))
         return {"subgoal": name(self.subgoal), "ece": _finite(self.ece), "ece_se": _finite(self.ece_se),
-                "g": _finite(self.g), "h": _finite(self.h), "subset": [name(i) for i in self.subset],
-                "score": _finite(self.score)}
+                "g": _finite(self.g), "h": _finite(self.h), "f": _finite(self.f),
+                "has_path": bool(math.isfinite(self.h)), "h_kind": self.h_kind,
+                "subset": [name(i) for i in self.subset], "score": _finite(self.score)}
 
 
 @dataclass(frozen=True)
@@ -143,12 +187,15 @@ class RankResult:
     tie_break: str
     plan: list[int]
     notes: list[str] = field(default_factory=list)
+    ece_defined: bool = True
+    """False when the goal has never appeared in the data (ECE toward it undefined)."""
 
     def to_dict(self, names: Sequence[str] | None = None) -> dict:
         name = (lambda i: names[i]) if names is not None else (lambda i: int(i))
         return {"rule": self.rule, "chosen": name(self.chosen),
                 "candidates": [c.to_dict(names) for c in self.candidates],
-                "tie_break": self.tie_break, "plan": [name(i) for i in self.plan], "notes": list(self.notes)}
+                "tie_break": self.tie_break, "plan": [name(i) for i in self.plan], "notes": list(self.notes),
+                "ece_defined": self.ece_defined}
 
 
 # --------------------------------------------------------------------------- entry point
@@ -159,7 +206,8 @@ def rank(rule: str, controllable: Iterable[int | str], intervened: Iterable[int 
 
     Args:
         rule: one of :data:`RULES`.
-        controllable: CS, subgoal indices or names (trained, not yet intervened on).
+        controllable: CS, subgoal indices or names (trained, not yet intervened on), in the order
+            they were accepted (the ``first-accepted`` tie-break reads that order).
         intervened: IS, indices or names (clamped on in every ECE rollout).
         model: ``.graph`` + ``.prob_on(x)`` (see :mod:`hrc.ranking.models`); a bare
             SubgoalGraph is enough for ``random`` and ``shortest-path``.
@@ -177,7 +225,8 @@ def rank(rule: str, controllable: Iterable[int | str], intervened: Iterable[int 
     base = rule[len(ORACLE_PREFIX):] if rule.startswith(ORACLE_PREFIX) else rule
     graph = check_model(model, base in RULES_NEEDING_MECHANISMS, rule)
     goal_i = _resolve(graph, goal, "goal")
-    cs = sorted({_resolve(graph, x, "controllable subgoal") for x in controllable})
+    accepted = list(dict.fromkeys(_resolve(graph, x, "controllable subgoal") for x in controllable))
+    cs = sorted(accepted)
     is_ = frozenset(_resolve(graph, x, "intervened subgoal") for x in intervened)
     if not cs:
         raise ValueError("the controllable set is empty: there is nothing to rank "
@@ -187,7 +236,7 @@ def rank(rule: str, controllable: Iterable[int | str], intervened: Iterable[int 
         raise ValueError("subgoal(s) both intervened on and controllable: "
                          f"{', '.join(graph.names[i] for i in overlap)} (CS and IS are disjoint)")
     g = _resolve_costs(graph, cs, g_costs, rule, required=base != "random")
-    ctx = _Context(rule, graph, model, goal_i, cs, is_, g, rng, opts)
+    ctx = _Context(rule, graph, model, goal_i, cs, is_, g, rng, opts, {x: k for k, x in enumerate(accepted)})
     return {"random": _rank_random, "ece": _rank_ece, "shortest-path": _rank_shortest_path,
             "hybrid": _rank_hybrid}[base](ctx)
 
@@ -203,6 +252,7 @@ class _Context:
     g: dict[int, float] | None
     rng: np.random.Generator
     opts: RankOptions
+    accepted: dict[int, int]          # subgoal -> position in the acceptance order
 
     def name(self, i: int) -> str:
         return self.graph.names[i]
@@ -215,49 +265,78 @@ class _Context:
                                 self.opts.horizon, self.rng, self.opts.max_batch_elements)
 
     def shortest_path_chain(self, h: Mapping[int, float]) -> list[Criterion]:
+        """Lowest f, then the tie-break's tail (``lowest-g``: lowest g; ``first-accepted``: first accepted)."""
         return [Criterion("lowest f = g + h", lambda x: self.g[x] + h[x],
-                          when_all_infinite="no estimated path from any candidate to the goal"),
-                Criterion("lowest g", lambda x: self.g[x])]
+                          when_all_infinite="no estimated path from any candidate to the goal")] + self.tail()
+
+    def fallback_chain(self, h: Mapping[int, float]) -> list[Criterion]:
+        """When the rule's own score cannot decide: ``lowest-g``: f → g; ``first-accepted``: first accepted."""
+        if self.opts.tie_break == "first-accepted":
+            return self.tail()
+        return self.shortest_path_chain(h)
+
+    def tail(self) -> list[Criterion]:
+        if self.opts.tie_break == "first-accepted":
+            return [Criterion("first accepted", lambda x: self.accepted[x])]
+        return [Criterion("lowest g", lambda x: self.g[x])]
+
+    def skip_rollouts(self) -> bool:
+        """ECE undefined (goal not in the data): draw the rollouts' uniforms anyway and estimate nothing."""
+        if self.opts.goal_in_data:
+            return False
+        draw_uniforms(self.rng, self.opts.horizon, self.opts.n_rollouts, self.graph.n)
+        return True
 
 
 # --------------------------------------------------------------------------- rules
 def _rank_random(ctx: _Context) -> RankResult:
     h = weighted_distance_to_goal(ctx.graph, ctx.goal)
     chosen = ctx.cs[int(ctx.rng.integers(len(ctx.cs)))]
-    cands = [CandidateScore(x, None, None, ctx.g[x] if ctx.g else None, h[x], (x,), None) for x in ctx.cs]
+    cands = [CandidateScore(x, None, None, ctx.g[x] if ctx.g else None, h[x], (x,), None,
+                            ctx.g[x] + h[x] if ctx.g else None) for x in ctx.cs]
     why = (f"random rule: uniform seeded draw among the {len(ctx.cs)} controllable subgoal(s) "
            f"→ chose {ctx.name(chosen)}")
-    return RankResult(ctx.rule, chosen, cands, why, [chosen])
+    return RankResult(ctx.rule, chosen, cands, why, [chosen], ece_defined=ctx.opts.goal_in_data)
 
 
 def _rank_shortest_path(ctx: _Context) -> RankResult:
     dist = weighted_distance_to_goal(ctx.graph, ctx.goal)
     h = {x: dist[x] for x in ctx.cs}
-    cands = [CandidateScore(x, None, None, ctx.g[x], h[x], (x,), ctx.g[x] + h[x]) for x in ctx.cs]
+    cands = [CandidateScore(x, None, None, ctx.g[x], h[x], (x,), ctx.g[x] + h[x], ctx.g[x] + h[x]) for x in ctx.cs]
     chosen, steps = break_ties(ctx.cs, ctx.shortest_path_chain(h), ctx.rng, ctx.name)
     why = _sentence("shortest-path (h = weighted path to the goal, edge weight = out-degree of its source)",
                     steps, ctx.name(chosen))
-    return RankResult(ctx.rule, chosen, cands, why, [chosen])
+    return RankResult(ctx.rule, chosen, cands, why, [chosen], ece_defined=ctx.opts.goal_in_data)
 
 
 def _rank_ece(ctx: _Context) -> RankResult:
     dist = weighted_distance_to_goal(ctx.graph, ctx.goal)
     h = {x: dist[x] for x in ctx.cs}
+    if ctx.skip_rollouts():
+        cands = [CandidateScore(x, None, None, ctx.g[x], h[x], (x,), None, ctx.g[x] + h[x]) for x in ctx.cs]
+        chosen, steps = break_ties(ctx.cs, ctx.fallback_chain(h), ctx.rng, ctx.name)
+        prefix = f"ECE toward the goal is undefined: {UNDEFINED_ECE}; fell back to {_fallback_name(ctx)}"
+        return RankResult(ctx.rule, chosen, cands, _sentence(prefix, steps, ctx.name(chosen)), [chosen],
+                          ece_defined=False)
     est = ctx.effects([(frozenset([x]), frozenset()) for x in ctx.cs])
     ece = {x: float(est.ece[k]) for k, x in enumerate(ctx.cs)}
-    cands = [CandidateScore(x, ece[x], float(est.se[k]), ctx.g[x], h[x], (x,), ece[x])
+    cands = [CandidateScore(x, ece[x], float(est.se[k]), ctx.g[x], h[x], (x,), ece[x], ctx.g[x] + h[x])
              for k, x in enumerate(ctx.cs)]
     top = max(ece.values())
     if top > ctx.opts.min_effect:
-        chain = [Criterion("highest ECE", lambda x: ece[x], maximize=True)] + ctx.shortest_path_chain(h)
+        chain = [Criterion("highest ECE", lambda x: ece[x], maximize=True)] + ctx.fallback_chain(h)
         prefix = "ECE({x}, {}) from Monte-Carlo rollouts of the model"
     else:
-        chain = ctx.shortest_path_chain(h)
+        chain = ctx.fallback_chain(h)
         prefix = (f"all ECE = 0 (no controllable subgoal changes the goal within Δ = {ctx.opts.horizon} "
                   "model steps: the goal is not connected in the model yet, or farther than Δ); "
-                  "fell back to shortest-path")
+                  f"fell back to {_fallback_name(ctx)}")
     chosen, steps = break_ties(ctx.cs, chain, ctx.rng, ctx.name)
     return RankResult(ctx.rule, chosen, cands, _sentence(prefix, steps, ctx.name(chosen)), [chosen])
+
+
+def _fallback_name(ctx: _Context) -> str:
+    return "the first accepted candidate" if ctx.opts.tie_break == "first-accepted" else "shortest-path"
 
 
 def _rank_hybrid(ctx: _Context) -> RankResult:
@@ -271,6 +350,8 @@ def _rank_hybrid(ctx: _Context) -> RankResult:
     raise the goal's probability, so then no subset can have an effect.
     """
     counter = PathCounter(ctx.graph, ctx.goal)
+    if ctx.skip_rollouts():
+        return _hybrid_fallback(ctx, f"ECE toward the goal is undefined: {UNDEFINED_ECE}", False, [], None, counter)
     relevant = [x for x in ctx.cs if counter.reaches_goal(x)]
     notes: list[str] = []
     if len(relevant) <= ctx.opts.max_enumerate:
@@ -329,16 +410,19 @@ def _rank_hybrid(ctx: _Context) -> RankResult:
     def preference(s):     # deterministic preference among subsets containing a member, for the table
         return (info[s][4], -info[s][0], len(s), s)
 
-    cands = []
-    for x in ctx.cs:
-        s = min((s for s in valid_sets if x in s), key=preference, default=(x,))
-        e, se, g_s, h_s, score = info[s]
-        cands.append(CandidateScore(x, e, se, g_s, float(h_s), s, score))
-
     if valid_sets:
+        cands = []
+        for x in ctx.cs:
+            s = min((s for s in valid_sets if x in s), key=preference, default=(x,))
+            e, se, g_s, h_s, score = info[s]
+            cands.append(CandidateScore(x, e, se, g_s, float(h_s), s, score, g_s + h_s, H_NODES_ON_PATHS))
         chain = [Criterion("lowest g(S) + h(S)", lambda s: info[s][4]),
                  Criterion("larger ECE(S, CS∖S)", lambda s: info[s][0], maximize=True),
                  Criterion("fewer members", lambda s: len(s))]
+        if ctx.opts.tie_break == "first-accepted":   # stable sort: the subset of the earliest accepted members
+            by_order = sorted(valid_sets, key=lambda s: sorted(ctx.accepted[x] for x in s))
+            position = {s: k for k, s in enumerate(by_order)}
+            chain.append(Criterion("first accepted", lambda s: position[s]))
         best, steps = break_ties(sorted(valid_sets, key=lambda s: (len(s), s)), chain, ctx.rng, ctx.set_name)
         plan = [i for i in ctx.graph.topological_order if i in best]
         prefix = (f"hybrid over the subsets S with non-zero ECE(S, CS∖S) ({len(valid_sets)} found); "
@@ -347,15 +431,31 @@ def _rank_hybrid(ctx: _Context) -> RankResult:
             prefix += " (greedy subset search, see notes)"
         return RankResult(ctx.rule, plan[0], cands, _sentence(prefix, steps, ctx.set_name(best)), plan, notes)
 
+    prefix = (f"no subset S of CS has a non-zero ECE(S, CS∖S) within Δ = {ctx.opts.horizon} model steps "
+              "(the goal is not connected in the model, or farther than Δ)")
+    return _hybrid_fallback(ctx, prefix, greedy, notes, info, counter)
+
+
+def _hybrid_fallback(ctx: _Context, reason: str, greedy: bool, notes: list[str],
+                     info: dict | None, counter: PathCounter) -> RankResult:
+    """No subset is eligible (or ECE is undefined): the fallback chain over single subgoals decides.
+
+    The table then shows the h that decided: the weighted shortest path (inf = no path), and
+    f = g + h; ECE is that of the singleton ({x}, CS∖{x}) where it was estimated.
+    """
     dist = weighted_distance_to_goal(ctx.graph, ctx.goal)
     h = {x: dist[x] for x in ctx.cs}
-    chosen, steps = break_ties(ctx.cs, ctx.shortest_path_chain(h), ctx.rng, ctx.name)
-    prefix = (f"no subset S of CS has a non-zero ECE(S, CS∖S) within Δ = {ctx.opts.horizon} model steps "
-              "(the goal is not connected in the model, or farther than Δ); "
-              "fell back to shortest-path over single subgoals")
+    cands = []
+    for x in ctx.cs:
+        e, se = (info[(x,)][0], info[(x,)][1]) if info is not None and (x,) in info else (None, None)
+        cands.append(CandidateScore(x, e, se, ctx.g[x], h[x], (x,), ctx.g[x] + h[x], ctx.g[x] + h[x]))
+    chosen, steps = break_ties(ctx.cs, ctx.fallback_chain(h), ctx.rng, ctx.name)
+    over = "" if ctx.opts.tie_break == "first-accepted" else " over single subgoals"
+    prefix = f"{reason}; fell back to {_fallback_name(ctx)}{over}"
     if greedy:
         prefix += " (greedy subset search, see notes)"
-    return RankResult(ctx.rule, chosen, cands, _sentence(prefix, steps, ctx.name(chosen)), [chosen], notes)
+    return RankResult(ctx.rule, chosen, cands, _sentence(prefix, steps, ctx.name(chosen)), [chosen], notes,
+                      ece_defined=info is not None)
 
 
 def _greedy_chain(relevant: list[int], counter: PathCounter, g: Mapping[int, float]) -> list[tuple[int, ...]]:
