@@ -18,11 +18,11 @@ import streamlit as st  # noqa: E402
 
 from app.views.style import CSS  # noqa: E402
 
-st.set_page_config(page_title="HRC Explorer", page_icon="🧭", layout="wide", initial_sidebar_state="expanded")
+st.set_page_config(page_title="HRC Explorer", page_icon=":material/explore:", layout="wide", initial_sidebar_state="expanded")
 st.markdown(CSS, unsafe_allow_html=True)
 
 with st.sidebar:
-    st.markdown("### 🧭 HRC Explorer")
+    st.markdown("### HRC Explorer")
     st.caption("Hierarchical RL with targeted causal interventions: watch which subgoal HRC intervenes on, "
                "what it discovers, and what it costs.")
 

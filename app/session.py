@@ -92,11 +92,12 @@ class LiveRun:
         return self._worker is not None and self._worker.is_alive()
 
     # ------------------------------------------------------------------ stepping (main thread)
-    def step(self) -> dict | None:
-        """One engine event; None when the run is finished or the worker owns the engine."""
+    def step(self, choice: str | None = None) -> dict | None:
+        """One engine event; None when the run is finished or the worker owns the engine.
+        ``choice``: the user's intervention at a choice point (``HRCEngine.step(choice=...)``)."""
         if self.running or self.finished:
             return None
-        ev = self._as_dict(self.engine.step())
+        ev = self._as_dict(self.engine.step() if choice is None else self.engine.step(choice=choice))
         with self.lock:
             self._events.append(ev)
         return ev

@@ -66,3 +66,87 @@ def test_ranking_headline_says_who_chose():
     assert "would have chosen **b**" in headline(user, "hybrid", 2)
     assert [r[""] for r in candidate_rows(user)] == ["★", "rule"]
     assert headline({"chosen": "a", "iteration": 1}, "ece", 1) == "Rule **ece** chose **a** at iteration 1."
+
+
+# ------------------------------------------------------------------ branches (engine replay)
+TREE = {"env": "tree:b=2,d=4,seed=0", "rule": "hybrid", "discovery": "ssd", "seed": 0, "budget": 100_000}
+
+
+@pytest.fixture(scope="module")
+def tree_run():
+    """A small tree run up to its third intervention choice, with one choice made by the user."""
+    from hrc.engine import HRCConfig, HRCEngine
+    from app import branching as B
+
+    engine = HRCEngine(HRCConfig(**TREE))
+    events = []
+    while len(B.choice_points(events)) < 3 and not engine.finished:
+        if engine.phase == "choose" and len(engine.controllable) > 1 and not any(
+                e.get("chosen_by") == "user" for e in events):
+            pv = engine.preview_choice()
+            other = next(n for n in pv["valid_choices"] if n != pv["rule_pick"])
+            events.append(engine.step(choice=other).to_dict())
+        else:
+            events.append(engine.step().to_dict())
+    return engine.config.to_dict(), events
+
+
+@pytest.mark.slow  # one small engine run (about 8 s of CPU) shared by the three branch tests
+def test_choice_points_list_the_open_choices(tree_run):
+    from app import branching as B
+
+    _, events = tree_run
+    points = B.choice_points(events)
+    assert len(points) == 3
+    user = [p for p in points if p.chosen_by == "user"]
+    assert len(user) == 1 and user[0].label().startswith(f"iteration {user[0].iteration}: you chose")
+    for p in points:
+        assert p.chosen in p.options  # the choice was made from the controllable set of that moment
+
+
+@pytest.mark.slow
+def test_branch_replays_the_user_choices_then_takes_the_new_one(tree_run, tmp_path):
+    from app import branching as B
+    from hrc.engine.runs import load_run
+
+    config, events = tree_run
+    point = B.choice_points(events)[-1]
+    assert any(e.get("chosen_by") == "user" for e in events[:point.index])  # an override to replay
+    alt = next(o for o in point.options if o != point.chosen)
+    summary = B.make_branch(config, events, point, alt, tmp_path / "b", "orig")
+    run = load_run(tmp_path / "b")
+    # The prefix is the original's, the user's earlier override included (same seed, same choices).
+    assert [(e["kind"], e["probes"]) for e in run.events[:point.index]] == \
+        [(e["kind"], e["probes"]) for e in events[:point.index]]
+    assert run.events[point.index]["chosen"] == alt and run.events[point.index]["chosen_by"] == "user"
+    assert summary["branch"] == {"of": "orig", "iteration": point.iteration, "event": point.index + 1,
+                                 "choice": alt, "original_choice": point.chosen,
+                                 "rule_pick": run.events[point.index]["rule_pick"]}
+    assert run.events[-1]["kind"] == "Finished"  # the branch runs on to its end
+
+
+@pytest.mark.slow
+def test_branch_refuses_a_bad_choice_and_a_diverged_replay(tree_run, tmp_path):
+    from app import branching as B
+
+    config, events = tree_run
+    point = B.choice_points(events)[-1]
+    with pytest.raises(B.BranchError, match="was not a valid choice"):
+        B.make_branch(config, events, point, "no-such-subgoal", tmp_path / "x", "orig")
+    # A run that took another path (here: its probes edited) is reported, never silently branched.
+    bad = [dict(e) for e in events]
+    bad[1]["probes"] += 1
+    with pytest.raises(B.BranchError, match="left the original run at event 2"):
+        B.make_branch(config, bad, point, point.chosen, tmp_path / "y", "orig")
+    assert not (tmp_path / "y").exists()
+
+
+# ------------------------------------------------------------------ no emoji
+def test_app_text_uses_no_emoji():
+    """Debian's Chromium has no emoji font: emoji are drawn as empty boxes."""
+    import re
+    root = Path(__file__).resolve().parent.parent / "app"
+    emoji = re.compile("[\U0001F000-\U0001FAFF\uFE0F]")
+    hits = [f"{p.relative_to(root)}:{k + 1}" for p in root.rglob("*.py")
+            for k, line in enumerate(p.read_text(encoding="utf-8").splitlines()) if emoji.search(line)]
+    assert hits == []

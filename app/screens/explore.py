@@ -20,6 +20,7 @@ from app import runs as R
 from app.screens import explore_settings as ES
 from app.screens.explore_panels import graph as GP
 from app.screens.explore_panels import ranking as RP
+from app.screens.explore_panels import teach as TP
 from app.session import LiveRun
 from app.warmup import start_engine_warmup
 from app.views import curves as C
@@ -426,6 +427,39 @@ def _md_bold(text: str) -> str:
 
 def _ranking_panel(view: RunView, snap: S.Snapshot) -> None:
     RP.render(snap.last_choice, view.rule, snap.iteration)
+    TP.render_be_the_rule(view.live, snap.index == len(view.events) - 1)
+
+
+def _branch_source(view: RunView) -> dict | None:
+    """What "Branch this run" needs of the shown run: configuration, events, its run folder."""
+    live = view.live
+    if live is not None:
+        if live.running:
+            return {"reason": "The run is going on: stop it (or let it finish) to branch it."}
+        config = getattr(getattr(live.engine, "config", None), "to_dict", None)
+        if config is None:
+            return None
+        return {"name": "live-run", "config": config(), "events": live.events, "folder": None, "write": live.save}
+    run: R.LoadedRun = st.session_state[K_RECORDED]
+    if not run.config.get("env"):
+        return {"reason": "This recorded run does not say which world it ran on, so it cannot be replayed."}
+    shipped = R.RUNS_DIR / run.name if run.name in R.shipped_runs() else None
+    return {"name": run.name, "config": run.config, "events": run.events, "folder": shipped,
+            "write": lambda out, run=run: TP.write_recorded(run, out)}
+
+
+def _show_branch(folder: str) -> None:
+    ss = st.session_state
+    try:
+        run = R.load_run_dir(folder)
+    except R.RunError as e:
+        ss[K_ERROR] = str(e)
+        return
+    from hrc.graphs import discoverable_parents
+    true = R.true_graph_of(run)
+    ss[K_RECORDED], ss[K_TRUTH] = run, (true, discoverable_parents(true))
+    ss[K_SOURCE], ss[K_FOLLOW] = "recorded", True
+    ss[K_NOTICE] = f"Showing the branch {run.name!r}."
 
 
 def _curves_panel(view: RunView, snap: S.Snapshot) -> None:
@@ -490,7 +524,7 @@ def _timeline_panel(view: RunView, snap: S.Snapshot) -> None:
 
 
 def _save_panel(view: RunView, snap: S.Snapshot) -> None:
-    with st.expander("💾 Save and export", expanded=False):
+    with st.expander("Save and export", icon=":material/save:", expanded=False):
         c1, c2, c3, c4 = st.columns(4)
         c1.download_button("Events (JSONL)", R.events_jsonl(view.events), file_name="events.jsonl",
                            mime="application/jsonl", key="dl_events", on_click="ignore")
@@ -593,5 +627,6 @@ def render() -> None:
         _curves_panel(view, snap)
     with c2:
         _timeline_panel(view, snap)
+    TP.render_branch(_branch_source(view), ss[K_TMP], _show_branch)
     _save_panel(view, snap)
     start_engine_warmup()  # after the first render: the first Step then finds torch imported

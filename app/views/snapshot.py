@@ -187,6 +187,10 @@ def describe_event(ev: dict) -> str:
     """One short sentence for the timeline."""
     kind = ev.get("kind", "?")
     if kind == KIND_CHOSEN:
+        if ev.get("chosen_by") == "user" and ev.get("rule_pick") not in (None, "", ev.get("chosen")):
+            return f"you chose to intervene on {ev.get('chosen')} ({ev.get('rule', 'rule?')} would pick {ev['rule_pick']})"
+        if ev.get("chosen_by") == "user":
+            return f"you chose to intervene on {ev.get('chosen')} (as {ev.get('rule', 'rule?')} would)"
         return f"chose to intervene on {ev.get('chosen')} ({ev.get('rule', 'rule?')})"
     if kind == KIND_SAMPLED:
         iset = _names(ev.get("intervention_set"))
@@ -213,5 +217,6 @@ def describe_event(ev: dict) -> str:
     return str(kind)
 
 
-KIND_ICONS = {KIND_CHOSEN: "🎯", KIND_SAMPLED: "🎲", KIND_GRAPH: "🕸️", KIND_TRAINED: "🏋️",
-              KIND_EVALUATED: "📏", KIND_FINISHED: "🏁"}
+KIND_ICONS = {KIND_CHOSEN: "➜", KIND_SAMPLED: "⚄", KIND_GRAPH: "⬡", KIND_TRAINED: "✚",
+              KIND_EVALUATED: "◆", KIND_FINISHED: "⚑"}
+"""Plain symbols that DejaVu Sans draws: Debian's Chromium has no emoji font (emoji are empty boxes)."""
