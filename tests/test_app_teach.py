@@ -150,3 +150,69 @@ def test_app_text_uses_no_emoji():
     hits = [f"{p.relative_to(root)}:{k + 1}" for p in root.rglob("*.py")
             for k, line in enumerate(p.read_text(encoding="utf-8").splitlines()) if emoji.search(line)]
     assert hits == []
+
+
+# ------------------------------------------------------------------ the pages (AppTest)
+@pytest.mark.slow  # a live engine on a 7-node tree, stepped through the page, then a branch of it
+def test_be_the_rule_then_branch_then_compare():
+    import streamlit as st
+    from streamlit.testing.v1 import AppTest
+
+    st.cache_data.clear()
+    st.cache_resource.clear()
+    repo = Path(__file__).resolve().parent.parent
+    at = AppTest.from_file(str(repo / "app" / "main.py"), default_timeout=120).run()
+    at.selectbox(key="ex_world").set_value("Synthetic tree").run()
+    at.number_input(key="ex_tree_d").set_value(3).run()
+    at.button(key="btn_step").click().run()
+    at.toggle(key="ex_be_rule").set_value(True).run()
+    live = at.session_state["explore_live"]
+    for _ in range(8):  # to the first choice with two open candidates
+        if live.engine.phase == "choose" and len(live.engine.controllable) > 1:
+            break
+        at.button(key="btn_be_rule" if live.engine.phase == "choose" else "btn_to_choice").click().run()
+        assert not at.exception, at.exception
+    assert live.engine.phase == "choose"
+    table = next(d.value for d in at.dataframe if "rules that pick it" in d.value.columns)
+    pick = next(s for s in at.selectbox if s.key.startswith("ex_be_rule_pick"))
+    rule_pick = pick.value  # the rule's own pick is preselected and named in the table
+    assert "(this run)" in table.set_index("candidate").loc[rule_pick, "rules that pick it"]
+    other = next(o for o in pick.options if o != rule_pick)
+    pick.set_value(other).run()
+    at.button(key="btn_be_rule").click().run()
+    ev = live.events[-1]
+    assert (ev["kind"], ev["chosen"], ev["chosen_by"], ev["rule_pick"]) == ("InterventionChosen", other, "user", rule_pick)
+    text = "\n".join(m.value for m in at.markdown)
+    assert f"**You** chose **{other}**" in text and f"would have chosen **{rule_pick}**" in text
+
+    # Branch at that choice, taking the rule's pick instead: the branch runs to its end.
+    assert at.selectbox(key="ex_branch_point").value is not None
+    choice_key = next(s.key for s in at.selectbox if s.key.startswith("ex_branch_choice_"))
+    assert at.selectbox(key=choice_key).value == rule_pick
+    at.button(key="btn_branch").click().run()
+    job = at.session_state["explore_branch_job"]
+    job.join(120)
+    assert job.error is None and not job.stopped
+    at.run()
+    assert any("Branch made" in s.value for s in at.success), [e.value for e in at.error]
+    runs = dict(at.session_state["compare_uploaded"])
+    assert len(runs) == 2  # the original (as far as it went) and the branch
+
+    # Compare: both on one world, the branch a group of its own.
+    script = f"""
+import sys
+sys.path.insert(0, {str(repo)!r})
+import streamlit as st
+st.session_state.setdefault("compare_uploaded", {runs!r})
+st.session_state.setdefault("compare_pick", [])
+from app.screens import compare as page
+page.render()
+"""
+    cp = AppTest.from_string(script, default_timeout=60).run()
+    assert not cp.exception, cp.exception
+    tables = [d.value for d in cp.dataframe if "run" in d.value.columns]
+    assert len(tables) == 1  # one world
+    groups = dict(zip(tables[0]["run"], tables[0]["group"]))
+    branch = next(r for r in groups if "branch" in r)
+    assert groups[branch].startswith("hybrid+ssd · branch at it") and groups[branch].endswith(rule_pick)
+    assert sum("branch" not in g for g in groups.values()) == 1
