@@ -27,12 +27,13 @@ with st.sidebar:
                "what it discovers, and what it costs.")
 
 # Imported after the first paint: the page frame shows while pandas, plotly and pyvis load.
-from app.screens import compare, cost_study, explore, play  # noqa: E402
+from app.screens import compare, cost_study, draw, explore, play  # noqa: E402
 
 pages = [
     st.Page(explore.render, title="Explore", icon=":material/travel_explore:", url_path="explore", default=True),
     st.Page(compare.render, title="Compare", icon=":material/stacked_line_chart:", url_path="compare"),
     st.Page(cost_study.render, title="Cost study", icon=":material/functions:", url_path="cost-study"),
     st.Page(play.render, title="Play", icon=":material/sports_esports:", url_path="play"),
+    st.Page(draw.render, title="Draw a world", icon=":material/draw:", url_path="draw"),
 ]
 st.navigation(pages, position="top").run()

@@ -216,3 +216,64 @@ page.render()
     branch = next(r for r in groups if "branch" in r)
     assert groups[branch].startswith("hybrid+ssd · branch at it") and groups[branch].endswith(rule_pick)
     assert sum("branch" not in g for g in groups.values()) == 1
+
+
+# ------------------------------------------------------------------ draw a world
+def test_drawn_table_is_checked_by_the_graph_file_reader(tmp_path):
+    from app.views import drawn_world as D
+    from hrc.graphs import GraphError, load_graph
+    from hrc.graphs.model import ACTION
+
+    assert D.ACTION == ACTION
+    g = D.graph_from_table(D.EXAMPLE, D.EXAMPLE_GOAL)
+    assert g.goal_name == "house" and g.types[g.index("tool")] == "or"
+    # Saved, it is a graph file the loader reads back to the same graph.
+    f = tmp_path / "w.json"
+    f.write_bytes(D.graph_file_bytes(g))
+    back = load_graph(f)
+    assert sorted(back.edge_names()) == sorted(g.edge_names()) and back.goal_name == "house"
+    assert D.rows_of(back)[3] == {"subgoal": "axe", "type": "and", "parents": "stick, stone"}
+    # The same messages as graph files: the table goes through graph_from_json.
+    cases = [([{"subgoal": "a", "parents": "b"}, {"subgoal": "b", "parents": "a"}], "a", "has a cycle: a -> b -> a"),
+             ([{"subgoal": "a", "parents": ""}], "a", "node 'a' has no path from the root 'A'"),
+             ([{"subgoal": "a", "parents": "A, zz"}], "a", "names unknown node 'zz'"),
+             ([{"subgoal": "a", "type": "xor", "parents": "A"}], "a", "expected 'and' or 'or'"),
+             ([{"subgoal": "a", "parents": "A"}, {"subgoal": "a", "parents": "A"}], "a", "duplicate node name 'a'")]
+    for rows, goal, message in cases:
+        with pytest.raises(GraphError, match=message):
+            D.graph_from_table(rows, goal)
+    # Empty editor cells (None / NaN) are blanks, not names.
+    assert D.split_parents(float("nan")) == [] and D.split_parents(" a ; b,") == ["a", "b"]
+
+
+def test_draw_page_shows_the_message_then_hands_the_world_to_explore():
+    import streamlit as st
+    from streamlit.testing.v1 import AppTest
+
+    st.cache_data.clear()
+    repo = Path(__file__).resolve().parent.parent
+    script = f"""
+import sys
+sys.path.insert(0, {str(repo)!r})
+import streamlit as st
+from app.screens import draw as page
+if st.session_state.get("bad"):
+    st.session_state.setdefault("draw_rows", [{{"subgoal": "a", "type": "and", "parents": "b"}},
+                                              {{"subgoal": "b", "type": "or", "parents": "a"}}])
+page.render()
+"""
+    bad = AppTest.from_string(script, default_timeout=60)
+    bad.session_state["bad"] = True
+    bad.run()
+    assert not bad.exception, bad.exception
+    # The graph-file reader's own message, labelled as the drawn world.
+    assert len(bad.error) == 1 and bad.error[0].value.startswith("drawn world: the graph has a cycle:")
+    assert not bad.get("iframe")  # nothing drawn for a table that is not a graph
+    at = AppTest.from_string(script, default_timeout=60).run()
+    assert not at.exception, at.exception
+    html = at.get("iframe")[0].proto.srcdoc
+    assert "house" in html and "vis.DataSet" in html
+    at.button(key="draw_run").click().run()
+    upload = at.session_state["explore_upload"]
+    assert upload[0] == "drawn-world.json" and upload[1].startswith("graph:")
+    assert at.session_state["ex_world"] == "Uploaded file"
