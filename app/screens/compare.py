@@ -154,9 +154,10 @@ def _world_section(world: str, infos: list, x: str, k: int):
     for trace in fig.data:  # a branch shares its original's rule colour: draw it dash-dotted
         if " · branch at" in str(trace.legendgroup or ""):
             trace.line.dash = "dashdot"
-    fig.update_layout(height=460, margin=dict(l=10, r=10, t=90, b=10),
-                      font=dict(family="Source Sans Pro, sans-serif", size=12),
-                      legend=dict(orientation="h", yanchor="bottom", y=1.02, xanchor="left", x=0))
+    from app.views.curves import LEGEND_BELOW
+
+    fig.update_layout(height=460, margin=dict(l=10, r=10, t=50, b=10),
+                      font=dict(family="Source Sans Pro, sans-serif", size=12), legend={**LEGEND_BELOW, "y": -0.18})
     st.plotly_chart(fig, key=f"compare_fig_{k}", config={"displayModeBar": False})
     per_run, per_group = success_tables(infos, x=x, threshold=THRESHOLD)
     col = f"{x}_to_{THRESHOLD:g}"

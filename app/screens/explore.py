@@ -408,7 +408,9 @@ def _world_panel(view: RunView, snap: S.Snapshot) -> None:
         st.markdown(W.backpack_html(names, step.get("items", []), goal), unsafe_allow_html=True)
         return
     # The frame's own counter: the world's step after this replay step's action.
-    frame = W.frame_from_replay(layout, step, t + 1) if layout else None
+    # The frame's counter is the replay's own step of this trajectory ("t/length"): a sampling
+    # trajectory is not an episode and may run past the world's episode step limit.
+    frame = W.frame_from_replay({**layout, "max_steps": len(steps)}, step, t + 1) if layout else None
     if frame is not None:
         st.image(frame, width="stretch")
     else:

@@ -41,6 +41,13 @@ _FONT = {
 }
 
 
+def step_counter(t: int, max_steps: int) -> str:
+    """"t/limit" while the episode is within its step limit; past it (HRC's sampling keeps a world
+    stepping after the limit) only "t", so a frame never shows a count beyond its limit."""
+    t, max_steps = int(t), int(max_steps)
+    return f"{t}/{max_steps}" if 0 < max_steps and t <= max_steps else str(t)
+
+
 def text_image(text: str, scale: int = TEXT_SCALE, colour=TEXT_COLOUR) -> np.ndarray:
     """Digits, spaces and '/' as an RGB image on the background colour."""
     glyphs = [np.array([c == "1" for c in _FONT[ch]], dtype=bool).reshape(5, 3) for ch in text]
@@ -128,7 +135,7 @@ def render_crafting_arrays(object_names: tuple[str, ...], item_names: tuple[str,
     for k in range(n):
         r, c = divmod(k, per_row)
         strip[r * SLOT:(r + 1) * SLOT, c * SLOT:(c + 1) * SLOT] = slots[k]
-    return _compose([grid, strip, text_image(f"{int(t)}/{int(max_steps)}")])
+    return _compose([grid, strip, text_image(step_counter(t, max_steps))])
 
 
 def render_crafting(world, i: int = 0) -> np.ndarray:
@@ -182,7 +189,7 @@ def render_synthetic_arrays(items: np.ndarray, goal: int, last_action: int, t: i
         elif k == last_action:
             cell = _frame(cell, BLUE)
         img[r * NODE_CELL:(r + 1) * NODE_CELL, c * NODE_CELL:(c + 1) * NODE_CELL] = cell
-    return _compose([img, text_image(f"{int(t)}/{int(max_steps)}")])
+    return _compose([img, text_image(step_counter(t, max_steps))])
 
 
 def render_synthetic(world, i: int = 0) -> np.ndarray:
