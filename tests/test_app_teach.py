@@ -288,3 +288,34 @@ def test_frame_counters_never_pass_their_limit():
     assert step_counter(146, 100) == "146"
     src = (Path(__file__).resolve().parent.parent / "app" / "screens" / "explore.py").read_text(encoding="utf-8")
     assert '{**layout, "max_steps": len(steps)}' in src  # the replay counts against its trajectory length
+
+
+def test_play_aims_at_the_new_worlds_goal_and_keeps_the_whole_log():
+    import streamlit as st
+    from streamlit.testing.v1 import AppTest
+
+    st.cache_data.clear()
+    repo = Path(__file__).resolve().parent.parent
+    script = f"""
+import sys
+sys.path.insert(0, {str(repo)!r})
+from app.screens import play as page
+page.render()
+"""
+    at = AppTest.from_string(script, default_timeout=60).run()
+    names = list(at.session_state["play_world"].subgoal_graph.names)
+    shared = next(n for n in ("wood", "stone", "stick") if n in names)
+    at.selectbox(key="play_target").set_value(shared).run()
+    at.selectbox(key="play_choice").set_value("2D-Minecraft").run()
+    assert not at.exception, at.exception
+    world = at.session_state["play_world"]
+    assert shared in world.subgoal_graph.names  # the old target exists here too ...
+    assert at.session_state["play_target"] == world.subgoal_graph.goal_name  # ... but the goal is aimed at
+    at.button(key="play_oracle").click().run()
+    log = list(at.session_state["play_log"])
+    assert log and "got wood" in log[0]
+    at.session_state["play_log"] = log = log + [f"step {100 + k}: got item{k}" for k in range(6)]
+    at.run()
+    assert len(log) > 8  # more than the 8 entries the log used to keep
+    text = "\n".join(m.value for m in at.markdown)
+    assert f"**Collected** ({len(log)}): " + " · ".join(log) in text  # every entry, oldest first

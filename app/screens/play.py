@@ -42,6 +42,10 @@ def _new_episode() -> None:
     spec = _spec()
     world = make_batched(spec, 1, int(ss.play_seed))
     world.reset(seed=int(ss.play_seed))
+    if ss.get(K_SPEC) != spec:
+        # Another world: the oracle aims at this world's goal, not at the last world's target
+        # (which may exist here too, e.g. an item both worlds share).
+        ss.play_target = world.subgoal_graph.goal_name
     ss[K_WORLD], ss[K_SPEC], ss[K_LOG], ss[K_MSG] = world, spec, [], None
 
 
@@ -147,4 +151,5 @@ def render() -> None:
         if ss.get(K_MSG):
             st.info(ss[K_MSG])
         if ss[K_LOG]:
-            st.markdown("**Collected:** " + " · ".join(ss[K_LOG][-8:]))
+            # The whole episode's log, oldest first (it used to keep only the last 8 entries).
+            st.markdown(f"**Collected** ({len(ss[K_LOG])}): " + " · ".join(ss[K_LOG]))
