@@ -108,18 +108,40 @@ def replay_to_choice(config: dict, events: list[dict], point: ChoicePoint, choic
     return engine
 
 
-def make_branch(config: dict, events: list[dict], point: ChoicePoint, choice: str, out: str | Path,
+def continue_run(config: dict, events: list[dict], out: str | Path, original: str,
+                 should_stop: Callable[[], bool] = lambda: False,
+                 report: Callable[[int, int], None] = lambda done, total: None) -> dict:
+    """The original run carried on to its end, as it would have gone without Stop: replayed to its
+    last intervention choice, the same choice made, then the rule decides. Writes a run directory
+    (no ``branch`` in its summary: it is the original's method and choices).
+
+    Decision: replay to the last choice, not to the last event, because a Stop in the middle of a
+    phase cut that phase short; from the last choice on, the uninterrupted run is well defined."""
+    points = choice_points(events)
+    if not points:  # no choice yet: the run from its start
+        return make_branch(config, events, None, None, out, original, should_stop, report)
+    last = points[-1]
+    return make_branch(config, events, last, last.chosen, out, original, should_stop, report)
+
+
+def make_branch(config: dict, events: list[dict], point: ChoicePoint | None, choice: str | None, out: str | Path,
                 original: str, should_stop: Callable[[], bool] = lambda: False,
                 report: Callable[[int, int], None] = lambda done, total: None, max_events: int | None = None) -> dict:
     """Replay, choose ``choice`` at ``point``, run the branch to its end; write its run directory.
 
+    ``choice`` equal to the original's choice at ``point`` (or no point at all) carries the
+    original on (:func:`continue_run`); the summary then names no branch.
     ``report(done, total)``: events replayed / to replay, then (total = 0) events of the branch.
     Returns the summary written."""
+    from hrc.engine import HRCEngine
     from hrc.engine.runs import RunWriter, curve_summary
 
     t0 = time.perf_counter()
-    engine = replay_to_choice(config, events, point, choice, should_stop, report)
-    first = engine.step(choice=choice)
+    if point is None:
+        engine, first = HRCEngine(engine_config(config)), None
+    else:
+        engine = replay_to_choice(config, events, point, choice, should_stop, report)
+        first = engine.step(choice=choice)
     out = Path(out)
     stopped = None
     n_branch = 0
@@ -142,13 +164,15 @@ def make_branch(config: dict, events: list[dict], point: ChoicePoint, choice: st
             report(n_branch, 0)
         import pandas as pd
         curve = pd.read_csv(out / "curve.csv")
-        first = first.to_dict()
         summary = {"name": out.name, "config": engine.config.to_dict(),
                    "finish_reason": engine.finish_reason or stopped, "events": len(engine.events),
                    "wall_seconds": round(time.perf_counter() - t0, 1),
-                   "branch": {"of": original, "iteration": point.iteration, "event": point.index + 1,
-                              "choice": choice, "original_choice": point.chosen,
-                              "rule_pick": first.get("rule_pick")},
                    "true_graph": engine.true_graph.to_dict(), **curve_summary(curve)}
+        if point is not None and choice != point.chosen:
+            summary["branch"] = {"of": original, "iteration": point.iteration, "event": point.index + 1,
+                                 "choice": choice, "original_choice": point.chosen,
+                                 "rule_pick": first.to_dict().get("rule_pick")}
+        else:
+            summary["continued_from"] = original
         writer.write_summary(summary)
     return summary

@@ -2,8 +2,9 @@
 
 Starts the server on a free port, waits for /_stcore/health, opens the Explore page, checks the
 recorded run is drawn (graph iframe, ranking, a curve), clicks Step a few times on a small
-synthetic world, checks the page follows the live run, and saves a screenshot (pytest tmp dir,
-and copied to $HRC_SCREENSHOT when that is set). Skipped only when /usr/bin/chromium is absent.
+synthetic world, checks the page follows the live run, then Run to end -> Stop -> branch at a
+past choice -> Compare shows the branch next to its original; screenshots of Explore, the branch
+and Compare go to the pytest tmp dir (copied next to $HRC_SCREENSHOT when that is set). Skipped only when /usr/bin/chromium is absent.
 """
 
 from __future__ import annotations
@@ -27,6 +28,13 @@ SERVER_START_S = 60
 IDLE = "[data-testid='stApp'][data-test-script-state='notRunning']"
 STEPS = 5
 """Five events on a tree world: sample, discover, train, evaluate, then the first ranked choice."""
+RUN_WAIT_MS = 600_000
+"""Waits on page state (a run going on, a branch being made) get minutes: a loaded 2-core machine
+is slow, and each wait ends as soon as the page says so."""
+RUN_PAST_CHOICES_JS = """() => { const t = document.body.innerText;
+    const m = t.match(/Running\u2026 (\\d+) events/);
+    return (m !== null && Number(m[1]) >= 10) || t.includes('finished:'); }"""
+"""The background run has stepped past a few intervention choices (its progress line), or is over."""
 
 pytestmark = [pytest.mark.browser, pytest.mark.skipif(not Path(CHROMIUM).exists(),
                                                        reason="Debian chromium (/usr/bin/chromium) is not installed")]
@@ -40,7 +48,7 @@ def _free_port() -> int:
 
 @pytest.fixture(scope="module")
 def server():
-    port = _free_port()
+    port = int(os.environ.get("HRC_TEST_PORT") or _free_port())  # a fixed port on shared machines
     streamlit = str(Path(sys.executable).with_name("streamlit"))
     proc = subprocess.Popen([streamlit, "run", str(REPO / "app" / "main.py"), "--server.headless", "true",
                              "--server.port", str(port), "--browser.gatherUsageStats", "false",
@@ -113,6 +121,37 @@ def test_explore_end_to_end(server, tmp_path):
             page.wait_for_timeout(1000)  # vis-network draws after load
             shot = tmp_path / "app_screenshot.png"
             page.screenshot(path=str(shot), full_page=True)
+
+            # Run to end in the background, then Stop (or find it finished, on a fast machine).
+            page.get_by_role("button", name="Run to end").click()
+            page.wait_for_function(RUN_PAST_CHOICES_JS, timeout=RUN_WAIT_MS)
+            stop = page.get_by_role("button", name="Stop", exact=True)
+            if stop.count():
+                try:
+                    stop.first.click(timeout=10_000)
+                except Exception:  # the run ended between the check and the click: nothing to stop
+                    pass
+            # Stopped or finished: the branch panel offers its controls once nothing runs.
+            branch = page.get_by_role("button", name="Branch and run")
+            branch.wait_for(timeout=RUN_WAIT_MS)
+            _idle(page)
+            branch.click()
+            page.get_by_text("Branch made").first.wait_for(timeout=RUN_WAIT_MS)
+            _idle(page)
+            page.mouse.move(0, 0)
+            page.wait_for_timeout(1000)
+            page.screenshot(path=str(tmp_path / "app_branch.png"), full_page=True)
+
+            # Compare: the branch is drawn next to its original, on the same world.
+            page.get_by_role("link", name="Compare").click()
+            page.wait_for_function(
+                "() => [...document.querySelectorAll('.js-plotly-plot')].some(p => p.textContent.includes('branch at it'))",
+                timeout=RUN_WAIT_MS)
+            _idle(page)
+            assert page.get_by_text("World: tree:b=2,d=4").count() >= 1
+            page.mouse.move(0, 0)
+            page.wait_for_timeout(1000)
+            page.screenshot(path=str(tmp_path / "app_compare.png"), full_page=True)
         finally:
             browser.close()
     assert shot.stat().st_size > 10_000
@@ -122,3 +161,5 @@ def test_explore_end_to_end(server, tmp_path):
     if keep:
         Path(keep).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(shot, keep)
+        for extra in ("app_branch.png", "app_compare.png"):  # next to it: branch/compare.png
+            shutil.copy(tmp_path / extra, Path(keep).with_name(Path(keep).stem + "-" + extra.split("_")[1]))

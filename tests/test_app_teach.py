@@ -126,6 +126,23 @@ def test_branch_replays_the_user_choices_then_takes_the_new_one(tree_run, tmp_pa
 
 
 @pytest.mark.slow
+def test_a_stopped_original_is_carried_on_to_its_end(tree_run, tmp_path):
+    from app import branching as B
+    from hrc.engine.runs import load_run
+
+    config, events = tree_run
+    last = B.choice_points(events)[-1]
+    stopped = events[: last.index + 3]  # stopped two events after its last choice
+    summary = B.continue_run(config, stopped, tmp_path / "c", "orig")
+    run = load_run(tmp_path / "c")
+    assert [(e["kind"], e["probes"]) for e in run.events[: last.index + 1]] == \
+        [(e["kind"], e["probes"]) for e in stopped[: last.index + 1]]
+    assert run.events[last.index]["chosen"] == last.chosen  # the original's own choice, the user's kept
+    assert "branch" not in summary and summary["continued_from"] == "orig"
+    assert run.events[-1]["kind"] == "Finished"
+
+
+@pytest.mark.slow
 def test_branch_refuses_a_bad_choice_and_a_diverged_replay(tree_run, tmp_path):
     from app import branching as B
 

@@ -441,7 +441,8 @@ def _branch_source(view: RunView) -> dict | None:
         config = getattr(getattr(live.engine, "config", None), "to_dict", None)
         if config is None:
             return None
-        return {"name": "live-run", "config": config(), "events": live.events, "folder": None, "write": live.save}
+        return {"name": "live-run", "config": config(), "events": live.events, "folder": None, "write": live.save,
+                "finished": live.finished}
     run: R.LoadedRun = st.session_state[K_RECORDED]
     if not run.config.get("env"):
         return {"reason": "This recorded run does not say which world it ran on, so it cannot be replayed."}

@@ -23,6 +23,7 @@ K_BRANCH_JOB = "explore_branch_job"    # BackgroundJob making a branch
 K_BRANCH_DONE = "explore_branch_done"  # [(original run folder, branch run folder, summary)]
 K_BRANCH_MSG = "explore_branch_msg"
 K_COMPARE = "compare_uploaded"         # the Compare page's {label: run folder}
+K_FINISH_ORIGINAL = "ex_branch_finish_original"
 POLL_SECONDS = 0.5
 MAX_STEPS_TO_CHOICE = 50
 
@@ -166,14 +167,19 @@ def _start_branch(source: dict, point: B.ChoicePoint, choice: str, tmpdir: str) 
     base.mkdir(parents=True, exist_ok=True)
     n = len(list(base.iterdir()))
     original_dir = source["folder"]
-    if original_dir is None:  # a live or uploaded run: write it as a run folder first
+    finish_original = original_dir is None and not source.get("finished", True) and ss.get(K_FINISH_ORIGINAL, True)
+    if original_dir is None and not finish_original:  # a live or uploaded run: write it as a run folder
         original_dir = base / f"{n:02d}-{_slug(source['name'])}"
         source["write"](original_dir)
+    elif finish_original:
+        original_dir = base / f"{n:02d}-{_slug(source['name'])}-to-the-end"
     out = base / f"{n:02d}-{_slug(source['name'])}-branch-it{point.iteration}-{_slug(choice)}"
     config, events, name = source["config"], source["events"], Path(original_dir).name
 
     def work(report):
-        # report(done, total) raises jobs.Stopped once Stop was pressed: the branch ends there.
+        # report(done, total) raises jobs.Stopped once Stop was pressed: the job ends there.
+        if finish_original:
+            B.continue_run(config, events, original_dir, source["name"], report=report)
         summary = B.make_branch(config, events, point, choice, out, name, report=report)
         return str(original_dir), str(out), summary
 
@@ -189,8 +195,8 @@ def _branch_progress() -> None:
         return
     done, total = job.progress()
     if job.running:
-        text = (f"Replaying the run to the branch point: event {done} of {total}…" if total
-                else f"Running the branch: {done} events…")
+        text = (f"Replaying the run: event {done} of {total}…" if total
+                else f"Running on: {done} events…")
         st.progress(min(1.0, done / total) if total else 1.0, text=text)
         st.button("Stop the branch", icon=":material/stop:", key="btn_branch_stop", on_click=job.stop)
         ss["explore_branch_was_running"] = True
@@ -257,6 +263,10 @@ def render_branch(source: dict | None, tmpdir: str, on_show) -> None:
     point = points[int(k)]
     alts = [o for o in point.options if o != point.chosen]
     choice = c2.selectbox("Choose instead", alts, key=f"ex_branch_choice_{point.index}")
+    if not source.get("finished", True):
+        st.checkbox("Also run the original on to its end (it was stopped), so both can be compared",
+                    value=True, key=K_FINISH_ORIGINAL,
+                    help="Replays the original to its last choice and lets its rule carry on, as if never stopped.")
     c3.button("Branch and run", icon=":material/call_split:", key="btn_branch", width="stretch",
               on_click=_start_branch, args=(source, point, choice, tmpdir),
               help="Replays the run to this choice (same seed), then runs the branch to its end in the background.")
