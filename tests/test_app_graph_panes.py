@@ -82,3 +82,14 @@ def test_unknown_mode_is_refused(tree):
     g, d = tree
     with pytest.raises(ValueError, match="show must be one of"):
         G.overlay_view(g, d, [], show="both")
+
+
+def test_wide_graphs_get_shorter_panes(tree):
+    g, d = tree
+    a, b = G.side_by_side_views(g, d, [])
+    # A tree's 8-leaf row is 7 gaps wide: fitted to a half-width pane it needs far less height
+    # than the level count alone asks for (the picture was a thin strip in a tall canvas).
+    assert a.height == b.height == G.MIN_PANE_PX < G.overlay_view(g, d, []).height
+    deep = tree_graph(1, 8, seed=0)  # a chain: narrow, so its panes keep the full height
+    a, _ = G.side_by_side_views(deep, discoverable_parents(deep), [])
+    assert a.height == G.overlay_view(deep, discoverable_parents(deep), []).height

@@ -167,8 +167,31 @@ def overlay_view(true_graph, discoverable_graph, estimated_edges, intervened=(),
     return GraphView(tuple(nodes), edges, height, counts)
 
 
+PANE_WIDTH_PX = 560
+"""Width of one of two side-by-side panes in a 1500-px window (sidebar open): the panes' height is
+fitted to it, so a wide graph (a tree's leaf row) is not a thin strip in a tall empty canvas."""
+MIN_PANE_PX = 300
+
+
+def fitted_height(view: GraphView, width_px: int = PANE_WIDTH_PX) -> int:
+    """Canvas height that shows the whole layout at the scale a ``width_px`` wide canvas gives it
+    (vis-network fits the drawing to the canvas), within [MIN_PANE_PX, view.height]."""
+    xs = [n.x for n in view.nodes if n.x is not None]
+    ys = [n.y for n in view.nodes if n.y is not None]
+    if not xs:
+        return view.height
+    graph_w = max(xs) - min(xs) + NODE_GAP_PX
+    graph_h = max(ys) - min(ys) + LEVEL_GAP_PX
+    scale = min(1.0, width_px / graph_w)
+    return int(min(view.height, max(MIN_PANE_PX, graph_h * scale + 60)))
+
+
 def side_by_side_views(true_graph, discoverable_graph, estimated_edges, *args, **kwargs) -> tuple[GraphView, GraphView]:
     """The discovered graph and the ground truth as two panes with one layout and one height."""
+    if kwargs.get("height") is None:
+        probe = overlay_view(true_graph, discoverable_graph, (), *args, show="truth",
+                             **{k: v for k, v in kwargs.items() if k != "height"})
+        kwargs["height"] = fitted_height(probe)
     return (overlay_view(true_graph, discoverable_graph, estimated_edges, *args, show="estimate", **kwargs),
             overlay_view(true_graph, discoverable_graph, estimated_edges, *args, show="truth", **kwargs))
 
