@@ -213,8 +213,10 @@ def render() -> None:
         _progress()
     for msg in ss[K_ERRORS]:
         st.error(msg)
-    folders = ([R.RUNS_DIR / n for n in picked] + bench_folders
-               + [Path(p) for p in list(ss[K_UPLOADED].values())])
+    # This session's runs first (uploads, rules × seeds, Explore's branches): their world's section
+    # comes first on the page, above the recorded runs picked by default.
+    folders = ([Path(p) for p in list(ss[K_UPLOADED].values())] + [R.RUNS_DIR / n for n in picked]
+               + bench_folders)
     if not folders:
         st.info("Pick recorded runs in the sidebar or upload run folders (zip of events.jsonl, curve.csv, summary.json).")
         return
