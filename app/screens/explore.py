@@ -24,7 +24,6 @@ from app.screens.explore_panels import teach as TP
 from app.session import LiveRun
 from app.warmup import start_engine_warmup
 from app.views import curves as C
-from app.views import graph_view as G
 from app.views import snapshot as S
 from app.views import world as W
 from app.views.style import EXPLAIN, card, fmt_int, set_chips
