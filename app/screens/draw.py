@@ -64,7 +64,7 @@ def _run_in_explore(raw: bytes) -> None:
     from app.screens import explore
 
     ss = st.session_state
-    if "explore_tmpdir" not in ss:
+    if explore.K_UPLOAD not in ss:  # Explore not opened yet in this session: its state first
         explore._init_state()
     if explore.handle_world_upload("drawn-world.json", raw):
         ss[K_MSG] = None

@@ -450,6 +450,14 @@ def _branch_source(view: RunView) -> dict | None:
             "write": lambda out, run=run: TP.write_recorded(run, out)}
 
 
+def _branch_folder() -> str:
+    """Where this session's branch run folders go: inside the session's temp folder, made on use."""
+    ss = st.session_state
+    if K_TMP not in ss:
+        ss[K_TMP] = tempfile.mkdtemp(prefix="hrc-session-")
+    return ss[K_TMP]
+
+
 def _show_branch(folder: str) -> None:
     ss = st.session_state
     try:
@@ -629,6 +637,6 @@ def render() -> None:
         _curves_panel(view, snap)
     with c2:
         _timeline_panel(view, snap)
-    TP.render_branch(_branch_source(view), ss[K_TMP], _show_branch)
+    TP.render_branch(_branch_source(view), _branch_folder, _show_branch)
     _save_panel(view, snap)
     start_engine_warmup()  # after the first render: the first Step then finds torch imported

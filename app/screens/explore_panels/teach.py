@@ -156,14 +156,14 @@ def write_recorded(run, out: Path) -> Path:
     return out
 
 
-def _start_branch(source: dict, point: B.ChoicePoint, choice: str, tmpdir: str) -> None:
+def _start_branch(source: dict, point: B.ChoicePoint, choice: str, folder_fn) -> None:
     from app.jobs import BackgroundJob
 
     ss = st.session_state
     job = ss.get(K_BRANCH_JOB)
     if job is not None and job.running:
         return
-    base = Path(tmpdir) / "branches"
+    base = Path(folder_fn()) / "branches"
     base.mkdir(parents=True, exist_ok=True)
     n = len(list(base.iterdir()))
     original_dir = source["folder"]
@@ -231,8 +231,9 @@ def finish_branch_job() -> None:
                         + "Open **Compare** to see it next to the original.")
 
 
-def render_branch(source: dict | None, tmpdir: str, on_show) -> None:
-    """"Branch this run": pick a past choice and another subgoal; the branch runs in the background."""
+def render_branch(source: dict | None, folder_fn, on_show) -> None:
+    """"Branch this run": pick a past choice and another subgoal; the branch runs in the background.
+    ``folder_fn()`` names the session folder the run folders go into (called only when branching)."""
     ss = st.session_state
     finish_branch_job()
     st.markdown("##### What if? Branch this run")
@@ -268,7 +269,7 @@ def render_branch(source: dict | None, tmpdir: str, on_show) -> None:
                     value=True, key=K_FINISH_ORIGINAL,
                     help="Replays the original to its last choice and lets its rule carry on, as if never stopped.")
     c3.button("Branch and run", icon=":material/call_split:", key="btn_branch", width="stretch",
-              on_click=_start_branch, args=(source, point, choice, tmpdir),
+              on_click=_start_branch, args=(source, point, choice, folder_fn),
               help="Replays the run to this choice (same seed), then runs the branch to its end in the background.")
     done = ss.get(K_BRANCH_DONE) or []
     if done:
