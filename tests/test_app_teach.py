@@ -336,3 +336,35 @@ page.render()
     assert len(log) > 8  # more than the 8 entries the log used to keep
     text = "\n".join(m.value for m in at.markdown)
     assert f"**Collected** ({len(log)}): " + " · ".join(log) in text  # every entry, oldest first
+
+
+@pytest.mark.slow  # builds an engine on the drawn world and steps it to its first intervention
+def test_a_drawn_world_runs_in_explore():
+    import streamlit as st
+    from streamlit.testing.v1 import AppTest
+
+    st.cache_data.clear()
+    repo = Path(__file__).resolve().parent.parent
+    script = f"""
+import sys
+sys.path.insert(0, {str(repo)!r})
+import streamlit as st
+from app.screens import draw, explore
+from app.views import drawn_world as D
+if not st.session_state.get("handed"):
+    draw._run_in_explore(D.graph_file_bytes(D.graph_from_table(D.EXAMPLE, D.EXAMPLE_GOAL)))
+    st.session_state["handed"] = True
+    st.session_state.pop("draw_go_explore", None)  # AppTest runs one page: no switch_page
+explore.render()
+"""
+    at = AppTest.from_string(script, default_timeout=180).run()
+    assert at.session_state["ex_world"] == "Uploaded file"
+    for _ in range(3):
+        at.button(key="btn_next").click().run()
+    assert not at.exception and not at.error, [e.value for e in at.error]
+    live = at.session_state["explore_live"]
+    assert live.settings["env"].startswith("graph:")
+    from app.views.drawn_world import EXAMPLE
+    assert set(live.engine.true_graph.names) == {r["subgoal"] for r in EXAMPLE}  # the drawn world itself
+    assert any(e["kind"] == "InterventionChosen" for e in live.events)
+
