@@ -290,6 +290,9 @@ page.render()
     assert not at.exception, at.exception
     html = at.get("iframe")[0].proto.srcdoc
     assert "house" in html and "vis.DataSet" in html
+    at.selectbox(key="draw_start").set_value("Mini-Craft's recipes").run()
+    at.button(key="draw_reset").click().run()  # edit a known world: its table replaces the example
+    assert "gold ore" in at.get("iframe")[0].proto.srcdoc and at.session_state["draw_goal"] == "gold ore"
     at.button(key="draw_run").click().run()
     upload = at.session_state["explore_upload"]
     assert upload[0] == "drawn-world.json" and upload[1].startswith("graph:")

@@ -51,11 +51,25 @@ def check(rows: list[dict], goal: str | None):
         return None, str(e)
 
 
+STARTS = ("the example", "a tree (b = 2, d = 3)", "Mini-Craft's recipes")
+
+
+def start_rows(start: str) -> tuple[list[dict], str]:
+    """The table (and goal) a drawing starts from: the example, or a known world to edit."""
+    if start == STARTS[1]:
+        from hrc.graphs import tree_graph
+        g = tree_graph(2, 3, seed=0)
+    elif start == STARTS[2]:
+        from hrc.envs import make_batched
+        g = make_batched("minicraft", 1, 0).subgoal_graph
+    else:
+        return [dict(r) for r in D.EXAMPLE], D.EXAMPLE_GOAL
+    return D.rows_of(g), g.goal_name
+
+
 def _reset_example() -> None:
     ss = st.session_state
-    ss[K_ROWS] = [dict(r) for r in D.EXAMPLE]
-    ss[K_GOAL] = D.EXAMPLE_GOAL
-    ss.pop("draw_editor", None)
+    ss[K_ROWS], ss[K_GOAL] = start_rows(ss.get("draw_start", STARTS[0]))
     ss["draw_editor_version"] = ss.get("draw_editor_version", 0) + 1
 
 
@@ -99,8 +113,10 @@ def render() -> None:
         if ss[K_GOAL] not in names and names:
             ss[K_GOAL] = names[-1]
         st.selectbox("Final goal", names or [""], key=K_GOAL)
-        st.button("Start again from the example", icon=":material/restart_alt:", key="draw_reset",
-                  on_click=_reset_example)
+        c1, c2 = st.columns([3, 2], vertical_alignment="bottom")
+        c1.selectbox("Start again from", STARTS, key="draw_start")
+        c2.button("Start again", icon=":material/restart_alt:", key="draw_reset", on_click=_reset_example,
+                  width="stretch", help="Replaces the table (your edits are lost).")
     graph, problem = check(rows, ss[K_GOAL] or None)
     with right:
         st.markdown("##### The world you drew")
