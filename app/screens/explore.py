@@ -18,10 +18,12 @@ import streamlit as st
 
 from app import runs as R
 from app.screens import explore_settings as ES
+from app.screens.explore_panels import graph as GP
+from app.screens.explore_panels import ranking as RP
+from app.screens.explore_panels import teach as TP
 from app.session import LiveRun
 from app.warmup import start_engine_warmup
 from app.views import curves as C
-from app.views import graph_view as G
 from app.views import snapshot as S
 from app.views import world as W
 from app.views.style import EXPLAIN, card, fmt_int, set_chips
@@ -62,18 +64,6 @@ def _truth_for_shipped(name: str):
     run = _shipped(name) if name in R.shipped_runs() else _default_run()
     true = R.true_graph_of(run)
     return true, discoverable_parents(true)
-
-
-@st.cache_data(show_spinner=False, max_entries=256, persist="disk")
-def _graph_html_cached(key: str, renderer: str) -> str:
-    return G.graph_to_html(G.view_from_key(key))
-
-
-def _graph_html(key: str) -> str:
-    """The graph page for a view, cached in memory and on disk (Streamlit's cache folder), so a
-    restarted server draws the default page without importing pyvis. ``RENDERER_VERSION`` (a hash
-    of graph_view.py) keys the cache: a changed renderer never serves an old picture."""
-    return _graph_html_cached(key, G.RENDERER_VERSION)
 
 
 # ------------------------------------------------------------------------- session state
@@ -424,7 +414,9 @@ def _world_panel(view: RunView, snap: S.Snapshot) -> None:
         st.markdown(W.backpack_html(names, step.get("items", []), goal), unsafe_allow_html=True)
         return
     # The frame's own counter: the world's step after this replay step's action.
-    frame = W.frame_from_replay(layout, step, t + 1) if layout else None
+    # The frame's counter is the replay's own step of this trajectory ("t/length"): a sampling
+    # trajectory is not an episode and may run past the world's episode step limit.
+    frame = W.frame_from_replay({**layout, "max_steps": len(steps)}, step, t + 1) if layout else None
     if frame is not None:
         st.image(frame, width="stretch")
     else:
@@ -434,77 +426,57 @@ def _world_panel(view: RunView, snap: S.Snapshot) -> None:
 
 
 def _graph_panel(view: RunView, snap: S.Snapshot) -> None:
-    head, mode_col = st.columns([3, 2], vertical_alignment="bottom")
-    head.markdown("##### Subgoal graph: discovered vs truth")
-    mode = mode_col.segmented_control("show", ["overlay", "discovered", "truth"], default="overlay",
-                                      key="ex_graph_mode", label_visibility="collapsed") or "overlay"
-    if view.true_graph is None:
-        st.info("This world has no ground-truth graph to draw.")
-        return
-    gv = G.overlay_view(view.true_graph, view.disc_graph, snap.edges, snap.intervened, snap.controllable,
-                        snap.reachable, snap.levels, snap.edge_scores,
-                        show={"overlay": "overlay", "discovered": "estimate", "truth": "truth"}[mode])
-    html = _graph_html(gv.key())
-    st.iframe(html, height=G.iframe_height(gv))
-    st.markdown(G.legend_html(), unsafe_allow_html=True)
-    c = gv.counts
-    st.caption(f"edges: {c.get('correct', 0)} correct · {c.get('missing', 0)} missing · {c.get('extra', 0)} extra · "
-               f"{c.get('undiscoverable', 0)} not discoverable. " + EXPLAIN["hierarchy"]
-               + (" Large graph: edges are told apart by colour only (no dashes), labels show when "
-                  "zoomed in." if len(gv.nodes) >= G.LARGE_GRAPH_NODES else ""))
-    st.markdown(f'<div class="hrc-explain">{_md_bold(EXPLAIN["undiscoverable"])}</div>', unsafe_allow_html=True)
+    GP.render(view.true_graph, view.disc_graph, snap)
 
 
 def _md_bold(text: str) -> str:
-    parts = text.split("**")
-    return "".join(f"<b>{p}</b>" if i % 2 else p for i, p in enumerate(parts))
+    return GP.md_bold(text)
 
 
 def _ranking_panel(view: RunView, snap: S.Snapshot) -> None:
-    st.markdown("##### Why this intervention?")
-    st.markdown(f'<div class="hrc-explain">{_md_bold(EXPLAIN["intervention"])} {_md_bold(EXPLAIN["ece"])}</div>',
-                unsafe_allow_html=True)
-    choice = snap.last_choice
-    if choice is None:
-        st.info("No intervention chosen yet: the first iteration intervenes on nothing (random actions only) "
-                "to find the root subgoals. Step on to see the first ranking.")
+    RP.render(snap.last_choice, view.rule, snap.iteration)
+    TP.render_be_the_rule(view.live, snap.index == len(view.events) - 1)
+
+
+def _branch_source(view: RunView) -> dict | None:
+    """What "Branch this run" needs of the shown run: configuration, events, its run folder."""
+    live = view.live
+    if live is not None:
+        if live.running:
+            return {"reason": "The run is going on: stop it (or let it finish) to branch it."}
+        config = getattr(getattr(live.engine, "config", None), "to_dict", None)
+        if config is None:
+            return None
+        return {"name": "live-run", "config": config(), "events": live.events, "folder": None, "write": live.save,
+                "finished": live.finished}
+    run: R.LoadedRun = st.session_state[K_RECORDED]
+    if not run.config.get("env"):
+        return {"reason": "This recorded run does not say which world it ran on, so it cannot be replayed."}
+    shipped = R.RUNS_DIR / run.name if run.name in R.shipped_runs() else None
+    return {"name": run.name, "config": run.config, "events": run.events, "folder": shipped,
+            "write": lambda out, run=run: TP.write_recorded(run, out)}
+
+
+def _branch_folder() -> str:
+    """Where this session's branch run folders go: inside the session's temp folder, made on use."""
+    ss = st.session_state
+    if K_TMP not in ss:
+        ss[K_TMP] = tempfile.mkdtemp(prefix="hrc-session-")
+    return ss[K_TMP]
+
+
+def _show_branch(folder: str) -> None:
+    ss = st.session_state
+    try:
+        run = R.load_run_dir(folder)
+    except R.RunError as e:
+        ss[K_ERROR] = str(e)
         return
-    chosen = choice.get("chosen")
-    rows = []
-    for c in choice.get("candidates") or []:
-        subset = c.get("subset")
-        rows.append({"": "★" if c.get("subgoal") == chosen else "", "candidate": c.get("subgoal"),
-                     "ECE": c.get("ece"), "± se": c.get("ece_se"), "g": c.get("g"), "h": c.get("h"),
-                     "g + h": (c.get("g") or 0) + (c.get("h") or 0) if c.get("g") is not None else None,
-                     "subset": "{" + ", ".join(map(str, subset)) + "}" if subset else "",
-                     "score": c.get("score")})
-    df = pd.DataFrame(rows)
-    c1, c2 = st.columns([3, 2])
-    with c1:
-        st.markdown(f"Rule **{choice.get('rule', view.rule)}** chose **{chosen}** at iteration "
-                    f"{choice.get('iteration', snap.iteration)}.")
-        if len(df):
-            # Plain dataframe + column formats (a pandas Styler costs ~0.4 s to import on a cold start);
-            # the chosen row carries the star and is listed first.
-            df = pd.concat([df[df["candidate"] == chosen], df[df["candidate"] != chosen]], ignore_index=True)
-            df = df.drop(columns=[c for c in ("score", "subset") if df[c].isna().all() or (df[c] == "").all()])
-            num = st.column_config.NumberColumn
-            st.dataframe(df, hide_index=True, width="stretch", key="ex_ranking_table",
-                         column_config={"": st.column_config.TextColumn(width=30, help="the chosen candidate"),
-                                        "ECE": num(format="%.3f"), "± se": num(format="%.3f"),
-                                        "g": num(format="%.0f"), "h": num(format="%.0f"),
-                                        "g + h": num(format="%.0f"), "score": num(format="%.3f")})
-        tie = choice.get("tie_break")
-        if tie:
-            st.markdown(f'<div class="hrc-tie">⚖️ <b>Tie-break:</b> {tie}</div>', unsafe_allow_html=True)
-    with c2:
-        if len(df) and any(float(c.get("ece") or 0) > 0 for c in choice.get("candidates") or []):
-            st.plotly_chart(C.ranking_figure(choice), key="ex_ranking_fig", config={"displayModeBar": False})
-        elif len(df):
-            st.markdown('<div class="hrc-explain" style="margin-top:2.2rem">Every candidate has ECE 0 here: '
-                        "the goal is not yet connected to the estimated graph, so no intervention is known to "
-                        "raise its chance. The rule falls back to path costs g + h and the tie-break.</div>",
-                        unsafe_allow_html=True)
+    from hrc.graphs import discoverable_parents
+    true = R.true_graph_of(run)
+    ss[K_RECORDED], ss[K_TRUTH] = run, (true, discoverable_parents(true))
+    ss[K_SOURCE], ss[K_FOLLOW] = "recorded", True
+    ss[K_NOTICE] = f"Showing the branch {run.name!r}."
 
 
 def _curves_panel(view: RunView, snap: S.Snapshot) -> None:
@@ -569,7 +541,7 @@ def _timeline_panel(view: RunView, snap: S.Snapshot) -> None:
 
 
 def _save_panel(view: RunView, snap: S.Snapshot) -> None:
-    with st.expander("💾 Save and export", expanded=False):
+    with st.expander("Save and export", icon=":material/save:", expanded=False):
         c1, c2, c3, c4 = st.columns(4)
         c1.download_button("Events (JSONL)", R.events_jsonl(view.events), file_name="events.jsonl",
                            mime="application/jsonl", key="dl_events", on_click="ignore")
@@ -662,16 +634,17 @@ def render() -> None:
         st.markdown(f"**{S.KIND_ICONS.get(snap.event.get('kind'), '•')} {S.describe_event(snap.event)}**")
     _status_strip(view, snap)
 
+    _graph_panel(view, snap)
     left, right = st.columns([2, 3], gap="medium")
     with left:
         _world_panel(view, snap)
     with right:
-        _graph_panel(view, snap)
-    _ranking_panel(view, snap)
+        _ranking_panel(view, snap)
     c1, c2 = st.columns([1, 1], gap="medium")
     with c1:
         _curves_panel(view, snap)
     with c2:
         _timeline_panel(view, snap)
+    TP.render_branch(_branch_source(view), _branch_folder, _show_branch)
     _save_panel(view, snap)
     start_engine_warmup()  # after the first render: the first Step then finds torch imported
