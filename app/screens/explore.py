@@ -9,7 +9,6 @@ event shown; every panel is rebuilt from the events up to that moment.
 from __future__ import annotations
 
 import tempfile
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,7 +42,6 @@ K_ERROR = "explore_error"              # message from the last action
 K_NOTICE = "explore_notice"
 K_UPLOAD = "explore_upload"            # (file name, env spec, description) of a valid upload
 K_UPLOAD_ERR = "explore_upload_error"
-K_TMP = "explore_tmpdir"
 
 
 # ------------------------------------------------------------------------- cached, immutable things
@@ -459,10 +457,7 @@ def _branch_source(view: RunView) -> dict | None:
 
 def _branch_folder() -> str:
     """Where this session's branch run folders go: inside the session's temp folder, made on use."""
-    ss = st.session_state
-    if K_TMP not in ss:
-        ss[K_TMP] = tempfile.mkdtemp(prefix="hrc-session-")
-    return ss[K_TMP]
+    return str(R.session_temp(st.session_state).sub("branches"))
 
 
 def _show_branch(folder: str) -> None:
