@@ -63,8 +63,9 @@ def test_a_run_is_a_function_of_seed_and_choices_and_resumes_exactly(tmp_path):
         made = 0
         while not engine.finished:
             if engine.phase == "choose":
-                valid = engine.preview_choice()["valid_choices"]
-                engine.step(choice=valid[-1])           # always the last accepted candidate
+                preview = engine.preview_choice()
+                others = [n for n in preview["valid_choices"] if n != preview["rule_pick"]]
+                engine.step(choice=(others or preview["valid_choices"])[0])   # disagree with the rule
                 made += 1
                 if stop_after is not None and made == stop_after:
                     return engine

@@ -87,7 +87,7 @@ class HRCConfig:
     """Monte-Carlo rollouts per ECE estimate of the ranking rules."""
     rank_max_enumerate: int = 10
     """Hybrid rule: exhaustive subset search up to this many relevant controllable subgoals, greedy beyond."""
-    rank_model: str = "clean-rows"
+    rank_model: str = "all-data"
     """Model the ECE rollouts of the ece/hybrid rules read: ``all-data`` (every EV, fitted on every row of D, hrc.ranking.data_model) or ``clean-rows`` (the discovery result's clean-row mechanisms, the earlier behaviour). Decision: all-data, see hrc.ranking.data_model."""
     tie_break: str = "lowest-g"
     """Ranking fallback when the rule's own score cannot decide: ``lowest-g`` (f = g + h, then g) or ``first-accepted`` (the published stable sort). Decision: lowest-g, see hrc.ranking.rules."""

@@ -294,13 +294,26 @@ class HRCEngine:
         return bool(self.data_xn[:, self.goal].any() or self.data_x[:, self.goal].any())
 
     def _ranking_model(self):
+        """The model the rules rank on: the true one (oracle-* rules, oracle discovery), else by ``rank_model``.
+
+        Decision: ``all-data`` (default) fits :class:`hrc.ranking.data_model.AllDataModel` on every
+        row of D, once per size of D (a derived cache, refitted identically after a load);
+        ``clean-rows`` uses the discovery result's clean-row mechanisms (the earlier behaviour).
+        """
         from hrc.ranking import LearnedModel
+        from hrc.ranking.data_model import AllDataModel
 
         if self.config.rule.startswith("oracle-"):
             return self._true_model()
         if isinstance(self.result, OracleDiscovery):
             return self.result.mechanisms
-        return LearnedModel(self.result.graph, self.result.mechanisms)
+        if self.config.rank_model == "clean-rows":
+            return LearnedModel(self.result.graph, self.result.mechanisms)
+        cached = getattr(self, "_data_model", None)
+        if cached is None or cached[0] != len(self.data_a):
+            model = AllDataModel.fit(self.data_x, self.data_xn, self.data_a, self.names, self.goal)
+            self._data_model = cached = (len(self.data_a), model)
+        return cached[1]
 
     def _true_model(self):
         from hrc.ranking import TrueModel
