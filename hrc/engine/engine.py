@@ -281,7 +281,10 @@ class HRCEngine:
         pick = self._rule_pick(copy.deepcopy(self.rng))
         following = pick["result"] is None
         scored = self._rule_pick(copy.deepcopy(self.rng), follow_plan=False) if following else pick
-        base = {r: names[self._rule_pick(copy.deepcopy(self.rng), rule=r, follow_plan=False)["x"]] for r in BASE_RULES}
+        base = {}
+        for r in BASE_RULES:     # the configured rule's own ranking is reused: same generator state, same result
+            res = scored if r == self.config.rule else self._rule_pick(copy.deepcopy(self.rng), r, follow_plan=False)
+            base[r] = names[res["x"]]
         return {"iteration": self.iteration, "rule": self.config.rule, "rule_pick": names[pick["x"]],
                 "following_plan": following, "plan": pick["plan"], "tie_break": pick["tie_break"],
                 "ece_defined": pick["ece_defined"], "candidates": scored["candidates"],
