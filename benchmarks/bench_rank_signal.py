@@ -67,7 +67,7 @@ def run_one(world: str, variant: str, seed: int, budget: int) -> dict:
             "intervened": [e.chosen for e in choices],
             "probes_to_half": half, "finish_reason": engine.finish_reason,
             "training_probes": engine.training_probes, "final_success": engine.success,
-            "wall_seconds": round(time.perf_counter() - t0, 1)}
+            "wall_seconds": round(time.perf_counter() - t0, 1), "load_average": round(os.getloadavg()[0], 2)}
 
 
 def summarise(rows: list[dict]) -> dict:
@@ -124,7 +124,7 @@ def main() -> None:
                 print(json.dumps({k: row[k] for k in ("world", "variant", "seed", "ranked", "nonzero_ece_fraction",
                                                         "probes_to_half", "wall_seconds")}), flush=True)
     rows = [json.loads(p.read_text()) for p in sorted(RUNS.glob("*.json"))]
-    summary = {"load_start": load_start, "load_end": os.getloadavg()[0], "worlds": summarise(rows), "runs": rows}
+    summary = {"load_start": load_start,  # of this invocation; each run also records its own load_average "load_end": os.getloadavg()[0], "worlds": summarise(rows), "runs": rows}
     (RESULTS / "rank_signal.json").write_text(json.dumps(summary, indent=2))
     print(json.dumps(summary["worlds"], indent=2))
 
