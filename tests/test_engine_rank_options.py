@@ -70,3 +70,14 @@ def test_all_data_model_gives_the_tree_non_zero_ece_where_clean_rows_gives_none(
     assert all(e.ece_defined for e in new)
     assert any((c["ece"] or 0) > 0 for e in new for c in e.candidates)
     assert not any((c["ece"] or 0) > 0 for e in old for c in e.candidates)
+
+
+def test_a_checkpoint_from_before_rank_model_resumes_on_the_clean_row_model(tmp_path):
+    # such a run ranked on the clean-row mechanisms: switching model mid-run would break exact resume
+    eng = HRCEngine(small(discovery="ssd", rank_model="clean-rows"))
+    eng.run("intervention")
+    eng.save(tmp_path / "ck")
+    state = json.loads((tmp_path / "ck" / "state.json").read_text())
+    del state["config"]["rank_model"]
+    (tmp_path / "ck" / "state.json").write_text(json.dumps(state))
+    assert HRCEngine.load(tmp_path / "ck").config.rank_model == "clean-rows"
