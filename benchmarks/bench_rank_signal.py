@@ -124,7 +124,8 @@ def main() -> None:
                 print(json.dumps({k: row[k] for k in ("world", "variant", "seed", "ranked", "nonzero_ece_fraction",
                                                         "probes_to_half", "wall_seconds")}), flush=True)
     rows = [json.loads(p.read_text()) for p in sorted(RUNS.glob("*.json"))]
-    summary = {"load_start": load_start,  # of this invocation; each run also records its own load_average "load_end": os.getloadavg()[0], "worlds": summarise(rows), "runs": rows}
+    # load of this invocation; each run also records its own load_average
+    summary = {"load_start": load_start, "load_end": os.getloadavg()[0], "worlds": summarise(rows), "runs": rows}
     (RESULTS / "rank_signal.json").write_text(json.dumps(summary, indent=2))
     print(json.dumps(summary["worlds"], indent=2))
 
