@@ -35,7 +35,7 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 RESULTS = REPO / "benchmarks" / "results"
 RUNS = RESULTS / "rank_signal"
-BUDGETS = {"tree:b=2,d=3": 150_000, "minicraft": 300_000, "tree:b=3,d=3": 300_000}
+BUDGETS = {"tree:b=2,d=3": 150_000, "minicraft": 300_000, "tree:b=3,d=3": 300_000, "semi-er:n=30,c=0.5": 300_000}
 VARIANTS = {"hybrid-clean-rows": dict(rule="hybrid", rank_model="clean-rows"),
             "hybrid-all-data": dict(rule="hybrid", rank_model="all-data"),
             "random": dict(rule="random")}

@@ -101,5 +101,7 @@ def test_fit_refuses_bad_shapes_and_handles_empty_data():
     x, xn, a = hand_made()
     with pytest.raises(ValueError, match="AllDataModel.fit needs"):
         AllDataModel.fit(x, xn[:, :3], a, NAMES, "goal")
+    with pytest.raises(ValueError, match="goal 'iron' is not one of the variables"):
+        AllDataModel.fit(x, xn, a, NAMES, "iron")
     empty = AllDataModel.fit(np.zeros((0, 6)), np.zeros((0, 6)), np.zeros(0), NAMES, "goal")
     assert not empty.seen_on and np.all(empty.prob_on(np.zeros((2, 6), bool)) == 0)

@@ -74,7 +74,7 @@ BIC_WEIGHT = 0.5
 
 @dataclass(frozen=True)
 class ChildFit:
-    """One child's mechanism: variable parents, whether the action is a parent, and its table."""
+    """One child's mechanism: variable parents, the action indicators among its parents, and its table."""
 
     parents: tuple[int, ...]
     actions: tuple[int, ...]     # action codes whose indicator "a = v" is a parent (codes: sorted actions of D)
@@ -125,6 +125,8 @@ class AllDataModel:
             raise ValueError(f"AllDataModel.fit needs X_t and X_next of shape (N, {len(names)}) and N actions; "
                              f"got {x_t.shape}, {x_next.shape}, {action.shape}")
         names = tuple(names)
+        if isinstance(goal, str) and goal not in names:
+            raise ValueError(f"goal {goal!r} is not one of the variables: {', '.join(names)}")
         goal_i = names.index(goal) if isinstance(goal, str) else int(goal)
         if n_rows == 0:
             fits = [ChildFit((), (), np.zeros(1), 0, 0) for _ in names]
