@@ -14,11 +14,12 @@ no model). Reported per run and per world:
 Each run's result is written to ``benchmarks/results/rank_signal/<world>__<variant>__<seed>.json``
 and skipped when it exists (resumable); the summary goes to ``benchmarks/results/rank_signal.json``.
 
-    .venv/bin/python benchmarks/bench_rank_signal.py [--worlds tree:b=2,d=3 minicraft tree:b=3,d=3]
-        [--seeds 0 1 2] [--budget-scale 1.0]
+    .venv/bin/python benchmarks/bench_rank_signal.py [--worlds tree:b=2,d=3 minicraft tree:b=3,d=3
+        semi-er:n=30,c=0.5] [--seeds 0 1 2] [--variants ...] [--budget-scale 1.0] [--summary-only]
 
-Full figures (3 worlds × 3 seeds × 3 variants = 27 runs): about 15 minutes of CPU on the shared
-2-core machine at the default budgets.
+Full figures (4 worlds × 3 seeds × 3 variants = 36 runs): about 15 minutes of wall time on the
+shared 2-core machine at the default budgets (semi-ER n = 30 is two thirds of it); 2D-Minecraft
+(``--worlds minecraft``, 300 k) about 2.5 minutes per run.
 """
 
 from __future__ import annotations
