@@ -152,8 +152,9 @@ class CandidateScore:
     effect and it falls back to shortest-path) or ``nodes on the paths from S to the goal``
     (hybrid ranking subsets; g is then g(S)). h = f = inf where there is no estimated path.
     subset: the subset the numbers are for (``hybrid``: the best subset containing the subgoal);
-    score: what the rule ranked by first (ECE, f = g + h, g(S) + h(S); inf = not eligible;
-    None for random).
+    score: what the rule ranked by first: ``ece``: ECE (None when undefined); ``shortest-path``:
+    f; ``hybrid``: g(S) + h(S) (inf = not eligible), or f when it fell back to shortest-path;
+    None for random.
 
     Decision (serialisation): :meth:`to_dict` writes every infinite or missing number as
     JSON null (never the string "inf"), and ``has_path`` (h finite) says which null means
