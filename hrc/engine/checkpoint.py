@@ -391,7 +391,8 @@ def load_engine(cls, directory: Path):
         raise CheckpointError(f"checkpoint {directory} is incomplete: missing {', '.join(missing)}")
     try:
         state = _verify(directory)
-        config = HRCConfig.from_dict(state["config"])
+        # runs checkpointed before rank_model existed ranked on the clean-row model: resume them on it
+        config = HRCConfig.from_dict({"rank_model": "clean-rows", **state["config"]})
         tstate = torch.load(directory / "torch.pt", weights_only=True)
         arrays = _read_arrays(directory / "arrays.npz")
         events = [event_from_dict(json.loads(line)) for line in
