@@ -27,7 +27,7 @@ BENCHMARKS: dict[str, tuple[list[str], list[str]]] = {
     "cost": (["--quick"], []),
     "discovery": (["--quick"], []),
     "targeting": (["--smoke"], []),
-    "hidden": (["--smoke"], []),
+    "hidden": (["--report-only"], []),
     "app": (["--steps", "4", "--repeats", "1"], []),
     "engine": (["--report-only"], []),
     "baselines": (["--report-only"], []),
