@@ -54,10 +54,11 @@ def register(sub) -> None:
 
 
 def _check_positive(args) -> None:
-    for label in ("samples", "delta", "chain", "num_envs"):
-        v = getattr(args, label)
-        if v < 1:
-            raise ValueError(f"--{label.replace('_', '-')} must be ≥ 1, got {v}")
+    from hrc.limits import MAX_DELTA, MAX_GRAPH_NODES, MAX_NUM_ENVS, MAX_SAMPLES, check_count
+
+    maxima = {"samples": MAX_SAMPLES, "delta": MAX_DELTA, "chain": MAX_GRAPH_NODES, "num_envs": MAX_NUM_ENVS}
+    for label, limit in maxima.items():
+        check_count(getattr(args, label), f"--{label.replace('_', '-')}", limit)
 
 
 def _method(args):
@@ -69,9 +70,11 @@ def run_env(args) -> dict:
 
     from hrc.discovery.collect import collect_interventions
     from hrc.envs import make_batched, oracle_controller
+    from hrc.envs.reach import check_world_goal
 
     options = {"goal": args.goal} if args.goal else {}
     world = make_batched(args.env, num_envs=args.num_envs, seed=args.seed, **options)
+    check_world_goal(world, args.env)  # before any sampling, as hrc run does
     truth = world.subgoal_graph
     oracle = oracle_controller(world)
     rng = np.random.default_rng(args.seed)
@@ -155,7 +158,9 @@ def handler(args) -> int:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(text, encoding="utf-8")
         c = out.get("comparison")
-        line = f"{out['method']}: {len(out['edges'])} edges, fit {out['fit_seconds']:.2f} s on {out['n_transitions']:,} transitions"
+        n_sub = sum(1 for e in out["edges"] if e["source"] != "A")
+        # Counted as SHD counts: edges between subgoals; the A -> root edges are reported apart.
+        line = f"{out['method']}: {n_sub} edges between subgoals (+{len(out['edges']) - n_sub} from A), fit {out['fit_seconds']:.2f} s on {out['n_transitions']:,} transitions"
         if c:
             line += (f"; SHD vs true {c['true']['shd']} (missing {c['true']['missing']}, extra {c['true']['extra']}),"
                      f" vs discoverable {c['discoverable']['shd']}")

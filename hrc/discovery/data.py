@@ -26,9 +26,10 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from hrc.graphs.model import check_names
+from hrc.limits import MAX_NPZ_FILE_BYTES, check_npz
 
-MAX_NPZ_BYTES = 2 * 1024**3
-"""Largest transition file accepted (2 GiB ≈ 40 M transitions over 22 variables)."""
+MAX_NPZ_BYTES = MAX_NPZ_FILE_BYTES
+"""Largest transition file accepted, as stored; its decompressed size is bounded too (hrc.limits)."""
 
 NPZ_KEYS = ("X_t", "X_next", "action", "intervened", "names")
 
@@ -153,6 +154,7 @@ def load_npz(path: str | os.PathLike) -> TransitionData:
     label = f"transition file {p.name!r}"
     if not zipfile.is_zipfile(p):
         raise ValueError(f"{label} is not a valid .npz archive (np.savez output expected)")
+    check_npz(p, label)  # decompressed sizes, before any array is read
     try:
         with np.load(p, allow_pickle=False) as z:
             missing = [k for k in NPZ_KEYS if k not in z.files]

@@ -19,6 +19,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from hrc.limits import check_npz
+
 from hrc.engine.config import HRCConfig
 from hrc.engine.events import event_from_dict
 
@@ -89,6 +91,7 @@ def load_engine(cls, directory: Path):
             raise ValueError(f"checkpoint version {state.get('version')!r}, expected {CHECKPOINT_VERSION}")
         config = HRCConfig.from_dict(state["config"])
         tstate = torch.load(directory / "torch.pt", weights_only=True)
+        check_npz(directory / "arrays.npz", "arrays.npz")  # decompressed size bounded before reading
         with np.load(directory / "arrays.npz", allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
         events = [event_from_dict(json.loads(line)) for line in

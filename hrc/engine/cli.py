@@ -39,9 +39,10 @@ def register(sub) -> None:
 
 
 def _parse_value(text: str):
+    """JSON if it parses (``64``, ``true``, ``[256, 256]``), else the text itself; types are checked later."""
     try:
         return json.loads(text)
-    except json.JSONDecodeError:
+    except (json.JSONDecodeError, RecursionError):
         return text
 
 
@@ -49,15 +50,19 @@ def build_config(args) -> "HRCConfig":
     from hrc.engine.config import HRCConfig
     from hrc.policies.config import PolicyConfig
 
+    from hrc.graphs.io import read_text_file
+    from hrc.limits import MAX_CONFIG_FILE_BYTES, loads_json
+
     data: dict = {}
     if args.config:
         path = Path(args.config)
-        if not path.is_file():
-            raise FileNotFoundError(f"config file {path} not found")
-        try:
-            data = json.loads(path.read_text())
-        except json.JSONDecodeError as e:
-            raise ValueError(f"config file {path} is not valid JSON: {e}") from None
+        label = f"--config file {str(path)!r}"
+        text = read_text_file(path, "--config", MAX_CONFIG_FILE_BYTES)
+        data = loads_json(text, label)
+        if not isinstance(data, dict):
+            raise ValueError(f"{label} must hold a JSON object of HRCConfig settings, got a {type(data).__name__}")
+        if not isinstance(data.get("policy", {}) or {}, dict):
+            raise ValueError(f"{label}: 'policy' must be an object of policy settings")
     for key in ("env", "goal", "rule", "discovery", "seed", "budget"):
         v = getattr(args, key)
         if v is not None:
@@ -84,7 +89,17 @@ def build_config(args) -> "HRCConfig":
     return HRCConfig.from_dict(data)
 
 
+def _check_probe_options(args) -> None:
+    from hrc.limits import MAX_PROBES, check_count
+
+    if args.max_probes is not None:
+        check_count(args.max_probes, "--max-probes", MAX_PROBES)
+    if args.budget is not None:
+        check_count(args.budget, "--budget", MAX_PROBES)
+
+
 def run_command(args) -> int:
+    _check_probe_options(args)
     from hrc.engine.engine import HRCEngine
     from hrc.engine.recording import record_run
     from hrc.engine.runs import CHECKPOINT_DIR
@@ -115,15 +130,14 @@ def run_command(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m hrc.engine.cli run ...``: the engine's commands without the other packages' CLIs."""
+    from hrc.cli import guarded, split_debug
+
+    argv, debug = split_debug(list(sys.argv[1:] if argv is None else argv))
     parser = argparse.ArgumentParser(prog="hrc")
     sub = parser.add_subparsers(dest="command", required=True)
     register(sub)
     args = parser.parse_args(argv)
-    try:
-        return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError) as e:
-        print(f"hrc {args.command}: error: {e}", file=sys.stderr)
-        return 2
+    return guarded(args.command, lambda: args.func(args), debug)  # the one CLI error boundary
 
 
 if __name__ == "__main__":

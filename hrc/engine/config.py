@@ -7,9 +7,11 @@ docstring line says why ("Decision:").
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field, fields
 from typing import Any
 
+from hrc.limits import CONFIG_MAXIMA, MAX_HIDDEN_LAYERS, MAX_HIDDEN_UNITS, POLICY_MAXIMA, check_at_most
 from hrc.policies.config import PolicyConfig
 
 ORACLE_DISCOVERY = "oracle"
@@ -129,6 +131,7 @@ class HRCConfig:
         if not isinstance(self.policy, PolicyConfig):
             raise ValueError("policy must be a PolicyConfig")
         self.policy.validate()
+        check_maxima(self)
 
     # ------------------------------------------------------------------ files
     def to_dict(self) -> dict:
@@ -146,7 +149,12 @@ class HRCConfig:
         if unknown:
             raise ValueError(f"unknown setting(s) {sorted(unknown)}; valid: {sorted(known)}")
         d = dict(d)
+        check_setting_types(cls, d)
+        if "policy" in d:
+            if not isinstance(d["policy"], (dict, PolicyConfig)):
+                raise ValueError(f"policy must be an object of policy settings, got {d['policy']!r}")
         if "policy" in d and isinstance(d["policy"], dict):
+            check_setting_types(PolicyConfig, d["policy"], "policy.")
             d["policy"] = PolicyConfig.from_dict(d["policy"])
         cfg = cls(**d)
         cfg.validate()
@@ -154,3 +162,54 @@ class HRCConfig:
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict(), sort_keys=True)
+
+
+def _type_error(name: str, want: str, value: Any) -> ValueError:
+    return ValueError(f"{name} must be {want}, got {value!r}")
+
+
+def check_setting_types(cls, d: dict, prefix: str = "") -> None:
+    """Each value of ``d`` must have the type of its field's default, before any comparison.
+
+    ``--set budget=true`` (a bool for an int), ``policy.lr=nan`` (the string "nan", or a
+    non-finite float), ``seed=1.5`` and a list where a number belongs are refused with one
+    line naming the setting; validate() then checks the ranges.
+    """
+    defaults = cls()
+    for f in fields(cls):
+        if f.name not in d:
+            continue
+        name, v, default = prefix + f.name, d[f.name], getattr(defaults, f.name)
+        if isinstance(default, bool):
+            if not isinstance(v, bool):
+                raise _type_error(name, "true or false", v)
+        elif isinstance(default, int):
+            if not isinstance(v, int) or isinstance(v, bool):
+                raise _type_error(name, "an integer", v)
+        elif isinstance(default, float):
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+                raise _type_error(name, "a finite number", v)
+        elif isinstance(default, str):
+            if not isinstance(v, str):
+                raise _type_error(name, "a string", v)
+        elif default is None:  # goal: a name, or an index
+            if v is not None and not isinstance(v, str) and not (isinstance(v, int) and not isinstance(v, bool)):
+                raise _type_error(name, "a name", v)
+        elif isinstance(default, dict):
+            if not isinstance(v, dict):
+                raise _type_error(name, "an object", v)
+        elif isinstance(default, tuple):  # policy.hidden
+            if not isinstance(v, (list, tuple)) or not all(isinstance(h, int) and not isinstance(h, bool) for h in v):
+                raise _type_error(name, "a list of integers", v)
+
+
+def check_maxima(cfg: "HRCConfig") -> None:
+    """The upper bounds of hrc.limits, stated in the error (the lower ones are validate()'s)."""
+    for name, limit in CONFIG_MAXIMA.items():
+        check_at_most(getattr(cfg, name), limit, name)
+    for name, limit in POLICY_MAXIMA.items():
+        check_at_most(getattr(cfg.policy, name), limit, f"policy.{name}")
+    hidden = tuple(cfg.policy.hidden)
+    check_at_most(len(hidden), MAX_HIDDEN_LAYERS, "the number of policy.hidden layers")
+    for h in hidden:
+        check_at_most(h, MAX_HIDDEN_UNITS, "a policy.hidden layer width")

@@ -7,7 +7,8 @@ import json
 
 from hrc.graphs import save_graph
 from hrc.envs.gym_envs import ENV_IDS
-from hrc.envs.specs import ENV_SPECS, ground_truth_graph
+from hrc.envs.reach import check_goal_reachable
+from hrc.envs.specs import ENV_SPECS, ground_truth_graph, world_args
 
 _SPEC_IDS = {"minecraft": ENV_IDS["minecraft"], "minicraft": ENV_IDS["minicraft"],
              "recipes": ENV_IDS["recipes"]}
@@ -22,7 +23,8 @@ def cmd_envs(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(rows, indent=1))
         return 0
-    print("Environments (use the spec with --env; add ,goal=NAME to pick the final goal):\n")
+    print("Environments (use the spec with --env; add goal=NAME to pick the final goal: minecraft:goal=iron, "
+          "minecraft,goal=iron and tree:b=3,d=4,goal=x5 all work, as does --goal NAME):\n")
     for r in rows:
         print(f"  {r['spec']:<22} {r['id']}")
         print(f"  {'':<22} {r['description']}")
@@ -33,8 +35,14 @@ def cmd_envs(args: argparse.Namespace) -> int:
 
 
 def cmd_graph(args: argparse.Namespace) -> int:
+    family, source, _ = world_args(args.env, goal=args.goal)
     graph = ground_truth_graph(args.env, goal=args.goal)
+    if family == "crafting":  # the objects the world places (its default counts) decide what is obtainable
+        check_goal_reachable(graph, args.env, source, source.default_counts)
+    else:
+        check_goal_reachable(graph, args.env)
     path = save_graph(graph, args.out)
+    # Edges are counted as SHD counts them: between subgoals; the A -> root edges are the roots.
     print(f"wrote the ground-truth subgoal graph of {args.env!r} ({graph.n} subgoals, {len(graph.edges)} edges "
           f"between subgoals, {len(graph.roots)} root subgoal(s), goal {graph.goal_name!r}) to {path}")
     return 0

@@ -50,16 +50,16 @@ from typing import Any, Mapping
 
 from hrc.graphs import AND, OR, GraphError, SubgoalGraph
 from hrc.graphs.io import decode_text, parse_json, read_text_file
+from hrc.limits import MAX_EPISODE_STEPS, MAX_RECIPE_FILE_BYTES
 
-MAX_RECIPE_FILE_BYTES = 1024 * 1024
-"""Largest recipe book accepted (1 MiB is far more than any hand-written book)."""
+# MAX_RECIPE_FILE_BYTES (re-exported here): largest recipe book accepted, see hrc.limits.
 MAX_ITEMS = 63
 """Items are held as bits of one int64 per world (bit 63 is the sign bit, so 63 items)."""
 MAX_OBJECT_TYPES = 32
 MAX_GRID_SIDE = 32
 """Per-world lookup tables have one row per cell; 32×32 keeps 1,024 worlds in tens of MB."""
 MIN_GRID_SIDE = 3
-MAX_STEPS_LIMIT = 100_000
+MAX_STEPS_LIMIT = MAX_EPISODE_STEPS
 MAX_OBJECT_COUNT = 100
 
 PICKUP = "pickup"
@@ -319,6 +319,9 @@ def recipe_book_from_json(data: Any, label: str = "recipe book") -> RecipeBook:
                           tuple(objects), tuple(items), tuple(recipes))
     except GraphError as e:
         msg = str(e)
+        inner = f"recipe book {name!r}: "  # _derive_graph names the book; the caller's label already does
+        if msg.startswith(inner):
+            msg = msg[len(inner):]
         if not msg.startswith(label):
             msg = f"{label}: {msg}"
         raise GraphError(msg) from None

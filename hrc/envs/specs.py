@@ -26,6 +26,7 @@ from typing import Any
 
 from hrc.graphs import GraphError, SubgoalGraph, load_graph, semi_er_graph, tree_graph
 from hrc.envs.recipes import RecipeBook, builtin_book, load_recipe_book
+from hrc.limits import MAX_EPISODE_STEPS, MAX_NUM_ENVS, MAX_SPEC_CHARS, check_count
 
 CRAFTING_KINDS = ("minecraft", "minicraft", "recipes")
 SYNTHETIC_KINDS = ("tree", "semi-er", "graph")
@@ -90,7 +91,16 @@ def parse_env_spec(spec: str | EnvSpec) -> EnvSpec:
         return spec
     if not isinstance(spec, str) or not spec.strip():
         raise ValueError(f"environment spec must be a non-empty string, got {spec!r}; kinds: {', '.join(KINDS)}")
+    if len(spec) > MAX_SPEC_CHARS:
+        raise ValueError(f"environment spec is {len(spec):,} characters long; the limit is {MAX_SPEC_CHARS:,}")
     kind, _, rest = spec.strip().partition(":")
+    if "," in kind and kind.partition(",")[0].strip().lower() in KINDS:
+        # ``minecraft,goal=diamond`` (what "add ,goal=NAME" suggests) means ``minecraft:goal=diamond``
+        kind, _, head = kind.partition(",")
+        rest = head + (":" + rest if rest else "")
+        if kind.strip().lower() in PATH_KINDS:
+            raise ValueError(f"spec {spec!r}: {kind.strip()} needs a file path first, "
+                             f"e.g. {kind.strip()}:my_file.json,goal=NAME")
     kind = kind.strip().lower()
     if kind not in KINDS:
         raise ValueError(f"unknown environment kind {kind!r} in spec {spec!r}; valid kinds: {', '.join(KINDS)} "
@@ -124,6 +134,11 @@ def _merged(spec: str | EnvSpec, options: dict[str, Any]) -> EnvSpec:
         if key not in VALID_KEYS[es.kind]:
             valid = [k for k in VALID_KEYS[es.kind] if k != "path"]
             raise ValueError(f"unknown option {key!r} for environment {es.kind}; valid: {', '.join(valid)}")
+        if key == "goal" and key in params and params[key] != val:
+            # Decision: two different goals (``recipes:K,goal=pizza`` with ``--goal lunch``) are refused,
+            # not silently resolved: the run would print one goal and pursue the other.
+            raise ValueError(f"environment {spec}: the spec says goal={params[key]} but the goal option says "
+                             f"{val}; give the goal once")
         params[key] = val
     if "false" in params:
         params["false_rate"] = params.pop("false")
@@ -178,6 +193,7 @@ def world_args(spec: str | EnvSpec, **options) -> tuple[str, Any, dict[str, Any]
         book = book_for(es)
         kw = {k: p[k] for k in ("layout", "counts", "max_steps") if k in p}
         kw["goal"] = _goal(p.get("goal"), book.items)
+        _check_max_steps(kw)
         return "crafting", book, kw
     graph = graph_for(es)
     kw = {k: p[k] for k in ("noise", "false_rate", "max_steps") if k in p}
@@ -185,7 +201,13 @@ def world_args(spec: str | EnvSpec, **options) -> tuple[str, Any, dict[str, Any]
         if k in kw and isinstance(kw[k], int):
             kw[k] = float(kw[k])
     kw["goal"] = _goal(p.get("goal"), graph.names)
+    _check_max_steps(kw)
     return "synthetic", graph, kw
+
+
+def _check_max_steps(kw: dict[str, Any]) -> None:
+    if "max_steps" in kw:
+        check_count(kw["max_steps"], "max_steps", MAX_EPISODE_STEPS)
 
 
 def ground_truth_graph(spec: str | EnvSpec, **options) -> SubgoalGraph:
@@ -202,6 +224,7 @@ def make_batched(spec: str | EnvSpec, num_envs: int = 1, seed: int | None = None
     from hrc.envs.synthetic import BatchedSyntheticWorld
 
     rng = options.pop("rng", None)
+    check_count(num_envs, "num_envs", MAX_NUM_ENVS)
     family, source, kw = world_args(spec, **options)
     try:
         if family == "crafting":

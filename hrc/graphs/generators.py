@@ -19,8 +19,15 @@ import math
 import numpy as np
 
 from hrc.graphs.model import AND, OR, GraphError, SubgoalGraph
+from hrc.limits import MAX_GRAPH_NODES, MAX_TREE_DEPTH
 
-MAX_GENERATED_NODES = 200_000
+MAX_GENERATED_NODES = MAX_GRAPH_NODES
+"""Generated graphs obey the graph files' node bound, so whatever is generated can be written and read back."""
+
+
+def _check_seed(seed) -> None:
+    if seed is not None and (not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0):
+        raise GraphError(f"graph seed must be a non-negative integer, got {seed!r}")
 
 
 def _types(n: int, node_types: str, rng: np.random.Generator) -> tuple[str, ...]:
@@ -42,6 +49,11 @@ def tree_graph(b: int, d: int, node_types: str = "mixed", seed: int | None = 0) 
         raise GraphError(f"tree branching b must be an integer ≥ 1, got {b!r}")
     if not isinstance(d, int) or d < 1:
         raise GraphError(f"tree depth d must be an integer ≥ 1, got {d!r}")
+    if d > MAX_TREE_DEPTH:
+        raise GraphError(f"tree depth d={d:,} exceeds the limit {MAX_TREE_DEPTH}")
+    _check_seed(seed)
+    if d > 1 and b > MAX_GENERATED_NODES:  # b**d of a huge b is slow to compute; it is over the bound anyway
+        raise GraphError(f"a tree with b={b:,}, d={d} has more than {MAX_GENERATED_NODES:,} nodes (the limit)")
     n = tree_size(b, d)
     if n > MAX_GENERATED_NODES:
         raise GraphError(f"a tree with b={b}, d={d} has {n:,} nodes; the limit is {MAX_GENERATED_NODES:,}")
@@ -64,6 +76,7 @@ def semi_er_graph(n: int, c: float, node_types: str = "mixed", seed: int | None 
         raise GraphError(f"semi-ER size n={n:,} exceeds the limit {MAX_GENERATED_NODES:,}")
     if not (isinstance(c, (int, float)) and 0 < c <= 1):
         raise GraphError(f"semi-ER constant c must lie in (0, 1], got {c!r}")
+    _check_seed(seed)
     rng = np.random.default_rng(seed)
     p = semi_er_probability(int(n), float(c))
     types = _types(int(n), node_types, rng)

@@ -18,6 +18,7 @@ reported rather than silently fixed. ``links`` is accepted as a synonym of ``edg
 
 from __future__ import annotations
 
+import io
 import json
 import os
 from pathlib import Path
@@ -26,9 +27,9 @@ from typing import Any
 import networkx as nx
 
 from hrc.graphs.model import ACTION, AND, NODE_TYPES, GraphError, SubgoalGraph
+from hrc.limits import MAX_GRAPH_EDGES, MAX_GRAPH_FILE_BYTES, MAX_GRAPH_NODES, loads_json
 
-MAX_GRAPH_FILE_BYTES = 20 * 1024 * 1024
-"""Largest graph file accepted (20 MiB: a 10,000-node graph with 100,000 edges fits)."""
+# MAX_GRAPH_FILE_BYTES (re-exported here): largest graph file accepted, see hrc.limits.
 
 
 def read_text_file(path: str | os.PathLike, what: str, max_bytes: int = MAX_GRAPH_FILE_BYTES) -> str:
@@ -52,10 +53,8 @@ def decode_text(raw: bytes, label: str, max_bytes: int = MAX_GRAPH_FILE_BYTES) -
 
 
 def parse_json(text: str, label: str) -> Any:
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as e:
-        raise GraphError(f"{label} is not valid JSON: {e.msg} at line {e.lineno}, column {e.colno}") from None
+    """JSON text to data; bad JSON or nesting past ``hrc.limits.MAX_JSON_DEPTH`` is one GraphError."""
+    return loads_json(text, label, GraphError)
 
 
 def graph_from_json(data: Any, label: str = "graph") -> SubgoalGraph:
@@ -68,6 +67,16 @@ def graph_from_json(data: Any, label: str = "graph") -> SubgoalGraph:
         raise GraphError(f"{label}: 'nodes' must be a list")
     if not isinstance(edges, list):
         raise GraphError(f"{label}: 'edges' must be a list")
+    if data.get("directed", True) is not True:
+        # Decision: direction is the meaning of an edge (parent -> child); an undirected
+        # graph is refused rather than read as if its edges were directed.
+        raise GraphError(f"{label} is undirected ('directed': {data.get('directed')!r}); a subgoal graph needs "
+                         f"directed edges parent -> child")
+    if len(nodes) > MAX_GRAPH_NODES + 1:
+        raise GraphError(f"{label} has {len(nodes):,} nodes; the limit is {MAX_GRAPH_NODES:,} subgoals")
+    if len(edges) > MAX_GRAPH_EDGES + MAX_GRAPH_NODES:
+        raise GraphError(f"{label} has {len(edges):,} edges; the limit is {MAX_GRAPH_EDGES:,} between subgoals "
+                         f"(plus one from {ACTION!r} per root)")
     names: list[str] = []
     types: dict[str, str] = {}
     goal_flags: list[str] = []
@@ -135,7 +144,14 @@ def load_graph(path: str | os.PathLike) -> SubgoalGraph:
             g = nx.parse_graphml(text)
         except Exception as e:  # networkx raises several XML/NetworkX error types
             raise GraphError(f"{label} is not valid GraphML: {e}") from None
-        return graph_from_json(nx.node_link_data(g, edges="edges"), label)
+        if not g.is_directed():
+            raise GraphError(f"{label} is undirected (edgedefault=\"undirected\"); a subgoal graph needs "
+                             f"directed edges parent -> child (edgedefault=\"directed\")")
+        try:
+            data = nx.node_link_data(g, edges="edges")
+        except Exception as e:  # e.g. node ids networkx cannot serialise
+            raise GraphError(f"{label} is not a usable GraphML graph: {e}") from None
+        return graph_from_json(data, label)
     return graph_from_json(parse_json(text, label), label)
 
 
@@ -143,15 +159,23 @@ def save_graph(graph: SubgoalGraph, path: str | os.PathLike) -> Path:
     """Write ``graph`` as node-link JSON, GraphML or DOT according to the extension."""
     p = Path(path)
     ext = p.suffix.lower()
-    p.parent.mkdir(parents=True, exist_ok=True)
     if ext == ".json":
-        p.write_text(json.dumps(graph.to_dict(), indent=1), encoding="utf-8")
+        text = json.dumps(graph.to_dict(), indent=1)
     elif ext == ".graphml":
-        nx.write_graphml(graph.to_networkx(), p)
+        buf = io.BytesIO()
+        nx.write_graphml(graph.to_networkx(), buf)
+        text = buf.getvalue().decode("utf-8")
     elif ext in (".dot", ".gv"):
-        p.write_text(to_dot(graph), encoding="utf-8")
+        text = to_dot(graph)
     else:
         raise GraphError(f"unknown graph file extension {ext!r}; use .json, .graphml or .dot")
+    raw = text.encode("utf-8")
+    if len(raw) > MAX_GRAPH_FILE_BYTES and ext != ".dot" and ext != ".gv":
+        # What this writes, graph:PATH must be able to read: the same bound, refused before writing.
+        raise GraphError(f"the graph would be a {len(raw):,}-byte file; graph files are read up to "
+                         f"{MAX_GRAPH_FILE_BYTES:,} bytes, so it is not written to {str(p)!r}")
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_bytes(raw)
     return p
 
 

@@ -1,0 +1,199 @@
+"""Every size bound of the package, in one place.
+
+The CLI commands, the library loaders and the app all read their bounds from here, so a
+file one command writes is a file another accepts, and every refusal states the bound
+it hit. Each constant's docstring says why it has its value.
+
+The module also holds the two guards that need more than a comparison:
+:func:`loads_json` (JSON text with a nesting-depth bound, never a ``RecursionError``)
+and :func:`check_npz` (an ``.npz`` archive whose *decompressed* size is bounded before
+any array is read: a 3 MB file may expand to gigabytes).
+
+Decision: the bounds are generous for every published setting (2D-Minecraft, trees up
+to depth 7, semi-ER up to n = 500, 2 M probes) and small enough that no single input
+can hold a 2-core machine for more than about a minute or take more than a few GiB.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import numbers
+import zipfile
+from typing import Any
+
+MiB = 1024 * 1024
+GiB = 1024 * MiB
+
+# ----------------------------------------------------------------- files
+MAX_GRAPH_FILE_BYTES = 20 * MiB
+"""Graph files (``graph:PATH``, ``--truth``): a MAX_GRAPH_NODES-node graph with MAX_GRAPH_EDGES edges fits."""
+MAX_RECIPE_FILE_BYTES = 1 * MiB
+"""Recipe books: far more than any hand-written book (63 items at most)."""
+MAX_CONFIG_FILE_BYTES = 1 * MiB
+"""``--config`` JSON files: a configuration is a few hundred bytes."""
+MAX_NPZ_FILE_BYTES = 2 * GiB
+"""Transition files and checkpoint arrays, as stored (compressed)."""
+MAX_NPZ_DECOMPRESSED_BYTES = 2 * GiB
+"""Sum of the arrays of one ``.npz`` once decompressed (≈ 45 M transitions over 22 subgoals
+as uint8). Checked from the archive's directory before any array is read."""
+MAX_NPZ_MEMBERS = 64
+"""Arrays in one ``.npz`` (a transition file has 5, a checkpoint a few dozen)."""
+MAX_JSON_DEPTH = 64
+"""Nesting depth of any JSON document read (graph files, recipe books, configurations);
+the real formats need fewer than 6 levels."""
+
+# ----------------------------------------------------------------- worlds and graphs
+MAX_GRAPH_NODES = 10_000
+"""Subgoals of any graph: generated (``tree:``, ``semi-er:``) or read from a file. A
+10,000-node semi-ER graph (c = 1) is written in about 1 s as a 3.4 MB file."""
+MAX_GRAPH_EDGES = 100_000
+"""Edges of a graph read from a file (semi-ER with n = 10,000 and c = 1 has about 47,000)."""
+MAX_TREE_DEPTH = 64
+"""Levels of a ``tree:`` world (each level is one level of the policy hierarchy)."""
+MAX_EPISODE_STEPS = 100_000
+"""``max_steps=`` of any world, synthetic or crafting."""
+MAX_SPEC_CHARS = 4096
+"""Length of an environment spec string (a path plus a few options)."""
+
+# ----------------------------------------------------------------- run sizes
+MAX_NUM_ENVS = 4096
+"""Worlds stepped in parallel (``--num-envs``, ``num_envs``); 64 is the default."""
+MAX_DELTA = 10_000
+"""Δ, random steps after an intervention (``--delta``, ``delta``); the reference uses 50."""
+MAX_SAMPLES = 100_000
+"""Intervention-sampling trajectories per intervened subgoal or iteration (``--samples``,
+``samples_per_iteration``); the reference uses 128."""
+MAX_ATTEMPTS = 10_000_000
+"""Goal attempts (``attempts_per_iteration``, ``train_chunk_attempts``, ``goal_extra_attempts``)."""
+MAX_EVAL_EPISODES = 100_000
+"""Evaluation episodes (``eval_episodes``); 128 is the default."""
+MAX_RANK_ROLLOUTS = 100_000
+"""Monte-Carlo rollouts per ECE estimate (``rank_rollouts``); 256 is the default."""
+MAX_RANK_ENUMERATE = 20
+"""Exhaustive subset search of the hybrid rule: 2^20 subsets at most."""
+MAX_TORCH_THREADS = 256
+MAX_HIDDEN_UNITS = 8192
+"""Width of one hidden layer of a policy network."""
+MAX_HIDDEN_LAYERS = 16
+MAX_REPLAY_CAPACITY = 50_000_000
+"""Transitions of one replay buffer."""
+MAX_BATCH_SIZE = 65_536
+MAX_PROBES = 10**12
+"""``--budget``, ``--max-probes``: system probes of one run."""
+
+CONFIG_MAXIMA: dict[str, int] = {
+    "num_envs": MAX_NUM_ENVS, "delta": MAX_DELTA, "samples_per_iteration": MAX_SAMPLES,
+    "attempts_per_iteration": MAX_ATTEMPTS, "train_chunk_attempts": MAX_ATTEMPTS,
+    "goal_extra_attempts": MAX_ATTEMPTS, "eval_episodes": MAX_EVAL_EPISODES, "rank_rollouts": MAX_RANK_ROLLOUTS,
+    "rank_max_enumerate": MAX_RANK_ENUMERATE, "torch_threads": MAX_TORCH_THREADS, "budget": MAX_PROBES,
+    "n_replay": MAX_SAMPLES, "success_window": MAX_ATTEMPTS, "min_attempts": MAX_ATTEMPTS,
+    "max_stall_rounds": 1000,
+}
+"""Upper bounds of the integer fields of :class:`~hrc.engine.config.HRCConfig`."""
+POLICY_MAXIMA: dict[str, int] = {
+    "batch_size": MAX_BATCH_SIZE, "replay_capacity": MAX_REPLAY_CAPACITY,
+    "replay_capacity_high": MAX_REPLAY_CAPACITY, "horizon": MAX_EPISODE_STEPS, "horizon_high": MAX_EPISODE_STEPS,
+}
+"""Upper bounds of fields of :class:`~hrc.policies.config.PolicyConfig` (``policy.X``)."""
+
+
+def check_at_most(value: Any, limit: int | float, what: str) -> None:
+    """Refuse ``value > limit`` with one line naming ``what`` and the bound."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and value > limit:
+        raise ValueError(f"{what} is {value:,}; the limit is {limit:,}")
+
+
+def check_count(value: Any, what: str, limit: int, minimum: int = 1) -> int:
+    """An integer in ``minimum..limit`` (bools refused), else one line naming ``what``."""
+    if not isinstance(value, numbers.Integral) or isinstance(value, bool):
+        raise ValueError(f"{what} must be an integer, got {value!r}")
+    value = int(value)
+    if value < minimum:
+        raise ValueError(f"{what} must be ≥ {minimum}, got {value:,}")
+    if value > limit:
+        raise ValueError(f"{what} is {value:,}; the limit is {limit:,}")
+    return value
+
+
+# ----------------------------------------------------------------- JSON
+def json_depth(value: Any) -> int:
+    """Nesting depth of parsed JSON (a scalar is 0), without recursion."""
+    depth, stack = 0, [(value, 1)]
+    while stack:
+        v, d = stack.pop()
+        if isinstance(v, dict):
+            v = list(v.values())
+        if isinstance(v, list):
+            depth = max(depth, d)
+            stack.extend((x, d + 1) for x in v if isinstance(x, (list, dict)))
+    return depth
+
+
+def _refuse_constant(token: str) -> None:
+    raise ValueError(f"{token} is not a number JSON allows")
+
+
+def loads_json(text: str, label: str, error: type[Exception] = ValueError) -> Any:
+    """Parse JSON text; any problem is one ``error`` naming ``label``.
+
+    Refuses nesting deeper than :data:`MAX_JSON_DEPTH` (instead of a ``RecursionError``)
+    and the non-standard constants ``NaN``/``Infinity`` (never a valid setting or size).
+    """
+    try:
+        data = json.loads(text, parse_constant=_refuse_constant)
+    except json.JSONDecodeError as e:
+        raise error(f"{label} is not valid JSON: {e.msg} at line {e.lineno}, column {e.colno}") from None
+    except RecursionError:
+        raise error(f"{label} is nested more than {MAX_JSON_DEPTH} levels deep (the limit)") from None
+    except ValueError as e:  # NaN / Infinity, or an integer with too many digits
+        raise error(f"{label} is not valid JSON: {e}") from None
+    if json_depth(data) > MAX_JSON_DEPTH:
+        raise error(f"{label} is nested more than {MAX_JSON_DEPTH} levels deep (the limit)")
+    return data
+
+
+def is_finite_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+# ----------------------------------------------------------------- npz
+def check_npz(path: Any, label: str) -> None:
+    """Refuse an ``.npz`` whose arrays would decompress past the bounds, before reading any.
+
+    Reads only the zip directory and each member's ``.npy`` header: the declared sizes
+    are what ``zipfile`` will ever return (it stops at ``file_size``), and a header must
+    not describe more bytes than its member holds (numpy would allocate the header's
+    shape first). Raises ValueError naming ``label``.
+    """
+    import numpy as np
+    from numpy.lib import format as npformat
+
+    try:
+        with zipfile.ZipFile(path) as zf:
+            infos = zf.infolist()
+            if len(infos) > MAX_NPZ_MEMBERS:
+                raise ValueError(f"{label} holds {len(infos):,} arrays; the limit is {MAX_NPZ_MEMBERS}")
+            total = sum(i.file_size for i in infos)
+            if total > MAX_NPZ_DECOMPRESSED_BYTES:
+                raise ValueError(f"{label} decompresses to {total:,} bytes; the limit is "
+                                 f"{MAX_NPZ_DECOMPRESSED_BYTES:,}")
+            for info in infos:
+                if not info.filename.endswith(".npy"):
+                    continue
+                with zf.open(info) as f:
+                    version = npformat.read_magic(f)
+                    if version == (1, 0):
+                        shape, _, dtype = npformat.read_array_header_1_0(f)
+                    else:
+                        shape, _, dtype = npformat.read_array_header_2_0(f)
+                declared = math.prod(shape) * np.dtype(dtype).itemsize
+                if declared > info.file_size:
+                    raise ValueError(f"{label}: array {info.filename[:-4]!r} claims shape {shape} "
+                                     f"({declared:,} bytes) but holds only {info.file_size:,} bytes")
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, OSError, NotImplementedError) as e:
+        raise ValueError(f"{label} is not a valid .npz archive: {e}") from None
+    except ValueError as e:
+        if str(e).startswith(label):
+            raise
+        raise ValueError(f"{label} is not a valid .npz archive: {e}") from None
