@@ -1,0 +1,29 @@
+"""HRC Explorer: Hierarchical RL with Targeted Causal Interventions (Khorasani et al., ICML 2025).
+
+Importing ``hrc`` registers the Gymnasium ids (as MiniGrid does on its top-level import),
+so ``import hrc; gymnasium.make("hrc/Minecraft2D-v0")`` works. The ids use string entry
+points: nothing of the worlds is imported until an env is made, so the import stays cheap
+(gymnasium itself, which every ``hrc`` command imports anyway).
+"""
+
+GYM_ENTRY_POINTS = {
+    "hrc/Minecraft2D-v0": "hrc.envs.gym_envs:Minecraft2DEnv",
+    "hrc/MiniCraft-v0": "hrc.envs.gym_envs:MiniCraftEnv",
+    "hrc/CraftingWorld-v0": "hrc.envs.gym_envs:CraftingEnv",
+    "hrc/SubgoalGraph-v0": "hrc.envs.gym_envs:SubgoalGraphEnv",
+}
+"""Every Gymnasium id of the package and its entry point (the one table; hrc.envs.register_envs uses it)."""
+
+
+def register_gym_ids() -> None:
+    """Register :data:`GYM_ENTRY_POINTS` with Gymnasium. Idempotent; a no-op without gymnasium."""
+    try:
+        import gymnasium as gym
+    except ImportError:  # the library's non-RL parts work without it
+        return
+    for env_id, entry in GYM_ENTRY_POINTS.items():
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point=entry)
+
+
+register_gym_ids()

@@ -27,7 +27,7 @@ cold path; tests/test_app_views.py checks the two stay equal."""
 DISCOVERY_METHODS = ("ssd", "ssd-l0", "sdi")
 DEFAULT_GOAL_MINECRAFT = "iron"
 DEFAULT_BUDGET = 300_000
-MAX_UPLOAD_BYTES = 20 * 1024 * 1024
+from hrc.limits import MAX_GRAPH_FILE_BYTES as MAX_UPLOAD_BYTES  # noqa: E402  (the graph reader's bound)
 
 
 class UploadError(ValueError):
@@ -79,12 +79,13 @@ def validate_upload(name: str, raw: bytes, folder: str | None = None) -> tuple[s
         raise UploadError(f"{name}: use a .json (graph or recipe book) or .graphml (graph) file")
     kind = "graph"
     if suffix == ".json":
+        from hrc.limits import loads_json
+
         try:
-            data = json.loads(raw.decode("utf-8"))
+            text = raw.decode("utf-8")
         except UnicodeDecodeError:
             raise UploadError(f"{name} is not UTF-8 text") from None
-        except json.JSONDecodeError as e:
-            raise UploadError(f"{name} is not valid JSON: {e.msg} at line {e.lineno}, column {e.colno}") from None
+        data = loads_json(text, name, UploadError)  # nesting depth bounded like every JSON reader
         if isinstance(data, dict) and ("recipes" in data or data.get("format") == "hrc-recipe-book"):
             kind = "recipes"
     out_dir = Path(folder or tempfile.mkdtemp(prefix="hrc-world-"))

@@ -155,8 +155,9 @@ def handler(args) -> int:
     out = run_env(args) if args.env else run_data(args)
     text = json.dumps(out, indent=1)
     if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(text, encoding="utf-8")
+        from hrc.graphs.io import write_output
+
+        write_output(args.out, text.encode("utf-8"))
         c = out.get("comparison")
         n_sub = sum(1 for e in out["edges"] if e["source"] != "A")
         # Counted as SHD counts: edges between subgoals; the A -> root edges are reported apart.

@@ -266,16 +266,12 @@ ENV_IDS = {
 
 
 def register_envs() -> None:
-    """Register the ids (string entry points, so importing gymnasium stays cheap). Idempotent."""
-    entries = {
-        "hrc/Minecraft2D-v0": "hrc.envs.gym_envs:Minecraft2DEnv",
-        "hrc/MiniCraft-v0": "hrc.envs.gym_envs:MiniCraftEnv",
-        "hrc/CraftingWorld-v0": "hrc.envs.gym_envs:CraftingEnv",
-        "hrc/SubgoalGraph-v0": "hrc.envs.gym_envs:SubgoalGraphEnv",
-    }
-    for env_id, entry in entries.items():
-        if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point=entry)
+    """Register the ids (string entry points, so importing gymnasium stays cheap). Idempotent.
+
+    ``import hrc`` already does this; the table is :data:`hrc.GYM_ENTRY_POINTS`."""
+    from hrc import register_gym_ids
+
+    register_gym_ids()
 
 
 def make_env(spec: str, render_mode: str | None = None, **options) -> gym.Env:

@@ -137,6 +137,9 @@ def graph_from_json(data: Any, label: str = "graph") -> SubgoalGraph:
 def load_graph(path: str | os.PathLike) -> SubgoalGraph:
     """Load and validate a graph file (``.json`` node-link or ``.graphml``)."""
     p = Path(path)
+    if p.suffix.lower() in (".dot", ".gv"):
+        raise GraphError(f"graph file {p.name!r}: DOT files are written for Graphviz, not read; "
+                         f"use the .json or .graphml form of the graph")
     text = read_text_file(p, "graph")
     label = f"graph file {p.name!r}"
     if p.suffix.lower() == ".graphml":
@@ -168,14 +171,23 @@ def save_graph(graph: SubgoalGraph, path: str | os.PathLike) -> Path:
     elif ext in (".dot", ".gv"):
         text = to_dot(graph)
     else:
-        raise GraphError(f"unknown graph file extension {ext!r}; use .json, .graphml or .dot")
+        raise GraphError(f"graph file {str(p)!r}: unknown extension {ext!r}; use .json, .graphml or .dot")
     raw = text.encode("utf-8")
     if len(raw) > MAX_GRAPH_FILE_BYTES and ext != ".dot" and ext != ".gv":
         # What this writes, graph:PATH must be able to read: the same bound, refused before writing.
         raise GraphError(f"the graph would be a {len(raw):,}-byte file; graph files are read up to "
                          f"{MAX_GRAPH_FILE_BYTES:,} bytes, so it is not written to {str(p)!r}")
-    p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_bytes(raw)
+    return write_output(p, raw)
+
+
+def write_output(path: str | os.PathLike, raw: bytes) -> Path:
+    """Write an output file; an OSError (unwritable folder, full disk) always names the file."""
+    p = Path(path)
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_bytes(raw)
+    except OSError as e:
+        raise OSError(e.errno, e.strerror or str(e), str(p)) from None
     return p
 
 
