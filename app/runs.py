@@ -13,6 +13,7 @@ import io
 import json
 import tempfile
 import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import Any
@@ -235,7 +236,10 @@ def extract_run_zip(data: bytes, label: str = "upload") -> Path:
         out = Path(tempfile.mkdtemp(prefix="hrc-upload-")) / _slug(PurePosixPath(label).stem)
         out.mkdir()
         for fname, info in wanted.items():
-            raw = zf.read(info)
+            try:
+                raw = zf.read(info)
+            except (zipfile.BadZipFile, EOFError, zlib.error, NotImplementedError, OSError) as e:
+                raise RunError(f"{label}: {fname} cannot be read from the zip ({e or type(e).__name__})") from None
             try:
                 raw.decode("utf-8")
             except UnicodeDecodeError:
@@ -246,6 +250,8 @@ def extract_run_zip(data: bytes, label: str = "upload") -> Path:
             json.loads((out / "summary.json").read_text(encoding="utf-8"))
         except json.JSONDecodeError as e:
             raise RunError(f"{label}: summary.json is not valid JSON ({e.msg}, line {e.lineno})") from None
+        except RecursionError:
+            raise RunError(f"{label}: summary.json is nested too deeply to be a run summary") from None
     return out
 
 

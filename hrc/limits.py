@@ -20,6 +20,7 @@ import json
 import math
 import numbers
 import zipfile
+import zlib
 from typing import Any
 
 MiB = 1024 * 1024
@@ -191,7 +192,7 @@ def check_npz(path: Any, label: str) -> None:
                 if declared > info.file_size:
                     raise ValueError(f"{label}: array {info.filename[:-4]!r} claims shape {shape} "
                                      f"({declared:,} bytes) but holds only {info.file_size:,} bytes")
-    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, OSError, NotImplementedError) as e:
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, zlib.error, EOFError, OSError, NotImplementedError) as e:
         raise ValueError(f"{label} is not a valid .npz archive: {e}") from None
     except ValueError as e:
         if str(e).startswith(label):

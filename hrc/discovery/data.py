@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import os
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -162,7 +163,7 @@ def load_npz(path: str | os.PathLike) -> TransitionData:
                 raise ValueError(f"{label} lacks array(s) {', '.join(missing)}; "
                                  f"expected {', '.join(NPZ_KEYS)}")
             arrays = {k: z[k] for k in NPZ_KEYS}
-    except (zipfile.BadZipFile, OSError, EOFError) as e:
+    except (zipfile.BadZipFile, zlib.error, OSError, EOFError) as e:
         raise ValueError(f"{label} is not a valid .npz archive: {e}") from None
     except ValueError as e:
         if "pickle" in str(e).lower():

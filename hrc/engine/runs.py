@@ -93,6 +93,8 @@ def _loads(text: str, label: str) -> Any:
         return json.loads(text, parse_constant=_refuse_constant)
     except json.JSONDecodeError as e:
         raise RunError(f"{label} is not valid JSON: {e.msg} at line {e.lineno}, column {e.colno}") from None
+    except RecursionError:
+        raise RunError(f"{label} is nested too deeply to be a run file") from None
     except ValueError as e:
         raise RunError(f"{label} is not valid JSON: {e}") from None
 

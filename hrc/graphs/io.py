@@ -187,7 +187,9 @@ def write_output(path: str | os.PathLike, raw: bytes) -> Path:
         p.parent.mkdir(parents=True, exist_ok=True)
         p.write_bytes(raw)
     except OSError as e:
-        raise OSError(e.errno, e.strerror or str(e), str(p)) from None
+        reason = (e.strerror or type(e).__name__).lower()
+        where = f" ({str(e.filename)!r}: {reason})" if e.filename and str(e.filename) != str(p) else f": {reason}"
+        raise OSError(e.errno, f"cannot write {str(p)!r}{where}") from None
     return p
 
 
