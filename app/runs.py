@@ -20,6 +20,8 @@ from typing import Any
 
 import pandas as pd
 
+import hrc.limits as limits
+
 from hrc.graphs import GraphError, SubgoalGraph, graph_from_json
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -29,10 +31,10 @@ BENCHMARK_RUNS_DIR = REPO_ROOT / "assets" / "benchmark_runs"
 one world, several seeds each, for the Compare page. One sub-folder per world, one run folder per
 (method, seed)."""
 RUN_FILES = ("events.jsonl", "curve.csv", "summary.json")
-MAX_ZIP_BYTES = 50 * 1024 * 1024
+MAX_ZIP_BYTES = limits.MAX_UPLOAD_ZIP_BYTES
 """Largest accepted run zip (a recorded run is a few MB; checkpoints are not needed to view)."""
-MAX_ZIP_MEMBERS = 2000
-MAX_MEMBER_BYTES = 40 * 1024 * 1024
+MAX_ZIP_MEMBERS = limits.MAX_UPLOAD_ZIP_MEMBERS
+MAX_MEMBER_BYTES = limits.MAX_UPLOAD_MEMBER_BYTES
 DEFAULT_RUN_PREFERENCE = ("minecraft-iron-hybrid", "tree-hybrid", "minicraft", "tree", "semi-er")
 """Which shipped run the Explore page opens on (first folder whose name starts with one of these)."""
 

@@ -40,6 +40,18 @@ MAX_NPZ_DECOMPRESSED_BYTES = 2 * GiB
 as uint8). Checked from the archive's directory before any array is read."""
 MAX_NPZ_MEMBERS = 64
 """Arrays in one ``.npz`` (a transition file has 5, a checkpoint a few dozen)."""
+MAX_EVENTS_FILE_BYTES = 512 * MiB
+"""A run's ``events.jsonl`` (replays of a long 2D-Minecraft run stay well below it)."""
+MAX_EVENT_LINE_BYTES = 64 * MiB
+"""One event, with its replay trajectories."""
+MAX_CURVE_FILE_BYTES = 64 * MiB
+MAX_SUMMARY_FILE_BYTES = 16 * MiB
+MAX_UPLOAD_ZIP_BYTES = 50 * MiB
+"""A run zip uploaded to the app. Decision: stricter than a local run folder (a server's memory is
+shared); a recorded run is a few MB and checkpoints are not needed to view it."""
+MAX_UPLOAD_ZIP_MEMBERS = 2000
+MAX_UPLOAD_MEMBER_BYTES = 40 * MiB
+"""One file of an uploaded run zip, decompressed."""
 MAX_JSON_DEPTH = 64
 """Nesting depth of any JSON document read (graph files, recipe books, configurations);
 the real formats need fewer than 6 levels."""
@@ -54,6 +66,10 @@ MAX_TREE_DEPTH = 64
 """Levels of a ``tree:`` world (each level is one level of the policy hierarchy)."""
 MAX_EPISODE_STEPS = 100_000
 """``max_steps=`` of any world, synthetic or crafting."""
+COST_MAX_TREE_NODES = 100_000
+"""The cost study (``hrc cost``) simulates on bitsets, not worlds, so it takes larger trees than a world."""
+COST_MAX_SEMI_ER_NODES = 5_000
+"""The cost study's semi-ER bound: generation draws n²/2 edge coins and the random rule's cost grows like n²."""
 MAX_SPEC_CHARS = 4096
 """Length of an environment spec string (a path plus a few options)."""
 

@@ -43,6 +43,7 @@ from hrc.cost.rules import (ERROR_MODELS, NO_ERRORS, RANDOM, RULES, check_error_
 from hrc.cost.simulate import simulate_cost
 from hrc.graphs import semi_er_graph, tree_graph
 from hrc.graphs.generators import tree_size
+import hrc.limits as limits
 
 TREE = "tree"
 SEMI_ER = "semi-er"
@@ -59,8 +60,8 @@ DEFAULT_BRANCHING = 3
 # Limits: beyond these one graph's arrays/bitsets and the random rule's run (≈ n² steps of
 # cost accounting for semi-ER generation, n·depth interventions for trees) stop being
 # a sweep cell and become a memory/time problem.
-MAX_TREE_NODES = 100_000
-MAX_SEMI_ER_NODES = 5_000
+MAX_TREE_NODES = limits.COST_MAX_TREE_NODES
+MAX_SEMI_ER_NODES = limits.COST_MAX_SEMI_ER_NODES
 
 RESULTS_FILE = "results.csv"
 CONFIG_FILE = "sweep.json"

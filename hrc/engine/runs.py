@@ -33,6 +33,8 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+import hrc.limits as limits
+
 EVENTS_FILE = "events.jsonl"
 CURVE_FILE = "curve.csv"
 SUMMARY_FILE = "summary.json"
@@ -40,11 +42,11 @@ CHECKPOINT_DIR = "checkpoint"
 CURVE_COLUMNS = ("probes", "training_probes", "success")
 """Required curve columns: total system probes, training-phase probes, evaluation success ratio."""
 
-MAX_EVENTS_BYTES = 512 * 1024 * 1024
+MAX_EVENTS_BYTES = limits.MAX_EVENTS_FILE_BYTES
 """events.jsonl limit (512 MiB): replays of a long Minecraft run stay well below it."""
-MAX_CURVE_BYTES = 64 * 1024 * 1024
-MAX_SUMMARY_BYTES = 16 * 1024 * 1024
-MAX_EVENT_LINE_BYTES = 64 * 1024 * 1024
+MAX_CURVE_BYTES = limits.MAX_CURVE_FILE_BYTES
+MAX_SUMMARY_BYTES = limits.MAX_SUMMARY_FILE_BYTES
+MAX_EVENT_LINE_BYTES = limits.MAX_EVENT_LINE_BYTES
 """One event (with its replay trajectories) must stay below this."""
 
 
