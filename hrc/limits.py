@@ -38,8 +38,9 @@ MAX_NPZ_FILE_BYTES = 2 * GiB
 MAX_NPZ_DECOMPRESSED_BYTES = 2 * GiB
 """Sum of the arrays of one ``.npz`` once decompressed (≈ 45 M transitions over 22 subgoals
 as uint8). Checked from the archive's directory before any array is read."""
-MAX_NPZ_MEMBERS = 64
-"""Arrays in one ``.npz`` (a transition file has 5, a checkpoint a few dozen)."""
+MAX_NPZ_MEMBERS = 100_000
+"""Arrays in one ``.npz``: a transition file has 5; a checkpoint 6 plus about 8 per hierarchy level,
+and a hierarchy has at most MAX_GRAPH_NODES levels (6 + 8 × 10,000 < 100,000)."""
 MAX_EVENTS_FILE_BYTES = 512 * MiB
 """A run's ``events.jsonl`` (replays of a long 2D-Minecraft run stay well below it)."""
 MAX_EVENT_LINE_BYTES = 64 * MiB
@@ -93,8 +94,11 @@ MAX_TORCH_THREADS = 256
 MAX_HIDDEN_UNITS = 8192
 """Width of one hidden layer of a policy network."""
 MAX_HIDDEN_LAYERS = 16
-MAX_REPLAY_CAPACITY = 50_000_000
-"""Transitions of one replay buffer."""
+MAX_REPLAY_CAPACITY = 1_000_000
+"""Transitions of one replay buffer (default 200,000). A checkpoint stores the filled part: at the
+largest observation (227 features of a 32-object book, ≈ 1.9 KB a transition) a full buffer is
+≈ 1.9 GB, so the checkpoint's arrays.npz stays within MAX_NPZ_DECOMPRESSED_BYTES for the level-0
+buffer; the default settings write ≈ 130 MB a level."""
 MAX_BATCH_SIZE = 65_536
 MAX_PROBES = 10**12
 """``--budget``, ``--max-probes``: system probes of one run."""
