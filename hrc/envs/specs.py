@@ -1,7 +1,7 @@
 """Environment spec strings (every CLI ``--env``) and the batched-world factory.
 
-Grammar: ``KIND`` or ``KIND:key=value,key=value`` and, for the file kinds,
-``KIND:PATH`` or ``KIND:PATH,key=value``. Kinds:
+Grammar: ``KIND`` or ``KIND:key=value,key=value`` (``KIND,key=value`` is read the same) and,
+for the file kinds, ``KIND:PATH`` or ``KIND:PATH,key=value``. Kinds:
 
 ========== ============================================================================
 minecraft  2D-Minecraft (Mining book) — goal=, layout=full|task, max_steps=
@@ -13,7 +13,9 @@ graph      synthetic world over a graph file: ``graph:PATH`` (noise=, false=, go
 ========== ============================================================================
 
 Keyword options given to :func:`make_batched` / ``make_env`` override the spec's values
-(``counts={"workspace": 3}`` for crafting worlds is accepted as an option only).
+(``counts={"workspace": 3}`` for crafting worlds is accepted as an option only), except a
+goal: a spec's ``goal=`` and a different goal option are refused. Sizes are bounded by
+:mod:`hrc.limits` (spec length, ``max_steps``, ``num_envs``; graph sizes in the generators).
 In a synthetic spec ``seed=`` seeds the graph generator (default 0; as a keyword option
 ``graph_seed=``); the world's own seed is the ``seed`` argument of the factory.
 """
