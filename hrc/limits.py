@@ -41,6 +41,8 @@ as uint8). Checked from the archive's directory before any array is read."""
 MAX_NPZ_MEMBERS = 100_000
 """Arrays in one ``.npz``: a transition file has 5; a checkpoint 6 plus about 8 per hierarchy level,
 and a hierarchy has at most MAX_GRAPH_NODES levels (6 + 8 × 10,000 < 100,000)."""
+MAX_TORCH_STATE_BYTES = 1 * GiB
+"""A checkpoint's ``torch.pt`` (networks and optimisers; a few MB at the default sizes), decompressed."""
 MAX_EVENTS_FILE_BYTES = 512 * MiB
 """A run's ``events.jsonl`` (replays of a long 2D-Minecraft run stay well below it)."""
 MAX_EVENT_LINE_BYTES = 64 * MiB
@@ -218,3 +220,14 @@ def check_npz(path: Any, label: str) -> None:
         if str(e).startswith(label):
             raise
         raise ValueError(f"{label} is not a valid .npz archive: {e}") from None
+
+
+def check_zip_size(path: Any, label: str, limit: int) -> None:
+    """Refuse a zip (e.g. a torch ``.pt`` file) whose members declare more than ``limit`` bytes in all."""
+    try:
+        with zipfile.ZipFile(path) as zf:
+            total = sum(i.file_size for i in zf.infolist())
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, OSError) as e:
+        raise ValueError(f"{label} is not a valid archive: {e}") from None
+    if total > limit:
+        raise ValueError(f"{label} decompresses to {total:,} bytes; the limit is {limit:,}")

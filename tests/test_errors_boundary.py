@@ -267,6 +267,12 @@ def test_checkpoint_arrays_npz_bomb_is_refused(tmp_path, monkeypatch):
     np.savez_compressed(arrays, big=x)
     with pytest.raises(ValueError, match="decompresses to"):
         HRCEngine.load(arrays.parent)
+    # torch.pt is a zip as well: its declared sizes are bounded before torch allocates them
+    import hrc.engine.checkpoint as checkpoint
+
+    monkeypatch.setattr(checkpoint, "MAX_TORCH_STATE_BYTES", 1000)
+    with pytest.raises(ValueError, match="torch.pt decompresses to .* the limit is 1,000"):
+        HRCEngine.load(arrays.parent)
 
 
 # ---------------------------------------------------------------- item 11 (input side)

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from hrc.limits import check_npz
+from hrc.limits import MAX_TORCH_STATE_BYTES, check_npz, check_zip_size
 
 from hrc.engine.config import HRCConfig
 from hrc.engine.events import event_from_dict
@@ -90,6 +90,7 @@ def load_engine(cls, directory: Path):
         if state.get("version") != CHECKPOINT_VERSION:
             raise ValueError(f"checkpoint version {state.get('version')!r}, expected {CHECKPOINT_VERSION}")
         config = HRCConfig.from_dict(state["config"])
+        check_zip_size(directory / "torch.pt", "torch.pt", MAX_TORCH_STATE_BYTES)  # before torch allocates
         tstate = torch.load(directory / "torch.pt", weights_only=True)
         check_npz(directory / "arrays.npz", "arrays.npz")  # decompressed size bounded before reading
         with np.load(directory / "arrays.npz", allow_pickle=False) as z:
