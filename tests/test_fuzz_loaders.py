@@ -26,24 +26,25 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import hrc.limits as limits
 from hrc.discovery.data import NPZ_KEYS, TransitionData, load_npz
 from hrc.envs.recipes import builtin_book, recipe_book_from_bytes, recipe_book_from_json
-from hrc.envs.specs import ground_truth_graph, parse_env_spec, world_args
+from hrc.envs.specs import VALID_KEYS, ground_truth_graph, parse_env_spec, world_args
 from hrc.graphs import load_graph, save_graph, tree_graph
 from hrc.graphs.io import graph_from_json
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = {
     "graph_json": 150, "graph_json_raw": 60, "graphml": 120, "dot": 30, "recipes": 170, "recipes_raw": 50,
-    "npz_arrays": 120, "npz_bytes": 60, "checkpoint": 70, "checkpoint_values": 25, "run_zip": 100, "run_dir": 60, "spec": 160,
+    "npz_arrays": 120, "npz_bytes": 60, "checkpoint": 70, "checkpoint_values": 25, "run_zip": 100, "run_dir": 60, "spec": 250,
     "set": 140, "config": 80,
 }
 CASES = sum(EXAMPLES.values())
-"""Generated cases in all: 1,395; 1,370 of them must pass today (25, checkpoint_values, wait on issue 13 item 5)."""
+"""Generated cases in all: 1,485; 1,460 of them must pass today (25, checkpoint_values, wait on issue 13
+item 5). Eight explicit @example cases (the inputs issue 13 reported) run besides."""
 assert CASES - EXAMPLES["checkpoint_values"] >= 1000
 RANDOM = os.environ.get("HRC_FUZZ_RANDOM", "") not in ("", "0")
 
@@ -405,6 +406,8 @@ def test_run_folders(target, data):
 VALUES = (st.integers(-3, 12).map(str) | st.sampled_from(["abc", "1.5", "nan", "inf", "-0", "", "1e400", "10" * 30,
                                                           "1000000", "0.5", "and", "or", "mixed", "x3", "full",
                                                           "task", "iron", "wood", "true"]))
+CONFUSING = ["abc", "1.5", "nan", "inf", "-1", "0", "1e400", "true", "10" * 30, "x3", "-0.0"]
+"""Values of the wrong type or range for most keys (a TypeError before issue 13: seed=abc)."""
 KEYS = st.sampled_from(["b", "d", "n", "c", "seed", "types", "goal", "noise", "false", "max_steps", "layout",
                         "counts", "path", "x", "B"])
 
@@ -418,14 +421,27 @@ def spec_string(draw):
     if kind in ("graph", "recipes"):
         parts.append(draw(st.sampled_from([str(scratch("base.graphml")), str(_VALID), "missing.json",
                                            str(ROOT / "hrc" / "data" / "minicraft.json"), ""])))
-    for _ in range(draw(st.integers(0, 4))):
-        parts.append(f"{draw(KEYS)}={draw(VALUES)}" if draw(st.integers(0, 5)) else draw(st.text(max_size=5)))
+    required = {"tree": ("b", "d"), "semi-er": ("n", "c"), "Tree": ("b", "d")}.get(kind, ())
+    for key in required:  # mostly present and small, so the options after them are reached
+        if draw(st.integers(0, 4)):
+            parts.append(f"{key}={draw(st.sampled_from(['0.5', '1.0'] if key == 'c' else ['2', '3']))}")
+    own_keys = [k for k in VALID_KEYS.get(kind.lower(), ()) if k not in ("path", "counts", "false_rate",
+                                                                          "graph_seed")]
+    for _ in range(draw(st.integers(0, 3))):
+        key = draw(st.sampled_from(own_keys)) if own_keys and draw(st.integers(0, 3)) else draw(KEYS)
+        value = draw(st.sampled_from(CONFUSING) if draw(st.booleans()) else VALUES)
+        parts.append(f"{key}={value}" if draw(st.integers(0, 5)) else draw(st.text(max_size=5)))
     sep = draw(st.sampled_from([":", ":", ","]))
     return kind + (sep + ",".join(parts) if parts else "")
 
 
 @fuzz("spec")
 @given(spec_string(), st.none() | st.sampled_from(["iron", "x1", "gold ore", "nope"]))
+@example("tree:b=3,d=3,seed=abc", None)  # the inputs issue 13 reported, always among the cases
+@example("semi-er:n=5,c=0.5,seed=1.5", None)
+@example("tree:b=2,d=14", None)
+@example("minecraft,goal=diamond", None)
+@example("tree:b=2,d=2,max_steps=abc", "x1")
 def test_spec_strings(spec, goal):
     es = clean(parse_env_spec, spec)
     if es is None:
@@ -463,13 +479,18 @@ SET_VALUES = st.one_of(
 @given(st.lists(st.tuples(st.sampled_from(_fields() + ["nope", "policy.nope", "policy", ""]), SET_VALUES),
                 min_size=1, max_size=3),
        st.lists(st.text(max_size=12), max_size=1))
+@example([("budget", "true")], [])  # issue 13: ran with budget 1
+@example([("policy.lr", "nan")], [])  # issue 13: TypeError
+@example([("policy.lr", "NaN")], [])
 def test_set_options(pairs, junk):
     from hrc.engine.cli import build_config
 
     items = [f"{k}={v}" for k, v in pairs] + junk
     cfg = clean(build_config, _args(set=items))
     if cfg is not None:
-        cfg.validate()  # a returned configuration is a valid one
+        cfg.validate()  # a returned configuration is a valid one, each value of its setting's type
+        for name, value in cfg.to_dict().items():
+            assert not isinstance(value, bool) or name in ("hindsight", "mask_self_by_type"), (name, value)
 
 
 @fuzz("config")
