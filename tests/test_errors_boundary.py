@@ -185,6 +185,7 @@ def test_run_settings_have_the_same_bounds(tmp_path, capsys, setting, limit):
     assert_one_line(code, err, setting, f"limit is {limit:,}")
 
 
+@pytest.mark.slow  # about 6 s: generates, writes and reads a 10,000-node graph
 def test_the_largest_generated_graph_is_readable_by_graph_spec(tmp_path, capsys):
     # issue: hrc graph writes a 41 MB file that graph: then refuses (20 MiB limit)
     n = limits.MAX_GRAPH_NODES
