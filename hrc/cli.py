@@ -31,14 +31,21 @@ EXIT_INTERRUPTED = 130
 DEBUG_FLAG = "--debug"
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (argparse prints the usage block first), exit 2."""
+
+    def error(self, message: str):
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {one_line(message)} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="hrc",
         description="HRC Explorer: hierarchical RL with targeted causal interventions.",
     )
     parser.add_argument(DEBUG_FLAG, action="store_true",
                         help="on an unexpected error show the full traceback (also accepted after the command)")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     sub.required = True
     for name in SUBCOMMAND_MODULES:
         importlib.import_module(name).register(sub)

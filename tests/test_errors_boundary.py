@@ -140,6 +140,14 @@ def test_unexpected_error_says_so_and_points_to_debug(monkeypatch, capsys):
         main(["--debug", "envs"])
 
 
+@pytest.mark.parametrize("argv,needle", [(["run", "--seed", "abc"], "--seed: invalid int value"),
+                                          (["nope"], "invalid choice"), ([], "required")])
+def test_usage_errors_are_one_line(capsys, argv, needle):
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    assert_one_line(e.value.code, capsys.readouterr().err, needle, "--help")
+
+
 def test_multi_line_messages_are_joined(monkeypatch, capsys):
     import hrc.envs.cli as envs_cli
 
