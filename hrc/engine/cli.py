@@ -130,11 +130,11 @@ def run_command(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m hrc.engine.cli run ...``: the engine's commands without the other packages' CLIs."""
-    from hrc.cli import guarded, split_debug
+    from hrc.cli import OneLineParser, guarded, split_debug
 
     argv, debug = split_debug(list(sys.argv[1:] if argv is None else argv))
-    parser = argparse.ArgumentParser(prog="hrc")
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = OneLineParser(prog="hrc")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     register(sub)
     args = parser.parse_args(argv)
     return guarded(args.command, lambda: args.func(args), debug)  # the one CLI error boundary
