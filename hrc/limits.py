@@ -4,14 +4,17 @@ The CLI commands, the library loaders and the app all read their bounds from her
 file one command writes is a file another accepts, and every refusal states the bound
 it hit. Each constant's docstring says why it has its value.
 
-The module also holds the two guards that need more than a comparison:
-:func:`loads_json` (JSON text with a nesting-depth bound, never a ``RecursionError``)
-and :func:`check_npz` (an ``.npz`` archive whose *decompressed* size is bounded before
-any array is read: a 3 MB file may expand to gigabytes).
+The module also holds the guards that need more than a comparison: :func:`loads_json`
+(JSON text with a nesting-depth bound, never a ``RecursionError``), :func:`check_npz` (an
+``.npz`` archive whose *decompressed* size is bounded before any array is read: a 3 MB
+file may expand to gigabytes) and :func:`check_zip_size` (the same for any zip, e.g. a
+torch ``.pt`` file).
 
-Decision: the bounds are generous for every published setting (2D-Minecraft, trees up
-to depth 7, semi-ER up to n = 500, 2 M probes) and small enough that no single input
-can hold a 2-core machine for more than about a minute or take more than a few GiB.
+Decision: each bound is generous for every published setting (2D-Minecraft, trees up to
+depth 7, semi-ER up to n = 500, 2 M probes) and stops the runaway inputs issue 13 found
+(one size that alone runs for minutes or exhausts memory). Several large-but-allowed
+settings together can still make a long run: how long a run may be is its budget's
+choice, not a bound's.
 """
 
 from __future__ import annotations
