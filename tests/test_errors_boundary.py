@@ -101,6 +101,18 @@ def test_set_budget_true_is_refused(tmp_path, capsys):
     assert_one_line(code, err, "budget", "integer", "True")
 
 
+def test_config_built_in_python_is_type_checked_too():
+    # the library path: HRCConfig(budget=True) used to validate (True is an int)
+    from hrc.engine import HRCConfig
+    from hrc.policies.config import PolicyConfig
+
+    with pytest.raises(ValueError, match="budget must be an integer, got True"):
+        HRCConfig(budget=True).validate()
+    with pytest.raises(ValueError, match="policy.lr must be a finite number"):
+        HRCConfig(policy=PolicyConfig(lr=float("inf"))).validate()
+    HRCConfig().validate()  # the defaults pass
+
+
 @pytest.mark.parametrize("value", ["-1", "0"])
 def test_max_probes_must_be_positive(tmp_path, capsys, value):
     # issue: --max-probes -1 accepted

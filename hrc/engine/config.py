@@ -97,6 +97,10 @@ class HRCConfig:
     # ------------------------------------------------------------------ checks
     def validate(self) -> None:
         """Raise ValueError naming the first bad setting (names that can be checked without building the world)."""
+        check_setting_types(HRCConfig, {f.name: getattr(self, f.name) for f in fields(self)})  # budget=True too
+        if isinstance(self.policy, PolicyConfig):
+            check_setting_types(PolicyConfig, {f.name: getattr(self.policy, f.name) for f in fields(self.policy)},
+                                "policy.")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
         if not isinstance(self.budget, int) or self.budget <= 0:
