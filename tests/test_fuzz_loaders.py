@@ -15,6 +15,7 @@ tests are derandomized (same cases every run, as CI needs); run with
 from __future__ import annotations
 
 import argparse
+import atexit
 import copy
 import io
 import json
@@ -65,12 +66,7 @@ def clean(fn, *args, **kwargs):
 
 
 _WORK = Path(tempfile.mkdtemp(prefix="hrc-fuzz-"))
-
-
-@pytest.fixture(scope="module", autouse=True)
-def _cleanup():
-    yield
-    shutil.rmtree(_WORK, ignore_errors=True)
+atexit.register(shutil.rmtree, _WORK, True)  # also when the module is only collected
 
 
 def scratch(name: str) -> Path:
@@ -163,7 +159,6 @@ def test_graph_json_raw(data):
     clean(load_graph, f)
 
 
-_GRAPHML = io.BytesIO()
 save_graph(tree_graph(2, 3), scratch("base.graphml"))
 GRAPHML = scratch("base.graphml").read_text(encoding="utf-8")
 GRAPHML_TOKENS = ['edgedefault="undirected"', '<node id="A"/>', '<edge source="x1" target="x0"/>', "<graph>",
