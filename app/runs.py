@@ -36,6 +36,8 @@ from typing import Any, MutableMapping
 
 import pandas as pd
 
+import hrc.limits as limits
+
 from hrc.graphs import GraphError, SubgoalGraph, graph_from_json
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -45,10 +47,10 @@ BENCHMARK_RUNS_DIR = REPO_ROOT / "assets" / "benchmark_runs"
 one world, several seeds each, for the Compare page. One sub-folder per world, one run folder per
 (method, seed)."""
 RUN_FILES = ("events.jsonl", "curve.csv", "summary.json")
-MAX_ZIP_BYTES = 50 * 1024 * 1024
+MAX_ZIP_BYTES = limits.MAX_UPLOAD_ZIP_BYTES
 """Largest accepted run zip (a recorded run is a few MB; checkpoints are not needed to view)."""
-MAX_ZIP_MEMBERS = 2000
-MAX_MEMBER_BYTES = 40 * 1024 * 1024
+MAX_ZIP_MEMBERS = limits.MAX_UPLOAD_ZIP_MEMBERS
+MAX_MEMBER_BYTES = limits.MAX_UPLOAD_MEMBER_BYTES
 MAX_UPLOAD_SUBGOALS = 500
 """Largest world an uploaded run may name or store (the Explore sidebar's largest semi-ER world)."""
 MAX_WORLD_FILE_BYTES = 20 * 1024 * 1024

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import os
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Sequence
@@ -26,9 +27,10 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from hrc.graphs.model import check_names
+from hrc.limits import MAX_NPZ_FILE_BYTES, check_npz
 
-MAX_NPZ_BYTES = 2 * 1024**3
-"""Largest transition file accepted (2 GiB ≈ 40 M transitions over 22 variables)."""
+MAX_NPZ_BYTES = MAX_NPZ_FILE_BYTES
+"""Largest transition file accepted, as stored; its decompressed size is bounded too (hrc.limits)."""
 
 NPZ_KEYS = ("X_t", "X_next", "action", "intervened", "names")
 
@@ -153,6 +155,7 @@ def load_npz(path: str | os.PathLike) -> TransitionData:
     label = f"transition file {p.name!r}"
     if not zipfile.is_zipfile(p):
         raise ValueError(f"{label} is not a valid .npz archive (np.savez output expected)")
+    check_npz(p, label)  # decompressed sizes, before any array is read
     try:
         with np.load(p, allow_pickle=False) as z:
             missing = [k for k in NPZ_KEYS if k not in z.files]
@@ -160,7 +163,7 @@ def load_npz(path: str | os.PathLike) -> TransitionData:
                 raise ValueError(f"{label} lacks array(s) {', '.join(missing)}; "
                                  f"expected {', '.join(NPZ_KEYS)}")
             arrays = {k: z[k] for k in NPZ_KEYS}
-    except (zipfile.BadZipFile, OSError, EOFError) as e:
+    except (zipfile.BadZipFile, zlib.error, OSError, EOFError) as e:
         raise ValueError(f"{label} is not a valid .npz archive: {e}") from None
     except ValueError as e:
         if "pickle" in str(e).lower():

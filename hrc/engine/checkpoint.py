@@ -39,6 +39,8 @@ from typing import Any, Callable
 import numpy as np
 import torch
 
+from hrc.limits import MAX_TORCH_STATE_BYTES, check_npz, check_zip_size
+
 from hrc.engine.config import HRCConfig
 from hrc.engine.events import PHASES as PROBE_PHASES, Evaluated, event_from_dict
 
@@ -379,6 +381,7 @@ def _verify(directory: Path) -> dict:
 
 
 def _read_arrays(path: Path) -> dict[str, np.ndarray]:
+    check_npz(path, path.name)  # decompressed size bounded before reading
     with np.load(path, allow_pickle=False) as z:
         return {k: z[k] for k in z.files}
 
@@ -393,6 +396,7 @@ def load_engine(cls, directory: Path):
         state = _verify(directory)
         # runs checkpointed before rank_model existed ranked on the clean-row model: resume them on it
         config = HRCConfig.from_dict({"rank_model": "clean-rows", **state["config"]})
+        check_zip_size(directory / "torch.pt", "torch.pt", MAX_TORCH_STATE_BYTES)  # before torch allocates
         tstate = torch.load(directory / "torch.pt", weights_only=True)
         arrays = _read_arrays(directory / "arrays.npz")
         events = [event_from_dict(json.loads(line)) for line in

@@ -35,6 +35,7 @@ import numpy as np
 import pandas as pd
 
 from hrc.engine.locks import LOCK_FILE, FolderLock, FolderLockedError  # noqa: F401 - re-exported
+import hrc.limits as limits
 
 EVENTS_FILE = "events.jsonl"
 CURVE_FILE = "curve.csv"
@@ -43,11 +44,11 @@ CHECKPOINT_DIR = "checkpoint"
 CURVE_COLUMNS = ("probes", "training_probes", "success")
 """Required curve columns: total system probes, training-phase probes, evaluation success ratio."""
 
-MAX_EVENTS_BYTES = 512 * 1024 * 1024
+MAX_EVENTS_BYTES = limits.MAX_EVENTS_FILE_BYTES
 """events.jsonl limit (512 MiB): replays of a long Minecraft run stay well below it."""
-MAX_CURVE_BYTES = 64 * 1024 * 1024
-MAX_SUMMARY_BYTES = 16 * 1024 * 1024
-MAX_EVENT_LINE_BYTES = 64 * 1024 * 1024
+MAX_CURVE_BYTES = limits.MAX_CURVE_FILE_BYTES
+MAX_SUMMARY_BYTES = limits.MAX_SUMMARY_FILE_BYTES
+MAX_EVENT_LINE_BYTES = limits.MAX_EVENT_LINE_BYTES
 """One event (with its replay trajectories) must stay below this."""
 
 
@@ -96,6 +97,8 @@ def _loads(text: str, label: str) -> Any:
         return json.loads(text, parse_constant=_refuse_constant)
     except json.JSONDecodeError as e:
         raise RunError(f"{label} is not valid JSON: {e.msg} at line {e.lineno}, column {e.colno}") from None
+    except RecursionError:
+        raise RunError(f"{label} is nested too deeply to be a run file") from None
     except ValueError as e:
         raise RunError(f"{label} is not valid JSON: {e}") from None
 
