@@ -50,9 +50,16 @@ def test_hindsight_relabels_achieved_subgoals():
     buf = learner.levels[0].buffer
     assert out.explore_probes == 8 * 20 and out.reach_probes == 0
     # random steps turn x0 on in (nearly) every trajectory; each activation is relabelled as a success for x0
-    terminal = buf.data["discount"][: len(buf)] == 0
-    assert terminal.any()
-    assert set(buf.data["goal"][: len(buf)][terminal].tolist()) <= {0, 1, 2, 3}
+    n = len(buf)
+    terminal = buf.data["discount"][:n] == 0
+    goal = buf.data["goal"][:n]
+    goal_on_after = buf.data["next_items"][:n][np.arange(n), goal]
+    # x0 is one random action away from the empty state: it must have been relabelled
+    assert 0 in set(goal[terminal].tolist())
+    # a transition is terminal exactly when its (relabelled) goal is on after the step: a
+    # relabel with the wrong goal, the wrong step or the wrong terminal flag breaks this
+    # (synthetic nodes persist and are new when relabelled, so earlier steps have it off)
+    assert np.array_equal(terminal, goal_on_after)
     assert (buf.data["reward"][: len(buf)][terminal] == 0).all()
     assert (buf.data["reward"][: len(buf)][~terminal] == -1).all()
 
