@@ -27,8 +27,13 @@ def test_run_writes_a_run_directory_and_resumes(tmp_path):
     assert (out / "checkpoint" / "state.json").is_file()
     assert hrc_run(["--resume", str(out), "--quiet"]) == 0
     run = load_run(out)
-    assert run.summary["finished"] and run.summary["finish_reason"] in ("goal controllable", "budget",
-                                                                         "controllable set empty")
+    # oracle discovery on a 7-node tree reaches the goal in about 2k probes, far inside the
+    # 60k budget: the run must end because the goal became controllable, not on the budget
+    assert run.summary["finished"] and run.summary["finish_reason"] == "goal controllable"
+    assert run.summary["total_probes"] < 60000
+    assert run.summary["final_success"] >= run.summary["threshold"]
+    trained = [e for e in run.events if e["kind"] == "SubgoalsTrained"]
+    assert run.summary["goal"] in trained[-1]["controllable"]
     kinds = [e["kind"] for e in run.events]
     assert kinds.count("Finished") == 1 and kinds[-1] == "Finished"
     # the curve has one row per evaluation, its x-axis (training probes) never decreases
