@@ -144,10 +144,25 @@ def test_exact_l0_beats_relaxation_on_rare_events():
     assert get_method("ssd-l0").fit(data).graph.parents[2] == (0, 1)
 
 
-def test_deterministic_and_cycle_free():
+def test_deterministic():
     d = or_data()
     a, b = get_method("ssd").fit(d), get_method("ssd").fit(d)
     assert a.edges() == b.edges() and a.edge_scores == b.edge_scores
+
+
+@pytest.mark.parametrize("method", SSD_METHODS)
+def test_three_cycle_is_broken_at_its_weakest_edge(method):
+    # each of a, b, c turns on only while its predecessor on the cycle a -> b -> c -> a is on
+    # (40, 25 and 10 events): the per-child fits give all three edges, which SubgoalGraph
+    # would refuse as a cycle; the weakest one (c -> a, 10 events) must be the one dropped,
+    # and a, left without parents or empty-state activations, is not found.
+    data = table([((1, 0, 0), (1, 1, 0), 40), ((1, 0, 0), (1, 0, 0), 260),
+                  ((0, 1, 0), (0, 1, 1), 25), ((0, 1, 0), (0, 1, 0), 275),
+                  ((0, 0, 1), (1, 0, 1), 10), ((0, 0, 1), (0, 0, 1), 290),
+                  ((0, 0, 0), (0, 0, 0), 300)], intervened={0, 1, 2})
+    r = get_method(method).fit(data)
+    assert r.graph.parents == ((), (0,), (1,))
+    assert r.found == frozenset({1, 2})
 
 
 def test_fit_rejects_non_data():
