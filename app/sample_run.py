@@ -1,14 +1,12 @@
 """A small hand-made run (event dicts in the engine's format) over the iron chain of 2D-Minecraft.
 
-It exists so the app can be built and tested without the engine, and it is the last fallback of
-the default page when no recorded run ships. The numbers are illustrative, not measured; the
-shipped recorded run (``assets/runs/``) is made by the real engine.
+Its only use is the last fallback of the default page (``app.runs.load_default_run``) when no
+recorded run ships; tests use recorded runs and ``tests/run_fixtures.py`` instead. The numbers
+are illustrative, not measured; the shipped recorded runs (``assets/runs/``) are made by the
+real engine.
 """
 
 from __future__ import annotations
-
-import json
-from pathlib import Path
 
 import numpy as np
 
@@ -123,16 +121,3 @@ def sample_summary() -> dict:
     return {"name": "sample (hand-made)", "config": {"env": "sample", "rule": "hybrid", "discovery": "ssd",
                                                      "seed": 0, "goal": SAMPLE_GOAL},
             "true_graph": sample_graph().to_dict(), "hand_made": True}
-
-
-def write_sample_run(directory: str | Path) -> Path:
-    """Write the sample as a run directory (events.jsonl, curve.csv, summary.json)."""
-    d = Path(directory)
-    d.mkdir(parents=True, exist_ok=True)
-    events = sample_events()
-    (d / "events.jsonl").write_text("".join(json.dumps(e) + "\n" for e in events), encoding="utf-8")
-    lines = ["probes,training_probes,success"]
-    lines += [f"{e['probes']},{e['training_probes']},{e['success']}" for e in events if e["kind"] == "Evaluated"]
-    (d / "curve.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
-    (d / "summary.json").write_text(json.dumps(sample_summary(), indent=1), encoding="utf-8")
-    return d

@@ -141,8 +141,8 @@ def test_cyclic_graph_upload_names_the_cycle():
 
 
 def test_valid_graph_upload_becomes_the_world():
-    from app.sample_run import sample_graph
-    raw = json.dumps(sample_graph().to_dict()).encode()
+    from run_fixtures import iron_chain_graph
+    raw = json.dumps(iron_chain_graph().to_dict()).encode()
     at = _page("explore", f"page._init_state(); page.handle_world_upload('mine.json', {raw!r})").run()
     assert not at.exception and not at.error
     assert at.session_state["ex_world"] == "Uploaded file"

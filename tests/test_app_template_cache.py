@@ -39,10 +39,10 @@ print(len(list(planted.iterdir())))
 
 DRAW = r'''
 import os, stat, sys
-from app.sample_run import sample_graph
+from run_fixtures import iron_chain_graph
 from app.views import graph_view as G
 from hrc.graphs import discoverable_parents
-g = sample_graph()
+g = iron_chain_graph()
 html = G.graph_to_html(G.overlay_view(g, discoverable_parents(g), [("A", "wood")]))
 html2 = G.graph_to_html(G.overlay_view(g, discoverable_parents(g), []))
 d = G.jinja_cache_dir()
@@ -52,7 +52,7 @@ print(d, oct(stat.S_IMODE(st.st_mode)), st.st_uid == os.getuid(), "vis.DataSet" 
 
 
 def _env(tmp_path):
-    env = dict(os.environ, TMPDIR=str(tmp_path), PYTHONPATH=str(ROOT))
+    env = dict(os.environ, TMPDIR=str(tmp_path), PYTHONPATH=os.pathsep.join([str(ROOT), str(ROOT / "tests")]))
     return env
 
 

@@ -15,29 +15,45 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from app import runs as R  # noqa: E402
-from app.sample_run import sample_events, sample_graph, write_sample_run  # noqa: E402
 from app.screens import explore_settings as ES  # noqa: E402
 from app.session import LiveRun  # noqa: E402
 from app.views import graph_view as G  # noqa: E402
 from app.views import snapshot as S  # noqa: E402
 from hrc.graphs import SubgoalGraph, discoverable_parents, semi_er_graph  # noqa: E402
+from run_fixtures import iron_chain_graph, recorded_events, recorded_run_names  # noqa: E402
 
 
 # ------------------------------------------------------------------ snapshots
-def test_snapshot_folds_events_into_sets():
-    events = sample_events()
+@pytest.mark.parametrize("name", ["tree-hybrid", "minecraft-iron-hybrid"])
+def test_snapshot_folds_events_into_sets(name):
+    # Runs the real engine recorded; every expected value is computed here from the raw log,
+    # independently of the fold, so a fold that drops, reorders or misreads events fails.
+    events = recorded_events(name)
     first_graph = next(k for k, e in enumerate(events) if e["kind"] == "GraphUpdated")
     snap = S.build_snapshot(events, first_graph)
-    # Iteration 0 intervenes on nothing; discovery finds the roots wood and stone (children of A).
+    # Iteration 0 intervenes on nothing: what it can reach are the children of A alone.
     assert snap.intervened == []
-    assert set(snap.reachable) == {"wood", "stone"}
-    assert ("A", "wood") in snap.edges
+    roots = {t for s, t in events[first_graph]["edges"] if s == "A"}
+    assert roots and set(snap.reachable) <= roots
     final = S.build_snapshot(events)
-    # The sample intervenes on the six ancestors of iron in order, and iron ends controllable.
-    assert final.intervened == ["wood", "stone", "stick", "stone pickaxe", "coal", "iron ore"]
-    assert "iron" in final.controllable and "wood" not in final.controllable  # CS excludes IS
-    assert final.goal_status("iron") == "reached"
-    assert final.finished["reason"] == "goal controllable"
+    # IS is the chosen subgoals in the order they were chosen (Algorithm 1), and it is the
+    # set the last sampling ran with.
+    chosen = [e["chosen"] for e in events if e["kind"] == "InterventionChosen"]
+    assert final.intervened == chosen
+    assert final.intervened == [e for e in events if e["kind"] == "InterventionSampled"][-1]["intervention_set"]
+    # CS = the last trained controllable set minus IS (module Decision); disjoint from IS.
+    last_trained = [e for e in events if e["kind"] == "SubgoalsTrained"][-1]["controllable"]
+    assert set(final.controllable) == set(last_trained) - set(chosen)
+    assert not set(final.controllable) & set(final.intervened)
+    goal = next(e["goal"] for e in events if e["kind"] == "Evaluated")
+    last_success = [e for e in events if e["kind"] == "Evaluated"][-1]["success"]
+    assert final.goal_status(goal) == ("reached" if last_success >= 0.5 else "controllable")
+    assert final.finished == events[-1] and final.probes == events[-1]["probes"]
+    # the state at any moment only depends on the events up to it
+    k = len(events) // 2
+    early, cut = S.build_snapshot(events, k), S.build_snapshot(events[: k + 1])
+    cut.n_events = early.n_events
+    assert early == cut
 
 
 def test_snapshot_before_any_event_is_empty():
@@ -52,9 +68,15 @@ def test_probes_to_success_is_first_crossing():
 
 
 def test_every_event_kind_has_a_sentence():
-    for e in sample_events():
-        text = S.describe_event(e)
-        assert text and text != e["kind"], e["kind"]
+    from hrc.engine.events import EVENT_TYPES
+
+    seen = set()
+    for name in recorded_run_names():
+        for e in recorded_events(name):
+            text = S.describe_event(e)
+            assert text and text != e["kind"], e["kind"]
+            seen.add(e["kind"])
+    assert seen == set(EVENT_TYPES)   # the recorded runs cover every kind the engine emits
 
 
 # ------------------------------------------------------------------ graph views
@@ -82,12 +104,12 @@ def test_roles_are_exclusive_with_intervened_first():
 
 
 def test_graph_html_is_self_contained_and_shaped():
-    g = sample_graph()
+    g = iron_chain_graph()
     view = G.overlay_view(g, discoverable_parents(g), [("A", "wood")], ["wood"], ["stone"], [])
     html = G.graph_to_html(view)
     assert "cdn.jsdelivr" not in html and "<link" not in html and "node_modules" not in html
     assert "vis.DataSet" in html and '"physics": {"enabled": false}' in html.replace("False", "false")
-    assert '"shape": "box"' in html  # the sample graph is all AND: boxes
+    assert '"shape": "box"' in html  # the iron chain is all AND: boxes
     assert "stone pickaxe" in html
     # The key round-trips, so the HTML cache can take a plain string.
     assert G.view_from_key(view.key()).key() == view.key()
@@ -113,10 +135,10 @@ def _zip(files: dict[str, bytes]) -> bytes:
 
 
 def test_run_zip_round_trip(tmp_path):
-    run = R.load_run_dir(write_sample_run(tmp_path / "sample"), "sample")
-    back = R.load_run_zip(R.run_to_zip(run), "sample.zip")
-    assert back.events == run.events
-    assert R.true_graph_of(back).edge_names() == sample_graph().edge_names()
+    run = R.load_shipped("tree-hybrid")
+    back = R.load_run_zip(R.run_to_zip(run), "tree-hybrid.zip")
+    assert back.events == run.events and back.events == recorded_events("tree-hybrid")
+    assert R.true_graph_of(back).edge_names() == R.true_graph_of(run).edge_names()
 
 
 @pytest.mark.parametrize("files, message", [
@@ -137,7 +159,7 @@ def test_not_a_zip_is_refused():
 
 # ------------------------------------------------------------------ world uploads
 def test_upload_of_a_valid_graph_gives_a_graph_spec(tmp_path):
-    g = sample_graph()
+    g = iron_chain_graph()
     spec, kind, desc = ES.validate_upload("mine.json", json.dumps(g.to_dict()).encode(), str(tmp_path))
     assert kind == "graph" and spec.startswith("graph:") and "8 subgoals" in desc
 
@@ -165,10 +187,10 @@ def test_env_specs_follow_the_contract_grammar():
 
 # ------------------------------------------------------------------ the worker
 class _FakeEngine:
-    """Replays the sample events; each step can be slowed down by an Event gate."""
+    """Replays a recorded run's events; each step can be slowed down by an Event gate."""
 
     def __init__(self, gate: threading.Event | None = None):
-        self._events = sample_events()
+        self._events = recorded_events("tree-random")
         self._k = 0
         self.gate = gate
         self.events = []
@@ -194,7 +216,7 @@ def test_worker_runs_to_the_end_and_refuses_duplicates():
     gate.set()
     live.join(10)
     assert not live.running
-    assert len(live.events) == len(sample_events())
+    assert live.events == recorded_events("tree-random")
     assert live.finished and live.progress.read()["error"] is None
 
 
@@ -220,7 +242,7 @@ def test_rule_colours_match_the_engines():
 
 
 def test_chosen_subgoal_joins_the_intervention_set_at_once():
-    events = sample_events()
+    events = recorded_events("tree-hybrid")
     k = next(i for i, e in enumerate(events) if e["kind"] == "InterventionChosen")
     snap = S.build_snapshot(events, k)
     # Algorithm 1 adds x to IS when it is chosen, before sampling with it; CS loses it.
