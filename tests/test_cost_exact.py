@@ -87,15 +87,57 @@ def test_or_graph_where_rules_differ():
         assert exact_expected_cost(g, rule, "decay") == 10
 
 
+def _tree_cost_by_paths(b: int, d: int, targeted: bool, errors: bool) -> float:
+    """Expected cost on tree_graph(b, d) (goal = the last leaf) by enumerating every choice
+    sequence with its probability: no memo over IS and none of hrc.cost, so it is an
+    independent check of the DP. Targeted: the preferred set is the one controllable node on
+    the root-goal path (HRC.md §4: in a tree only the goal's ancestors have an effect);
+    errors: P shares t/(t+1), the rest of CS 1/(t+1), t = |IS| (HRC.md §5)."""
+    n = (b ** d - 1) // (b - 1)
+    goal = n - 1
+    path = {goal}
+    v = goal
+    while v:
+        v = (v - 1) // b
+        path.add(v)
+    children = {v: [c for c in range(1, n) if (c - 1) // b == v] for v in range(n)}
+
+    def expect(cs: frozenset, t: int) -> float:
+        pref = cs & path if targeted else frozenset()
+        if not pref or pref == cs:
+            dist = [(x, 1 / len(cs)) for x in cs]
+        elif not errors:
+            dist = [(x, 1 / len(pref)) for x in pref]
+        else:
+            rest = cs - pref
+            dist = [(x, t / (t + 1) / len(pref)) for x in pref] + [(x, 1 / (t + 1) / len(rest)) for x in rest]
+        total = 0.0
+        for x, p in dist:
+            new = children[x]                       # all of x's children become controllable
+            step = (t + 2) * len(new)               # each trained at |IS| = t + 1: cost t + 2
+            if goal in new:
+                total += p * step
+            else:
+                total += p * (step + expect((cs - {x}) | frozenset(new), t + 1))
+        return total
+
+    return 1 + expect(frozenset({0}), 0)             # the root is trained at |IS| = 0: cost 1
+
+
 def test_reference_tree_n13_values():
     # b=3, d=3 (n=13). Error-free targeted, by hand: 1 (root) + 3·2 (its children) + 3·3
-    # (the goal's parent's children) = 16. Random and 1/(1+t) values are the DP's; they
-    # are pinned so that a change of convention is noticed (the publication's 20-trial
-    # means are 28 and 21; see benchmarks/bench_cost.py).
+    # (the goal's parent's children) = 16. Random and 1/(1+t) values against the independent
+    # path enumeration above (the publication's 20-trial means are 28 and 21; see
+    # benchmarks/bench_cost.py).
     g = CostGraph.from_subgoal_graph(tree_graph(3, 3))
     assert exact_expected_cost(g, "hybrid", "none") == 16
-    assert exact_expected_cost(g, "random", "none") == pytest.approx(34.5)
-    assert exact_expected_cost(g, "ece", "decay") == pytest.approx(23.356, abs=1e-3)
+    assert _tree_cost_by_paths(3, 3, targeted=True, errors=False) == 16
+    assert exact_expected_cost(g, "random", "none") == pytest.approx(_tree_cost_by_paths(3, 3, False, False))
+    for rule in ("ece", "shortest-path", "hybrid"):
+        assert exact_expected_cost(g, rule, "decay") == pytest.approx(_tree_cost_by_paths(3, 3, True, True)), rule
+    # the enumeration reproduces the hand-computed binary tree too (16 random, 185/12 decay)
+    assert _tree_cost_by_paths(2, 3, False, False) == pytest.approx(16)
+    assert _tree_cost_by_paths(2, 3, True, True) == pytest.approx(185 / 12)
 
 
 def test_exact_refuses_large_graphs():
