@@ -44,6 +44,7 @@ VARIANTS = {"hybrid-clean-rows": dict(rule="hybrid", rank_model="clean-rows"),
 
 def run_one(world: str, variant: str, seed: int, budget: int) -> dict:
     from hrc.engine import Evaluated, HRCConfig, HRCEngine, InterventionChosen
+    from hrc.engine.metrics import SUCCESS_THRESHOLD, first_crossing
 
     cfg = HRCConfig(env=world, discovery="ssd", seed=seed, budget=budget, **VARIANTS[variant])
     t0 = time.perf_counter()
@@ -51,7 +52,7 @@ def run_one(world: str, variant: str, seed: int, budget: int) -> dict:
     events = engine.run("end")
     choices = [e for e in events if isinstance(e, InterventionChosen)]
     ranked = [e for e in choices if e.candidates]
-    half = next((e.training_probes for e in events if isinstance(e, Evaluated) and e.success >= 0.5), None)
+    half = first_crossing(((e.training_probes, e.success) for e in events if isinstance(e, Evaluated)), SUCCESS_THRESHOLD)
 
     def frac(pred):
         return round(sum(1 for e in ranked if pred(e)) / len(ranked), 3) if ranked else None

@@ -14,6 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Sequence
 
+from hrc.engine.metrics import SUCCESS_THRESHOLD as SUCCESS_TARGET, first_crossing  # the one definition
+
 ACTION = "A"
 
 KIND_CHOSEN = "InterventionChosen"
@@ -23,9 +25,6 @@ KIND_TRAINED = "SubgoalsTrained"
 KIND_EVALUATED = "Evaluated"
 KIND_FINISHED = "Finished"
 PHASES = ("sampling", "exploration", "training", "evaluation")
-
-SUCCESS_TARGET = 0.5
-"""Goal success ratio the project's comparisons use ("probes to success 0.5", HRC.md §8)."""
 
 
 @dataclass
@@ -168,10 +167,8 @@ def shd_points(events: Iterable[dict]) -> list[dict]:
 
 def probes_to_success(points: Sequence[tuple[int, float]], target: float = SUCCESS_TARGET) -> int | None:
     """First system-probe count at which the goal success ratio reaches ``target`` (None: never)."""
-    for probes, success in points:
-        if success >= target:
-            return int(probes)
-    return None
+    hit = first_crossing(points, target)
+    return None if hit is None else int(hit)
 
 
 # ------------------------------------------------------------------------- the timeline's words

@@ -16,8 +16,8 @@ from typing import Any, Callable, Protocol
 
 import numpy as np
 
-#: Success ratio whose first crossing is the headline figure (HRC.md §8).
-SUCCESS_MARK = 0.5
+from hrc.engine.metrics import SUCCESS_THRESHOLD as SUCCESS_MARK, first_crossing
+
 SUMMARY_KEY_TO_MARK = "probes_to_success_0.5"
 CURVE_EXTRA = ("eval_probes",)
 """curve.csv columns after probes, training_probes, success."""
@@ -170,10 +170,8 @@ class RunRecorder:
             self.writer.write_summary(self.summary(training_probes, "running"))
 
     def training_probes_to(self, mark: float = SUCCESS_MARK) -> int | None:
-        for row in self.rows:
-            if row["success"] >= mark:
-                return int(row["training_probes"])
-        return None
+        hit = first_crossing(((row["training_probes"], row["success"]) for row in self.rows), mark)
+        return None if hit is None else int(hit)
 
     def should_stop(self) -> bool:
         target = self.config.stop_at_success

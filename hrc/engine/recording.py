@@ -36,7 +36,7 @@ import pandas as pd
 from hrc.engine.engine import HRCEngine
 from hrc.engine.events import Evaluated, Event, GraphUpdated, InterventionChosen
 from hrc.engine.runs import (CHECKPOINT_DIR, CURVE_FILE, EVENTS_FILE, FolderLock, RunWriter, curve_summary, dumps,
-                             write_text_atomic)
+                             probes_to_success, write_text_atomic)
 
 CURVE_EXTRA = ("reference_probes", "eval_probes", "iteration")
 CHECKPOINT_SECONDS = 60.0
@@ -66,8 +66,7 @@ def run_summary(engine: HRCEngine) -> dict:
     rows = [curve_row(e) for e in engine.events if isinstance(e, Evaluated)]
     curve = pd.DataFrame(rows, columns=["probes", "training_probes", "success", *CURVE_EXTRA])
     out = curve_summary(curve)
-    hit = curve.index[curve["success"] >= out["threshold"]] if len(curve) else []
-    out["reference_probes_to_success"] = int(curve.loc[hit[0], "reference_probes"]) if len(hit) else None
+    out["reference_probes_to_success"] = probes_to_success(curve, out["threshold"], x="reference_probes")
     last_graph = next((e for e in reversed(engine.events) if isinstance(e, GraphUpdated)), None)
     out.update({
         "env": engine.config.env, "goal": engine.names[engine.goal], "rule": engine.config.rule,

@@ -36,6 +36,7 @@ import pandas as pd
 
 from hrc.engine.locks import LOCK_FILE, FolderLock, FolderLockedError  # noqa: F401 - re-exported
 import hrc.limits as limits
+from hrc.engine.metrics import SUCCESS_THRESHOLD, first_crossing  # noqa: F401 - SUCCESS_THRESHOLD re-exported
 
 EVENTS_FILE = "events.jsonl"
 CURVE_FILE = "curve.csv"
@@ -394,19 +395,15 @@ def _read_summary(path: Path) -> dict:
 
 
 # --------------------------------------------------------------------------- summary helpers
-SUCCESS_THRESHOLD = 0.5
-"""The success ratio whose first crossing every comparison reports (HRC.md §8)."""
-
-
 def probes_to_success(curve: pd.DataFrame, threshold: float = SUCCESS_THRESHOLD, x: str = "probes") -> float | int | None:
     """The first ``x`` (system probes by default) at which success ≥ threshold, else None."""
     for col in (x, "success"):
         if col not in curve.columns:
             raise RunError(f"the curve has no column {col!r} (has {', '.join(map(str, curve.columns))})")
-    hit = curve.index[curve["success"] >= threshold]
-    if len(hit) == 0:
+    hit = first_crossing(zip(curve[x], curve["success"]), threshold)
+    if hit is None:
         return None
-    v = float(curve.loc[hit[0], x])
+    v = float(hit)
     return int(v) if v.is_integer() else v
 
 
