@@ -37,7 +37,7 @@ from typing import Any, MutableMapping
 import pandas as pd
 
 import hrc.limits as limits
-
+from hrc.engine.runs import RunError  # the project's one run error (no torch: hrc.engine loads lazily)
 from hrc.graphs import GraphError, SubgoalGraph, graph_from_json
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -64,10 +64,6 @@ than SESSION_MAX_AGE_S: a backstop for servers that were killed before their ses
 SESSION_MAX_AGE_S = 24 * 3600
 DEFAULT_RUN_PREFERENCE = ("minecraft-iron-hybrid", "tree-hybrid", "minicraft", "tree", "semi-er")
 """Which shipped run the Explore page opens on (first folder whose name starts with one of these)."""
-
-
-class RunError(ValueError):
-    """A run folder or upload is unusable; the message names the problem."""
 
 
 @dataclass
@@ -125,7 +121,10 @@ def load_run_dir(directory: str | Path, name: str | None = None, strict: bool = 
     try:
         if strict:
             from hrc.engine.runs import load_run
-            rec = load_run(d)
+            try:
+                rec = load_run(d)
+            except RunError as e:   # the engine reader's message, under the run's name
+                raise RunError(f"run {d.name!r} could not be read: {e}") from None
             events, curve, summary = list(rec.events), rec.curve, dict(rec.summary)
         else:
             events, curve, summary = _local_load(d)
