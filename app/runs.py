@@ -303,8 +303,7 @@ def extract_run_zip(data: bytes, label: str = "upload", parent: str | Path | Non
     that summary.json's env spec names (``graph:PATH`` / ``recipes:PATH``), found by its file name
     next to events.jsonl. The folder is made inside ``parent`` (default: the system temp dir); on
     any error it is removed again. The caller removes it when done (:func:`remove_upload`)."""
-    if len(data) > MAX_ZIP_BYTES:
-        raise RunError(f"{label} is too large ({len(data):,} bytes; the limit is {MAX_ZIP_BYTES:,})")
+    limits.check_size(len(data), MAX_ZIP_BYTES, label, RunError)
     try:
         zf = zipfile.ZipFile(io.BytesIO(data))
     except zipfile.BadZipFile:
@@ -362,9 +361,7 @@ def _extract(zf: zipfile.ZipFile, label: str, root: Path) -> Path:
             raise RunError(f"{label}: summary.json is nested too deeply") from None
     world = _world_member(summary, others, PurePosixPath(wanted["events.jsonl"].filename).parent)
     if world is not None:
-        if world.file_size > MAX_WORLD_FILE_BYTES:
-            raise RunError(f"{label}: {world.filename} is too large ({world.file_size:,} bytes; "
-                           f"the limit is {MAX_WORLD_FILE_BYTES:,})")
+        limits.check_size(world.file_size, MAX_WORLD_FILE_BYTES, f"{label}: {world.filename}", RunError)
         (out / WORLD_DIR).mkdir()
         (out / WORLD_DIR / PurePosixPath(world.filename).name).write_bytes(_read_member(zf, world, label))
     return out

@@ -22,6 +22,7 @@ from __future__ import annotations
 import json
 import math
 import numbers
+import os
 import zipfile
 import zlib
 from typing import Any
@@ -140,6 +141,19 @@ def check_count(value: Any, what: str, limit: int, minimum: int = 1) -> int:
     if value > limit:
         raise ValueError(f"{what} is {value:,}; the limit is {limit:,}")
     return value
+
+
+# ----------------------------------------------------------------- file sizes
+def check_size(size: int, limit: int, label: str, error: type[Exception] = ValueError) -> int:
+    """Refuse ``size`` bytes over ``limit`` with one ``error`` naming ``label`` (the file or upload)."""
+    if size > limit:
+        raise error(f"{label} is too large ({size:,} bytes; the limit is {limit:,})")
+    return size
+
+
+def check_file_size(path: Any, limit: int, label: str, error: type[Exception] = ValueError) -> int:
+    """The size of the file at ``path`` (from its metadata, before reading it), refused over ``limit``."""
+    return check_size(os.stat(path).st_size, limit, label, error)
 
 
 # ----------------------------------------------------------------- JSON

@@ -27,7 +27,7 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from hrc.graphs.model import check_names
-from hrc.limits import MAX_NPZ_FILE_BYTES, check_npz
+from hrc.limits import MAX_NPZ_FILE_BYTES, check_file_size, check_npz
 
 MAX_NPZ_BYTES = MAX_NPZ_FILE_BYTES
 """Largest transition file accepted, as stored; its decompressed size is bounded too (hrc.limits)."""
@@ -149,9 +149,7 @@ def load_npz(path: str | os.PathLike) -> TransitionData:
     p = Path(path)
     if not p.is_file():
         raise ValueError(f"transition file {str(p)!r} does not exist")
-    size = p.stat().st_size
-    if size > MAX_NPZ_BYTES:
-        raise ValueError(f"transition file {str(p)!r} is too large ({size:,} bytes; the limit is {MAX_NPZ_BYTES:,})")
+    check_file_size(p, MAX_NPZ_BYTES, f"transition file {str(p)!r}")
     label = f"transition file {p.name!r}"
     if not zipfile.is_zipfile(p):
         raise ValueError(f"{label} is not a valid .npz archive (np.savez output expected)")

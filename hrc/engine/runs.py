@@ -303,9 +303,7 @@ def load_run(directory: str | os.PathLike, allow_partial: bool = False) -> Recor
 
 
 def _read_bytes(path: Path, limit: int) -> bytes:
-    size = path.stat().st_size
-    if size > limit:
-        raise RunError(f"{str(path)!r} is too large ({size:,} bytes; the limit is {limit:,})")
+    limits.check_file_size(path, limit, repr(str(path)), RunError)
     return path.read_bytes()
 
 

@@ -27,7 +27,7 @@ from typing import Any
 import networkx as nx
 
 from hrc.graphs.model import ACTION, AND, NODE_TYPES, GraphError, SubgoalGraph
-from hrc.limits import MAX_GRAPH_EDGES, MAX_GRAPH_FILE_BYTES, MAX_GRAPH_NODES, loads_json
+from hrc.limits import MAX_GRAPH_EDGES, MAX_GRAPH_FILE_BYTES, MAX_GRAPH_NODES, check_file_size, check_size, loads_json
 
 # MAX_GRAPH_FILE_BYTES (re-exported here): largest graph file accepted, see hrc.limits.
 
@@ -37,15 +37,12 @@ def read_text_file(path: str | os.PathLike, what: str, max_bytes: int = MAX_GRAP
     p = Path(path)
     if not p.is_file():
         raise GraphError(f"{what} file {str(p)!r} does not exist")
-    size = p.stat().st_size
-    if size > max_bytes:
-        raise GraphError(f"{what} file {str(p)!r} is too large ({size:,} bytes; the limit is {max_bytes:,})")
+    check_file_size(p, max_bytes, f"{what} file {str(p)!r}", GraphError)
     return decode_text(p.read_bytes(), f"{what} file {str(p)!r}", max_bytes)
 
 
 def decode_text(raw: bytes, label: str, max_bytes: int = MAX_GRAPH_FILE_BYTES) -> str:
-    if len(raw) > max_bytes:
-        raise GraphError(f"{label} is too large ({len(raw):,} bytes; the limit is {max_bytes:,})")
+    check_size(len(raw), max_bytes, label, GraphError)
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as e:
