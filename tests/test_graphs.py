@@ -180,3 +180,29 @@ def test_shd_missing_and_extra():
     # With action edges: an estimate that makes stick a root adds A -> stick.
     est2 = truth.with_parents([(), (), (), (1, 2)])
     assert compare_graphs(est2, truth, include_action=True).extra_edges == (("A", "stick"),)
+
+
+def test_hand_written_graph_algorithms_agree_with_networkx():
+    # model.py and cost/graph.py keep hand-written traversals because networkx is 1.3-10x
+    # slower on them (benchmarks/bench_graph_algorithms.py); networkx is the reference here,
+    # on random graphs where a wrong traversal would show (many parents, long paths).
+    from hrc.cost import CostGraph
+
+    for seed in range(30):
+        g = semi_er_graph(40, 1.0, seed=seed)
+        d = nx.DiGraph()
+        d.add_nodes_from(range(g.n))
+        d.add_edges_from((p, i) for i, ps in enumerate(g.parents) for p in ps)
+        assert g.topological_order == tuple(nx.lexicographical_topological_sort(d))
+        for v in range(g.n):
+            assert g.ancestors(v) == nx.ancestors(d, v)
+            assert g.descendants(v) == nx.descendants(d, v)
+        levels = [0] * g.n
+        for k, generation in enumerate(nx.topological_generations(d)):
+            for v in generation:
+                levels[v] = k
+        assert g.levels() == tuple(levels)
+        cg = CostGraph.from_subgoal_graph(g)
+        assert cg.goal_ancestors == sum(1 << v for v in nx.ancestors(d, g.goal) | {g.goal})
+        dist = nx.single_source_dijkstra_path_length(d.reverse(), g.goal, weight=lambda u, v, _: d.out_degree(v))
+        assert cg.path_weight_to_goal == tuple(float(dist.get(v, math.inf)) for v in range(g.n))

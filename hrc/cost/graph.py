@@ -9,6 +9,10 @@ once per graph in O(n + edges).
 
 Bitsets: a set of node indices is a Python ``int`` whose bit i is node i. Python ints make
 union/intersection/membership O(n/64) machine words and are exact for any n.
+
+Decision: the goal's ancestors and the Dijkstra stay hand-written: networkx gives the same
+answers (tests/test_graphs.py checks them against it) 1.7x and 6.7x slower on a 500-node
+semi-ER graph (benchmarks/bench_graph_algorithms.py).
 """
 
 from __future__ import annotations

@@ -9,6 +9,13 @@ is a root.
 
 The graph is immutable; helpers return new graphs. It converts to and from networkx
 (``A`` appears there as a node with ``role="action"``) and node-link JSON.
+
+Decision: the topological order, ancestors, descendants and levels stay hand-written
+(a few lines each over the parent tuples): networkx is 1.3-10x slower on them on a 500-node
+semi-ER graph, 10x for the order computed at every construction (discovery and the cost
+study build many graphs), even with its DiGraph cached (benchmarks/bench_graph_algorithms.py).
+networkx finds the cycle for the error message and stays the reference in
+tests/test_graphs.py, which checks every one of them against it on random graphs.
 """
 
 from __future__ import annotations
