@@ -16,11 +16,9 @@ GYM_ENTRY_POINTS = {
 
 
 def register_gym_ids() -> None:
-    """Register :data:`GYM_ENTRY_POINTS` with Gymnasium. Idempotent; a no-op without gymnasium."""
-    try:
-        import gymnasium as gym
-    except ImportError:  # the library's non-RL parts work without it
-        return
+    """Register :data:`GYM_ENTRY_POINTS` with Gymnasium (a required dependency). Idempotent."""
+    import gymnasium as gym
+
     for env_id, entry in GYM_ENTRY_POINTS.items():
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point=entry)

@@ -224,11 +224,6 @@ def render() -> None:
     if not folders:
         st.info("Pick recorded runs in the sidebar or upload run folders (zip of events.jsonl, curve.csv, summary.json).")
         return
-    try:
-        from hrc.engine.compare import comparison_figure, success_tables  # noqa: F401
-    except ImportError as e:
-        st.warning(f"The engine's comparison module is not available: {e}")
-        return
     infos, bad = [], []
     for folder in folders:
         try:

@@ -116,19 +116,3 @@ def ranking_figure(choice: dict) -> go.Figure:
     fig.update_xaxes(title_text="ECE", rangemode="tozero", gridcolor="#eef0f3")
     fig.update_yaxes(autorange="reversed")
     return fig
-
-
-def compare_figure(series: Sequence[tuple[str, str, Sequence[tuple[int, float]]]]) -> go.Figure:
-    """Overlay goal-success curves of several runs, one colour per rule."""
-    fig = _fig("Final-goal success vs system probes", "system probes", "success ratio")
-    dashes = ("solid", "dash", "dot", "dashdot", "longdash")
-    seen: dict[str, int] = {}
-    for label, rule, pts in series:
-        k = seen.get(rule, 0)
-        seen[rule] = k + 1
-        fig.add_trace(go.Scatter(x=[p for p, _ in pts], y=[s for _, s in pts], name=label, mode="lines",
-                                 line=dict(color=rule_color(rule), width=2.5, dash=dashes[k % len(dashes)])))
-    fig.add_hline(y=S.SUCCESS_TARGET, line=dict(color="#C0C6CF", width=1, dash="dash"))
-    fig.update_yaxes(range=[-0.03, 1.03])
-    fig.update_layout(height=420)
-    return fig

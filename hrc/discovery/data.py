@@ -22,7 +22,7 @@ import zipfile
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Iterable
 
 import numpy as np
 
@@ -112,17 +112,6 @@ class TransitionData:
         return TransitionData(np.concatenate([self.x_t, other.x_t]), np.concatenate([self.x_next, other.x_next]),
                               np.concatenate([self.action, other.action]), self.intervened | other.intervened,
                               self.names)
-
-    @classmethod
-    def concat_all(cls, parts: Sequence["TransitionData"]) -> "TransitionData":
-        if not parts:
-            raise ValueError("no transition data to concatenate")
-        names = parts[0].names
-        if any(p.names != names for p in parts):
-            raise ValueError("cannot concatenate transition data over different subgoal names")
-        iv: frozenset[int] = frozenset().union(*(p.intervened for p in parts))
-        return cls(np.concatenate([p.x_t for p in parts]), np.concatenate([p.x_next for p in parts]),
-                   np.concatenate([p.action for p in parts]), iv, names)
 
     def with_intervened(self, intervened: Iterable[int]) -> "TransitionData":
         return TransitionData(self.x_t, self.x_next, self.action, frozenset(intervened), self.names)

@@ -29,7 +29,7 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -177,14 +177,6 @@ class RunWriter:
         _check_point(row)
         self._csv.writerow(["" if row.get(c) is None else _num(row[c]) for c in self.columns])
         self._curve.flush()
-
-    def write_curve(self, rows: Iterable[Mapping[str, float]] | pd.DataFrame) -> None:
-        """Append many points at once (baselines that log the whole curve at the end)."""
-        if isinstance(rows, pd.DataFrame):
-            rows = rows.to_dict("records")
-        for row in rows:
-            row = dict(row)
-            self.curve_point(row.pop("probes"), row.pop("training_probes"), row.pop("success"), **row)
 
     # summary --------------------------------------------------------------
     def write_summary(self, summary: Mapping[str, Any]) -> None:
