@@ -20,6 +20,7 @@ from hrc.discovery.data import TransitionData
 from hrc.discovery.result import DiscoveryResult, Mechanisms
 from hrc.discovery.stats import CleanTable, choose_type, clean_table
 from hrc.graphs import ACTION, AND, OR, SubgoalGraph
+from hrc.graphs.acyclic import acyclic_edges as _acyclic
 
 MIN_ACTIVATIONS = 1
 """Clean-row activations needed to call a node *found*. One suffices: in a clean row only
@@ -80,31 +81,6 @@ def _resolve_goal(names: tuple[str, ...], goal: int | str | None) -> int:
     if not 0 <= g < len(names):
         raise ValueError(f"goal index {g} is out of range for {len(names)} subgoals")
     return g
-
-
-def _acyclic(n: int, scored_edges: list[tuple[float, int, int]]) -> set[tuple[int, int]]:
-    """Decision: if the per-child choices form a cycle, keep edges greedily by descending
-    score and drop each edge that would close a cycle (the weakest edge of every cycle)."""
-    kids: list[set[int]] = [set() for _ in range(n)]
-    kept: set[tuple[int, int]] = set()
-
-    def reaches(a: int, b: int) -> bool:
-        stack, seen = [a], {a}
-        while stack:
-            u = stack.pop()
-            if u == b:
-                return True
-            for v in kids[u]:
-                if v not in seen:
-                    seen.add(v)
-                    stack.append(v)
-        return False
-
-    for _, p, c in sorted(scored_edges, key=lambda e: (-e[0], e[1], e[2])):
-        if not reaches(c, p):
-            kids[p].add(c)
-            kept.add((p, c))
-    return kept
 
 
 def assemble(method: str, data: TransitionData, table: CleanTable, selections: list[ChildSelection],

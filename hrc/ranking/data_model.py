@@ -63,6 +63,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from hrc.graphs import AND, OR, SubgoalGraph
+from hrc.graphs.acyclic import acyclic_edges as _acyclic
 
 MAX_PARENTS = 6
 """Largest parent set (variables + the action) per child: 2^6 configurations per table."""
@@ -313,26 +314,3 @@ def _node_type(f: ChildFit) -> str:
     full = (1 << len(f.parents)) - 1
     active = np.flatnonzero(f.table > 0)
     return AND if active.size and np.all(active == full) else OR
-
-
-def _acyclic(n: int, scored_edges: list[tuple[float, int, int]]) -> set[tuple[int, int]]:
-    """Keep edges by descending BIC gain, dropping each edge that would close a cycle."""
-    kids: list[set[int]] = [set() for _ in range(n)]
-    kept: set[tuple[int, int]] = set()
-
-    def reaches(a: int, b: int) -> bool:
-        stack, seen = [a], {a}
-        while stack:
-            u = stack.pop()
-            if u == b:
-                return True
-            for v in kids[u] - seen:
-                seen.add(v)
-                stack.append(v)
-        return False
-
-    for _, p, c in sorted(scored_edges, key=lambda e: (-e[0], e[1], e[2])):
-        if not reaches(c, p):
-            kids[p].add(c)
-            kept.add((p, c))
-    return kept
