@@ -14,17 +14,19 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Sequence
 
+from hrc.engine.events import (PHASES, Evaluated, Finished, GraphUpdated, InterventionChosen,  # noqa: F401
+                               InterventionSampled, SubgoalsTrained)
 from hrc.engine.metrics import SUCCESS_THRESHOLD as SUCCESS_TARGET, first_crossing  # the one definition
 
 ACTION = "A"
 
-KIND_CHOSEN = "InterventionChosen"
-KIND_SAMPLED = "InterventionSampled"
-KIND_GRAPH = "GraphUpdated"
-KIND_TRAINED = "SubgoalsTrained"
-KIND_EVALUATED = "Evaluated"
-KIND_FINISHED = "Finished"
-PHASES = ("sampling", "exploration", "training", "evaluation")
+# The event kinds and probe phases are the engine's (one home: hrc.engine.events, no torch).
+KIND_CHOSEN = InterventionChosen.kind
+KIND_SAMPLED = InterventionSampled.kind
+KIND_GRAPH = GraphUpdated.kind
+KIND_TRAINED = SubgoalsTrained.kind
+KIND_EVALUATED = Evaluated.kind
+KIND_FINISHED = Finished.kind
 
 
 @dataclass
