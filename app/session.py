@@ -1,14 +1,20 @@
 """One live HRC engine per browser session, and the background worker behind "Run to end".
 
-Nothing here calls Streamlit. The page keeps a :class:`LiveRun` in ``st.session_state``; the worker
-thread steps the engine and writes into a lock-guarded :class:`Progress`, which an auto-refreshing
-fragment reads. Stop is a ``threading.Event``; :meth:`LiveRun.start_worker` refuses to start a second
-worker. A refreshed browser tab is a new session and cannot reach the old worker, so the worker also
-stops itself when nobody has polled it for :data:`ORPHAN_TIMEOUT_S` seconds.
+Nothing here calls Streamlit. The page keeps a :class:`LiveRun` in ``st.session_state``. "Run to end"
+of a real :class:`~hrc.engine.HRCEngine` runs in a worker process (see :mod:`app.live_worker` for
+why); a supervisor thread of this process receives its events, appends them to the run and writes a
+lock-guarded :class:`Progress`, which auto-refreshing fragments read; at the end the engine comes
+back through its checkpoint. Any other engine object (the tests' stand-ins) is stepped by a thread.
+Stop is a ``threading.Event``; :meth:`LiveRun.start_worker` refuses to start a second worker. A
+refreshed browser tab is a new session and cannot reach the old worker, so the worker also stops
+itself when nobody has polled it for :data:`ORPHAN_TIMEOUT_S` seconds.
 """
 
 from __future__ import annotations
 
+import json
+import shutil
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -17,6 +23,8 @@ from typing import Any
 
 ORPHAN_TIMEOUT_S = 60.0
 """A worker whose progress nobody has read for this long belongs to a closed tab and stops."""
+SUPERVISOR_POLL_S = 0.1
+"""How often the supervisor thread looks at Stop while it waits for the worker's next event."""
 MAX_STEPS_PER_INTERVENTION = 50
 """Safety bound for "Next intervention": events stepped before giving up waiting for a sampling event."""
 
@@ -132,13 +140,37 @@ class LiveRun:
             self.progress.running = True
             self.progress.error = None
             self.progress.stopped = False
+            self.progress.steps = 0
+            self.progress.probes = self.probes_spent()  # the run goes on from what it has spent
+            self.progress.budget = int(self.settings.get("budget") or self.progress.budget)
             self.progress.heartbeat = time.monotonic()
-        self._worker = threading.Thread(target=self._work, args=(max_steps,), name="hrc-run-to-end", daemon=True)
+        target = self._supervise if self._in_process_worker() else self._work
+        self._worker = threading.Thread(target=target, args=(max_steps,), name="hrc-run-to-end", daemon=True)
         self._worker.start()
         return True
 
+    def probes_spent(self) -> int:
+        """System probes the run has spent so far (the engine's count, else the last event's)."""
+        total = getattr(self.engine, "total_probes", None)
+        if isinstance(total, int):
+            return total
+        with self.lock:
+            return int(self._events[-1].get("probes", 0) or 0) if self._events else 0
+
+    def _in_process_worker(self) -> bool:
+        """A real engine runs in a worker process; stand-ins (no checkpoints) in a thread."""
+        try:
+            from hrc.engine import HRCEngine
+        except ImportError:
+            return False
+        return isinstance(self.engine, HRCEngine)
+
     def stop(self) -> None:
         self._stop.set()
+
+    @property
+    def stop_requested(self) -> bool:
+        return self._stop.is_set()
 
     def join(self, timeout: float | None = None) -> None:
         if self._worker is not None:
@@ -170,6 +202,72 @@ class LiveRun:
                 self.progress.error = f"{type(e).__name__}: {e}"
         finally:
             with self.progress.lock:
+                self.progress.running = False
+
+    def _record(self, ev: dict) -> None:
+        with self.lock:
+            self._events.append(ev)
+        with self.progress.lock:
+            self.progress.steps += 1
+            self.progress.probes = int(ev.get("probes", self.progress.probes) or 0)
+            self.progress.last_event = str(ev.get("kind", ""))
+
+    def _orphaned(self) -> bool:
+        with self.progress.lock:
+            return time.monotonic() - self.progress.heartbeat > ORPHAN_TIMEOUT_S
+
+    def _supervise(self, max_steps: int | None) -> None:
+        """Run the engine to the end in a worker process, stream its events in, take the engine back."""
+        from app import live_worker as LW
+
+        ctx = LW.context()
+        tmp = Path(tempfile.mkdtemp(prefix="hrc-live-"))
+        error: str | None = None
+        try:
+            checkpoint_in = None
+            if getattr(self.engine, "events", None):  # a run in progress: hand over its exact state
+                checkpoint_in = str(self.engine.save(tmp / "in"))
+            receive, send = ctx.Pipe(duplex=False)
+            stop = ctx.Event()
+            proc = ctx.Process(target=LW.worker_main, name="hrc-run-to-end", daemon=True,
+                               args=(send, stop, self.engine.config.to_dict(), checkpoint_in, str(tmp / "out"),
+                                     max_steps))
+            proc.start()
+            send.close()
+            result = None
+            while result is None:
+                if not stop.is_set() and (self._stop.is_set() or self._orphaned()):
+                    stop.set()
+                if receive.poll(SUPERVISOR_POLL_S):
+                    try:
+                        msg = json.loads(receive.recv_bytes())
+                    except EOFError:
+                        break
+                    if "__worker__" in msg:
+                        result = msg["__worker__"]
+                    else:
+                        self._record(msg)
+                elif not proc.is_alive() and not receive.poll():
+                    break
+            proc.join(10)
+            if result is None:
+                error = f"the run's worker process ended without handing the engine back (exit code {proc.exitcode})"
+            else:
+                error = result.get("error")
+                if result.get("checkpoint"):
+                    engine = type(self.engine).load(result["checkpoint"])
+                    with self.lock:  # the engine's own log is the truth (it equals what was streamed)
+                        self._events = [self._as_dict(e) for e in engine.events]
+                    self.engine = engine
+            with self.progress.lock:
+                self.progress.stopped = stop.is_set()
+                self.progress.probes = self.probes_spent()
+        except Exception as e:  # the page shows the message; the supervisor must not die silently
+            error = f"{type(e).__name__}: {e}"
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+            with self.progress.lock:
+                self.progress.error = error
                 self.progress.running = False
 
     # ------------------------------------------------------------------ save

@@ -1,4 +1,5 @@
-"""Warm the engine's imports (torch, the policies) in the background, once per server process.
+"""Warm the engine's imports (torch, the policies) and the fork server of "Run to end" in the
+background, once per server process.
 
 The Explore page opens on a recorded run and needs no engine, so it renders first; right after the
 first render a daemon thread imports ``hrc.engine`` so that the first Step does not wait for torch.
@@ -33,5 +34,7 @@ def _import_engine() -> None:
     try:
         import hrc.engine  # noqa: F401  (the import is the work)
         import hrc.engine.compare  # noqa: F401
+        from app import live_worker
+        live_worker.warm()  # the fork server of "Run to end" imports the engine once, now
     except Exception:  # a broken engine shows its error when the user steps, not here
         pass

@@ -27,7 +27,9 @@ from app.views import world as W
 from app.views.style import EXPLAIN, card, fmt_int, set_chips
 
 POLL_SECONDS = 0.5
-"""How often the Run-to-end progress fragment refreshes."""
+"""How often the Run-to-end progress fragment refreshes (it only reads the progress record)."""
+PANEL_REFRESH_SECONDS = 1.5
+"""How often the panels redraw from the events received while a run goes on in its worker process."""
 TIMELINE_HEIGHT_PX = 300
 
 # session_state keys (all prefixed, initialised only when missing)
@@ -224,6 +226,15 @@ def _do_stop() -> None:
         live.stop()
 
 
+def _on_world() -> None:
+    """A newly chosen world starts from its classroom preset (budget and size)."""
+    ss = st.session_state
+    preset = ES.preset_for(ss.ex_world)
+    ss.ex_budget = preset.budget
+    for k, v in preset.sidebar.items():
+        ss[f"ex_{k}"] = v
+
+
 def _on_moment() -> None:
     ss = st.session_state
     n = len(_current_view().events)
@@ -310,7 +321,8 @@ def _sidebar(view: RunView) -> None:
     with st.sidebar:
         st.markdown("#### World")
         st.selectbox("Environment", ES.ENV_CHOICES, key="ex_world", help=ES.ENV_HELP.get(ss.ex_world),
-                     disabled=running)
+                     disabled=running, on_change=_on_world)
+        st.caption(ES.preset_for(ss.ex_world).describe())
         if ss.ex_world == "2D-Minecraft":
             goals = ES.minecraft_goals()
             if ss.ex_goal not in goals:
@@ -600,9 +612,11 @@ def _progress_fragment() -> None:
     p = live.progress.read()
     if p["running"]:
         frac = min(1.0, p["probes"] / max(1, p["budget"]))
-        st.progress(frac, text=f"Running… {p['steps']} events · {fmt_int(p['probes'])} of {fmt_int(p['budget'])} "
-                               f"probes · last: {p['last_event']}")
-        st.button("Stop", icon=":material/stop:", key="btn_stop", on_click=_do_stop, type="primary")
+        state = "Stopping: handing the engine back…" if live.stop_requested else "Running…"
+        st.progress(frac, text=f"{state} {p['steps']} events · {fmt_int(p['probes'])} of {fmt_int(p['budget'])} "
+                               f"probes · last: {p['last_event'] or 'starting'}")
+        st.button("Stop", icon=":material/stop:", key="btn_stop", on_click=_do_stop, type="primary",
+                  disabled=live.stop_requested)
         st.session_state["explore_was_running"] = True
     elif st.session_state.get("explore_was_running"):
         st.session_state["explore_was_running"] = False
@@ -639,7 +653,15 @@ def render() -> None:
                    "Step starts a live run with the sidebar settings.")
     if view.live is not None and view.live.running:
         _progress_fragment()
+        _live_panels()  # redraws itself from the worker's events; the rest of the page stays as it is
+    else:
+        _panels(view)
+    start_engine_warmup()  # after the first render: the first Step then finds torch imported
 
+
+def _panels(view: RunView) -> None:
+    """Everything below the header, drawn from the view's events."""
+    ss = st.session_state
     n = len(view.events)
     if n == 0:
         st.info("The live run has no events yet: press Step.")
@@ -666,4 +688,9 @@ def render() -> None:
     with c2:
         _timeline_panel(view, snap)
     _save_panel(view, snap)
-    start_engine_warmup()  # after the first render: the first Step then finds torch imported
+
+
+@st.fragment(run_every=PANEL_REFRESH_SECONDS)
+def _live_panels() -> None:
+    """The panels while "Run to end" goes on: a fragment, so only they rerun, from a fresh view."""
+    _panels(_current_view())

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 ENV_CHOICES = ("Mini-Craft", "2D-Minecraft", "Synthetic tree", "Synthetic semi-ER", "Uploaded file")
@@ -28,6 +29,45 @@ DISCOVERY_METHODS = ("ssd", "ssd-l0", "sdi")
 DEFAULT_GOAL_MINECRAFT = "iron"
 DEFAULT_BUDGET = 300_000
 MAX_UPLOAD_BYTES = 20 * 1024 * 1024
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A world's classroom defaults: the budget and sidebar values a live lesson starts from.
+
+    Decision: a preset sets only what a class would otherwise have to guess (the budget, the
+    world's size); the engine's method settings stay the publication's defaults, so a live run
+    is the same HRC as ``hrc run`` with that budget. The budget is a cap: the three teaching worlds
+    end earlier, by "goal controllable"."""
+
+    budget: int
+    sidebar: dict
+    """Sidebar values set with the world (keys of the ``ex_`` session state without the prefix)."""
+    note: str
+    """One sentence shown under the world selector: what to expect live."""
+
+    def describe(self) -> str:
+        extra = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in self.sidebar.items())
+        return f"Classroom preset: budget {self.budget:,} probes" + (f", {extra}" if extra else "") + f". {self.note}"
+
+
+PRESETS: dict[str, Preset] = {
+    "Mini-Craft": Preset(300_000, {}, "Live on 2 cores it ends with the goal controllable in well under 30 s."),
+    "2D-Minecraft": Preset(600_000, {"goal": "iron"},
+                           "Iron reaches success 0.5 within a few minutes live (about 330-450 k probes); "
+                           "the run then trains on toward 0.9."),
+    "Synthetic tree": Preset(200_000, {"tree_b": 2, "tree_d": 4, "noise": 0.1},
+                             "A 31-node tree: live it ends within 15 s."),
+    "Synthetic semi-ER": Preset(300_000, {"er_n": 20, "er_c": 0.5, "noise": 0.1},
+                                "A 20-node random graph: each Step answers at once."),
+    "Uploaded file": Preset(DEFAULT_BUDGET, {}, "Your world: raise the budget if it has many subgoals."),
+}
+"""Decision: one preset per world of the sidebar (ENV_CHOICES); choosing a world applies it."""
+
+
+def preset_for(world: str) -> Preset:
+    """The classroom preset of a sidebar world (unknown names get the uploaded-file preset)."""
+    return PRESETS.get(world, PRESETS["Uploaded file"])
 
 
 class UploadError(ValueError):
@@ -128,6 +168,7 @@ def settings_from_run_config(config: dict) -> dict:
                 out[field] = cast(params[key])
             except ValueError:
                 pass
-    if config.get("budget"):
-        out["budget"] = int(config["budget"])
+    # Decision: the budget is the world's classroom preset, not the recorded run's (the shipped
+    # 2D-Minecraft run was recorded at the benchmark's 2 M, far too long for a live lesson).
+    out["budget"] = preset_for(out["world"]).budget
     return out

@@ -32,6 +32,10 @@ from hrc.policies.hdqn import HierarchicalDQN
 IDLE, ATTEMPT, SAMPLE = 0, 1, 2
 
 
+class PhaseInterrupted(Exception):
+    """An intervention sampling was abandoned because ``HierarchicalRunner.interrupt()`` said stop."""
+
+
 @dataclass
 class SampleOutcome:
     """Intervention-sampling result: exploration transitions plus probe counts."""
@@ -75,6 +79,9 @@ class HierarchicalRunner:
         self.h_items = np.zeros((B, H, n), dtype=bool)
         self.h_len = np.zeros(B, dtype=np.int64)
         self.h_pos = np.zeros(B, dtype=np.int64)
+        self.interrupt: Callable[[], bool] | None = None
+        """The app's Stop (checked every primitive step; not state): training attempts end as at the
+        probe cap, a sampling tick raises PhaseInterrupted before it changes anything."""
 
     # ================================================================== public phases
     def run_attempts(self, pick: Callable[[int], np.ndarray], report: Callable[[np.ndarray, np.ndarray, np.ndarray], None],
@@ -99,7 +106,7 @@ class HierarchicalRunner:
             active = self.job == ATTEMPT
             if not active.any():
                 break
-            if probes >= probe_cap:
+            if probes >= probe_cap or (not evaluation and self.interrupt is not None and self.interrupt()):
                 break
             probes += int(active.sum())
             t = self._tick(active, np.zeros(self.B, dtype=bool), explore_goals, learn, evaluation)
@@ -261,6 +268,8 @@ class HierarchicalRunner:
               evaluation: bool) -> np.ndarray:
         """One primitive step of every env: policy envs act by their top frame, random envs uniformly."""
         cfg, learner, rng = self.cfg, self.learner, self.rng
+        if self.interrupt is not None and self.interrupt() and (self.job == SAMPLE).any():
+            raise PhaseInterrupted()
         self._descend(policy, explore_goals, evaluation)
         actions = rng.integers(0, self.world.n_actions, size=self.B)
         pol = np.flatnonzero(policy)
