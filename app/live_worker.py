@@ -32,7 +32,9 @@ import multiprocessing as mp
 import threading
 from pathlib import Path
 
-PRELOAD = ["__main__", "hrc.engine", "app.live_worker"]
+ENGINE_MODULES = ["hrc.engine.engine", "hrc.engine.checkpoint", "hrc.envs", "hrc.discovery", "hrc.ranking"]
+"""What a run imports (``hrc.engine`` itself imports lazily, PEP 562: naming it imports nothing)."""
+PRELOAD = ["__main__", *ENGINE_MODULES, "app.live_worker"]
 """Imported once by the fork server, so each worker starts with torch and the engine loaded
 ("__main__": the server's main script, e.g. Streamlit's CLI, is then not re-imported by every worker)."""
 _ctx_lock = threading.Lock()

@@ -88,6 +88,11 @@ class LiveRun:
             return list(self._events)
 
     @property
+    def n_events(self) -> int:
+        with self.lock:
+            return len(self._events)
+
+    @property
     def finished(self) -> bool:
         done = getattr(self.engine, "finished", None)
         if isinstance(done, bool):

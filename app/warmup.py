@@ -32,9 +32,12 @@ def start_engine_warmup() -> bool:
 def _import_engine() -> None:
     time.sleep(WARMUP_DELAY_S)
     try:
-        import hrc.engine  # noqa: F401  (the import is the work)
-        import hrc.engine.compare  # noqa: F401
+        import importlib
+
         from app import live_worker
+        # hrc.engine imports lazily (PEP 562): name the modules a Step uses, or nothing is imported.
+        for name in live_worker.ENGINE_MODULES + ["hrc.engine.compare"]:
+            importlib.import_module(name)
         live_worker.warm()  # the fork server of "Run to end" imports the engine once, now
     except Exception:  # a broken engine shows its error when the user steps, not here
         pass

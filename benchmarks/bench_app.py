@@ -102,7 +102,7 @@ def _page_ready_seconds(browser, port: int, pid: int) -> tuple[float, float]:
     return dt, cpu
 
 
-def cold_start(repeats: int) -> dict:
+def cold_start(repeats: int, port: int) -> dict:
     """Server up → Explore page rendered (graph canvas drawn), a fresh server each time. The first
     measurement uses an empty HOME (no Streamlit disk cache: a first-ever start); the others are
     restarts, where the default graph page comes from the disk cache."""
@@ -115,13 +115,13 @@ def cold_start(repeats: int) -> dict:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         try:
             with tempfile.TemporaryDirectory(prefix="hrc-bench-home-") as home:
-                proc, up = _start_server(port := _free_port(), home)
+                proc, up = _start_server(port, home)
                 try:
                     first, first_cpu = _page_ready_seconds(browser, port, proc.pid)
                 finally:
                     _stop(proc)
             for _ in range(repeats):
-                proc, up = _start_server(port := _free_port())
+                proc, up = _start_server(port)
                 server_up.append(up)
                 try:
                     wall, cpu = _page_ready_seconds(browser, port, proc.pid)
@@ -238,38 +238,306 @@ def big_graph() -> dict:
             "smooth_fps_target": SMOOTH_FPS, "met": fps >= SMOOTH_FPS}
 
 
+# ------------------------------------------------------------------ live runs (issue 12 items 1 and 3)
+LIVE_WORLDS = {"tree": "Synthetic tree", "minicraft": "Mini-Craft", "minecraft": "2D-Minecraft"}
+LIVE_TARGET_RATIO = 1.3
+PANEL_REFRESH_TARGET_S = 2.0
+STOP_TARGET_S = 1.0
+CLASSROOM_TARGET_S = {"tree": 15.0, "minicraft": 30.0, "minecraft": 300.0}  # minecraft: to success 0.5
+PLAIN_SCRIPT = r"""
+import json, sys, time
+from hrc.engine import HRCConfig, HRCEngine
+cfg = HRCConfig.from_dict(json.loads(sys.argv[1])); cap = float(sys.argv[2])
+t0 = time.perf_counter(); e = HRCEngine(cfg); hit = None
+while not e.finished and time.perf_counter() - t0 < cap:
+    e.step()
+    if hit is None and e.success >= 0.5:
+        hit = time.perf_counter() - t0
+print(json.dumps({"wall_s": time.perf_counter() - t0, "finished": e.finished, "to_success_0.5_s": hit,
+                  "probes": e.total_probes, "success": e.success, "events": len(e.events)}))
+"""
+
+
+def _preset_config(world: str) -> dict:
+    """The engine configuration the app builds for a world's classroom preset (seed 0)."""
+    from app.screens import explore_settings as ES
+    from app.session import engine_config_kwargs
+    from hrc.engine import HRCConfig
+
+    choice = LIVE_WORLDS[world]
+    pre = ES.preset_for(choice)
+    side = {"tree_b": 2, "tree_d": 4, "er_n": 20, "er_c": 0.5, "noise": 0.1, **pre.sidebar}
+    goal = side.get("goal", ES.DEFAULT_GOAL_MINECRAFT) if choice == "2D-Minecraft" else None
+    spec = ES.env_spec(choice, goal=goal, tree_b=side["tree_b"], tree_d=side["tree_d"], er_n=side["er_n"],
+                       er_c=side["er_c"], noise=side["noise"], seed=0)
+    settings = {"env": spec, "goal": goal, "rule": "hybrid", "discovery": "ssd", "seed": 0, "budget": pre.budget}
+    return HRCConfig(**engine_config_kwargs(settings)).to_dict()
+
+
+def _plain_run(world: str, cap_s: float) -> dict:
+    """The same engine in plain Python (a fresh process; imports not timed, as the app has them warm)."""
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    out = subprocess.run([sys.executable, "-c", PLAIN_SCRIPT, json.dumps(_preset_config(world)), str(cap_s)],
+                         cwd=REPO, env=env, capture_output=True, text=True, timeout=cap_s + 300)
+    if out.returncode:
+        raise RuntimeError(f"plain run of {world} failed: {out.stderr[-500:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _pick_world(page, choice: str) -> None:
+    page.locator("[data-testid='stSidebar'] [data-testid='stSelectbox']").first.click()
+    page.get_by_role("option", name=choice, exact=True).click()
+    page.wait_for_selector(IDLE, timeout=120_000)
+
+
+def _running(page) -> bool:
+    return page.locator("[data-testid='stProgress']").count() > 0
+
+
+def _strip_success(page) -> float | None:
+    import re
+    m = re.search(r"success (\d\.\d+)", page.locator(".hrc-strip").first.inner_text() or "")
+    return float(m.group(1)) if m else None
+
+
+def _tree_cpu(pid: int) -> tuple[float, float]:
+    """(CPU seconds of ``pid`` itself, CPU seconds of all its live descendants: the run's worker)."""
+    children: dict[int, list[int]] = {}
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, ValueError, IndexError):
+                continue
+            children.setdefault(ppid, []).append(int(d.name))
+    total, todo = 0.0, list(children.get(pid, []))
+    while todo:
+        c = todo.pop()
+        try:
+            f = Path(f"/proc/{c}/stat").read_text().rsplit(")", 1)[1].split()
+            total += sum(int(x) for x in f[11:15]) / os.sysconf("SC_CLK_TCK")  # own + reaped children
+        except OSError:
+            continue
+        todo.extend(children.get(c, []))
+    return _cpu_seconds(pid), total
+
+
+def _run_button_enabled(page) -> bool:
+    b = page.get_by_role("button", name="Run to end")
+    return b.count() > 0 and b.first.is_enabled()
+
+
+def _app_run(page, world: str, cap_s: float, stop_after_s: float | None, server_pid: int) -> dict:
+    """Run to end in the browser: wall time to the finished page, panel redraw intervals, Stop latency,
+    and the server's own CPU seconds during the run beside its worker's."""
+    import re
+    _pick_world(page, LIVE_WORLDS[world])
+    cpu0, all0 = _tree_cpu(server_pid), _tree_cpu(os.getpid())[1]
+    t0 = time.perf_counter()
+    page.get_by_role("button", name="Run to end").click()
+    redraws, seen, started, hit, stop_s = [], None, False, None, None
+    arrivals, last_count = [], 0  # when the progress bar first showed a new event count
+    while True:
+        now = time.perf_counter() - t0
+        running = _running(page) or not _run_button_enabled(page)
+        started = started or running
+        cap = page.locator(r"text=/redrawn at \d\d:\d\d:\d\d/").all_inner_texts()
+        stamp = re.search(r"redrawn at (\S+)", cap[0]).group(1) if cap else None
+        if stamp and stamp != seen:
+            seen = stamp
+            redraws.append(now)
+        prog = page.locator("[data-testid='stProgress']").all_inner_texts()
+        m = re.search(r"(\d+) events", prog[0]) if prog else None
+        if m and int(m.group(1)) != last_count:
+            last_count = int(m.group(1))
+            arrivals.append(now)
+        if hit is None and world == "minecraft" and page.locator(".hrc-strip").count():
+            sv = _strip_success(page)
+            if sv is not None and sv >= 0.5:
+                hit = now
+        want_stop = (stop_after_s is not None and now >= stop_after_s) or hit is not None or now >= cap_s
+        if started and want_stop and stop_s is None and page.get_by_role("button", name="Stop").count():
+            t_stop = time.perf_counter()
+            page.get_by_role("button", name="Stop").click()
+            while not _run_button_enabled(page) and time.perf_counter() - t_stop < 120:
+                time.sleep(0.05)
+            stop_s = time.perf_counter() - t_stop
+            break
+        # Finished: the page has rerun in full (Run to end is enabled again) after the run was seen.
+        if not running and (started or page.locator("text=finished:").count()) and page.locator(IDLE).count():
+            break
+        time.sleep(0.2)
+    wall = time.perf_counter() - t0
+    cpu1, all1 = _tree_cpu(server_pid), _tree_cpu(os.getpid())[1]
+    page.wait_for_selector(IDLE, timeout=120_000)
+    gaps = [b - a for a, b in zip(redraws, redraws[1:])]
+    # Staleness: from a new event showing in the progress bar to the next redraw of the panels.
+    stale = [min([r - t for r in redraws if r >= t] or [wall - t]) for t in arrivals]
+    return {"wall_s": wall, "finished_page": page.locator("text=finished:").count() > 0,
+            "to_success_0.5_s": hit, "panel_redraws": len(redraws),
+            "max_panel_redraw_gap_s": max(gaps) if gaps else None,
+            "median_panel_redraw_gap_s": statistics.median(gaps) if gaps else None, "stop_latency_s": stop_s,
+            "max_staleness_s": max(stale) if stale else None,
+            "server_cpu_s": cpu1[0] - cpu0[0], "worker_and_children_cpu_s": cpu1[1] - cpu0[1],
+            "browser_cpu_s": (all1 - all0) - (cpu1[0] + cpu1[1] - cpu0[0] - cpu0[1])}
+
+
+def live_runs(worlds: list[str], port: int, minecraft_cap_s: float, stop_world: str | None) -> dict:
+    """Per world: the plain-Python engine run and the app's Run to end, side by side in this run."""
+    from playwright.sync_api import sync_playwright
+
+    out: dict = {}
+    proc, _ = _start_server(port)
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+            try:
+                page = browser.new_page(viewport={"width": 1500, "height": 1200})
+                page.goto(f"http://127.0.0.1:{port}/")
+                page.wait_for_selector(IDLE, timeout=120_000)
+                time.sleep(8)  # let the warm-up (engine import, fork server) finish, as a class would
+                for world in worlds:
+                    cap = minecraft_cap_s if world == "minecraft" else 600.0
+                    load = os.getloadavg()
+                    plain = _plain_run(world, cap)
+                    app = _app_run(page, world, cap, None, proc.pid)
+                    page.get_by_role("button", name="Reset").click()
+                    page.wait_for_selector(IDLE, timeout=120_000)
+                    key = "to_success_0.5_s" if world == "minecraft" else "wall_s"
+                    ratio = (app[key] / plain[key]) if app.get(key) and plain.get(key) else None
+                    out[world] = {"config": _preset_config(world), "plain": plain, "app": app,
+                                  "ratio_app_to_plain": ratio, "ratio_of": key, "ratio_target": LIVE_TARGET_RATIO,
+                                  "ratio_met": ratio is not None and ratio <= LIVE_TARGET_RATIO,
+                                  "classroom_target_s": CLASSROOM_TARGET_S[world],
+                                  "classroom_met": app.get(key) is not None and app[key] <= CLASSROOM_TARGET_S[world],
+                                  "panel_refresh_met": (app["max_staleness_s"] or 0) <= PANEL_REFRESH_TARGET_S,
+                                  "loadavg": [load, os.getloadavg()]}
+                    print(f"live {world}: app {app[key] or float('nan'):.1f} s vs plain "
+                          f"{plain[key] or float('nan'):.1f} s ({key}; ratio {ratio or float('nan'):.2f}), "
+                          f"staleness max {app['max_staleness_s']}, redraws {app['panel_redraws']}, server CPU {app['server_cpu_s']:.1f} s, "
+                          f"worker CPU {app['worker_and_children_cpu_s']:.1f} s, browser CPU {app['browser_cpu_s']:.1f} s, load {load[0]:.1f}", flush=True)
+                if stop_world:
+                    _pick_world(page, LIVE_WORLDS[stop_world])
+                    stop = _app_run(page, stop_world, 600.0, 6.0, proc.pid)
+                    out["stop"] = {"world": stop_world, "after_s": 6.0, "latency_s": stop["stop_latency_s"],
+                                   "target_s": STOP_TARGET_S, "met": (stop["stop_latency_s"] or 99) <= STOP_TARGET_S,
+                                   "loadavg": os.getloadavg()}
+                    print(f"stop on {stop_world} after 6 s: {stop['stop_latency_s']} s", flush=True)
+            finally:
+                browser.close()
+    finally:
+        _stop(proc)
+    return out
+
+
+def browser_steps(port: int, steps: int) -> dict:
+    """In the real browser: the first Step (engine build) and later Steps on the 20-node semi-ER world."""
+    from playwright.sync_api import sync_playwright
+
+    proc, _ = _start_server(port)
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+            try:
+                page = browser.new_page(viewport={"width": 1500, "height": 1200})
+                page.goto(f"http://127.0.0.1:{port}/")
+                page.wait_for_selector(IDLE, timeout=120_000)
+                time.sleep(8)  # the warm-up imports the engine 3 s after the first render
+                _pick_world(page, "Synthetic semi-ER")
+                times = []
+                for k in range(steps + 1):
+                    n0 = page.locator(r"text=/event \d+ of \d+/").all_inner_texts()
+                    t0 = time.perf_counter()
+                    page.get_by_role("button", name="Step", exact=True).click()
+                    page.wait_for_function("(prev) => { const a = document.querySelector(\"[data-testid='stApp']\");"
+                                           " const t = document.body.innerText.match(/event (\\d+) of/);"
+                                           " return a && a.dataset.testScriptState === 'notRunning' && t && t[0] !== prev; }",
+                                           arg=(n0[0] if n0 else ""), timeout=120_000)
+                    times.append(time.perf_counter() - t0)
+            finally:
+                browser.close()
+    finally:
+        _stop(proc)
+    later = times[1:]
+    return {"world": "semi-er:n=20,c=0.5", "first_step_s": times[0], "step_s": later,
+            "median_s": statistics.median(later) if later else None,
+            "first_step_target_s": 2.0, "first_step_met": times[0] <= 2.0,
+            "target_s": STEP_TARGET_S, "met": bool(later) and statistics.median(later) <= STEP_TARGET_S,
+            "loadavg": os.getloadavg()}
+
+
+SECTIONS = ("cold", "step", "browser_step", "graph", "live")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=12)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--only", default=",".join(SECTIONS),
+                    help=f"comma-separated sections to measure ({', '.join(SECTIONS)}); the others keep their "
+                         "figures from the previous app.json")
+    ap.add_argument("--live-worlds", default="tree,minicraft,minecraft",
+                    help="worlds of the live section: tree, minicraft, minecraft")
+    ap.add_argument("--minecraft-cap", type=float, default=420.0,
+                    help="seconds after which the 2D-Minecraft live run is stopped if success 0.5 was not reached")
+    ap.add_argument("--stop-world", default="minecraft", help="world on which Stop's latency is measured ('' = skip)")
+    ap.add_argument("--port", type=int, default=8601, help="port of the Streamlit server of the browser sections")
     a = ap.parse_args(argv)
+    only = [x for x in a.only.split(",") if x]
+    bad = [x for x in only if x not in SECTIONS]
+    if bad:
+        print(f"--only: unknown section {bad[0]!r}; choose from {', '.join(SECTIONS)}", file=sys.stderr)
+        return 2
+    worlds = [w for w in a.live_worlds.split(",") if w]
+    if any(w not in LIVE_WORLDS for w in worlds) or (a.stop_world and a.stop_world not in LIVE_WORLDS):
+        print(f"--live-worlds/--stop-world: use {', '.join(LIVE_WORLDS)}", file=sys.stderr)
+        return 2
     if not Path(CHROMIUM).exists():
         print(f"{CHROMIUM} is missing: install Debian's chromium (make browser)", file=sys.stderr)
         return 2
     load0 = os.getloadavg()
-    results = {"machine": f"{platform.node()} · {os.cpu_count()} cores · Python {platform.python_version()}",
-               "loadavg_start": load0}
-    results["cold_start"] = cold_start(a.repeats)
-    results["apptest_first_run_s"] = apptest_first_run()
-    results["step"] = step_timing(a.steps)
-    results["graph_500"] = big_graph()
-    results["loadavg_end"] = os.getloadavg()
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text(json.dumps(results, indent=1), encoding="utf-8")
-    c, s, g = results["cold_start"], results["step"], results["graph_500"]
-    print(f"cold start (server up → Explore drawn): restarts median {c['median_s']:.2f} s over "
-          f"{len(c['restart_seconds'])}, first-ever start {c['first_ever_start_s']:.2f} s "
-          f"(target ≤ {COLD_START_TARGET_S} s: {'met' if c['met'] else 'MISSED'}); server CPU for the page: "
-          f"median {c['server_cpu_median_s']:.2f} s (first-ever {c['first_ever_server_cpu_s']:.2f} s)")
-    print(f"AppTest first run: {results['apptest_first_run_s']:.2f} s")
-    print(f"Step on semi-ER n=20: median {s['median_s']:.2f} s, max {s['max_s']:.2f} s (page rerun included; "
-          f"engine alone {s['engine_step_median_s'] or float('nan'):.2f} s; first Step with engine build "
-          f"{s['first_step_with_engine_build_s']:.2f} s) (target ≤ {STEP_TARGET_S} s: "
-          f"{'met' if s['met'] else 'MISSED'})")
-    print(f"500-node graph: html {g['graph_to_html_s']:.2f} s ({g['html_bytes'] / 1e6:.1f} MB), first draw "
-          f"{g['browser_first_draw_s']:.2f} s, zoom/pan {g['zoom_pan_fps']:.0f} fps "
-          f"({'smooth' if g['met'] else 'NOT smooth'}; the 18-node graph on this machine: "
-          f"{g['baseline_18_nodes']['zoom_pan_fps']:.0f} fps)")
+    results = json.loads(OUT.read_text(encoding="utf-8")) if OUT.is_file() else {}
+    results.update({"machine": f"{platform.node()} · {os.cpu_count()} cores · Python {platform.python_version()}",
+                    "loadavg_start": load0, "sections_measured_last": only})
+
+    def save() -> None:
+        results["loadavg_end"] = os.getloadavg()
+        OUT.parent.mkdir(parents=True, exist_ok=True)
+        OUT.write_text(json.dumps(results, indent=1), encoding="utf-8")
+
+    if "cold" in only:
+        results["cold_start"] = dict(cold_start(a.repeats, a.port), loadavg=[load0, os.getloadavg()])
+        results["apptest_first_run_s"] = apptest_first_run()
+        save()
+        c = results["cold_start"]
+        print(f"cold start (server up → Explore drawn): restarts median {c['median_s']:.2f} s over "
+              f"{len(c['restart_seconds'])}, first-ever start {c['first_ever_start_s']:.2f} s "
+              f"(target ≤ {COLD_START_TARGET_S} s: {'met' if c['met'] else 'MISSED'}); server CPU for the page: "
+              f"median {c['server_cpu_median_s']:.2f} s (first-ever {c['first_ever_server_cpu_s']:.2f} s); "
+              f"AppTest first run {results['apptest_first_run_s']:.2f} s", flush=True)
+    if "step" in only:
+        results["step"] = s = step_timing(a.steps)
+        save()
+        print(f"Step on semi-ER n=20 (AppTest): median {s['median_s']:.2f} s, max {s['max_s']:.2f} s (page rerun "
+              f"included; engine alone {s['engine_step_median_s'] or float('nan'):.2f} s; first Step with engine "
+              f"build {s['first_step_with_engine_build_s']:.2f} s)", flush=True)
+    if "browser_step" in only:
+        results["browser_step"] = b = browser_steps(a.port, a.steps)
+        save()
+        print(f"Step on semi-ER n=20 (Chromium): first {b['first_step_s']:.2f} s (target ≤ 2 s), then median "
+              f"{b['median_s'] or float('nan'):.2f} s (target ≤ {STEP_TARGET_S} s), load {b['loadavg'][0]:.1f}",
+              flush=True)
+    if "graph" in only:
+        results["graph_500"] = g = big_graph()
+        save()
+        print(f"500-node graph: html {g['graph_to_html_s']:.2f} s ({g['html_bytes'] / 1e6:.1f} MB), first draw "
+              f"{g['browser_first_draw_s']:.2f} s, zoom/pan {g['zoom_pan_fps']:.0f} fps "
+              f"({'smooth' if g['met'] else 'NOT smooth'}; the 18-node graph on this machine: "
+              f"{g['baseline_18_nodes']['zoom_pan_fps']:.0f} fps)", flush=True)
+    if "live" in only:
+        results["live"] = live_runs(worlds, a.port, a.minecraft_cap, a.stop_world or None)
+        save()
+    save()
     print(f"load average start {load0[0]:.1f}, end {results['loadavg_end'][0]:.1f} (2-core machine, shared)")
     print(f"wrote {OUT.relative_to(REPO)}")
     return 0

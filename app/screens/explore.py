@@ -26,10 +26,19 @@ from app.views import snapshot as S
 from app.views import world as W
 from app.views.style import EXPLAIN, card, fmt_int, set_chips
 
-POLL_SECONDS = 0.5
-"""How often the Run-to-end progress fragment refreshes (it only reads the progress record)."""
-PANEL_REFRESH_SECONDS = 1.5
-"""How often the panels redraw from the events received while a run goes on in its worker process."""
+POLL_SECONDS = 1.0
+"""How often the invisible Run-to-end watcher fragment looks for new events. Measured: every
+fragment run costs the Streamlit server about 50 ms of CPU however little it draws (a run_every
+0.5 s fragment that draws nothing took 10 % of a core at load 7), time taken from the engine's
+worker on 2 cores; once a second keeps that at 5 % and a shown state under 2 s old."""
+PANEL_REFRESH_SECONDS = 1.0
+"""While a run goes on in its worker process, the page redraws its panels when new events have
+arrived, at most this often (so a shown state is never more than this plus one poll old).
+
+Decision: redraw on new events, rate-limited, rather than on a fixed timer: a redraw costs the
+server and the browser a few tenths of a CPU second, and on a 2-core machine that time is taken
+from the engine's worker; redrawing unchanged panels would only slow the run."""
+K_DRAWN = "explore_drawn"              # (events drawn, monotonic time) of the last live redraw
 TIMELINE_HEIGHT_PX = 300
 
 # session_state keys (all prefixed, initialised only when missing)
@@ -604,24 +613,38 @@ def _save_panel(view: RunView, snap: S.Snapshot) -> None:
                                    on_click="ignore")
 
 
+def _progress_bar(live: LiveRun) -> None:
+    """The run's progress and its Stop button (drawn by each page redraw while the run goes on)."""
+    p = live.progress.read()
+    frac = min(1.0, p["probes"] / max(1, p["budget"]))
+    state = "Stopping: handing the engine back…" if live.stop_requested else "Running…"
+    st.progress(frac, text=f"{state} {p['steps']} events · {fmt_int(p['probes'])} of {fmt_int(p['budget'])} "
+                           f"probes · last: {p['last_event'] or 'starting'}")
+
+
 @st.fragment(run_every=POLL_SECONDS)
-def _progress_fragment() -> None:
-    live: LiveRun | None = st.session_state.get(K_LIVE)
+def _run_watcher() -> None:
+    """Draws only the Stop button: reruns the page when the worker has sent new events (at most
+    every PANEL_REFRESH_SECONDS) and once when the run has ended. Decision: a watcher that draws
+    (almost) nothing, so the frequent poll costs the server and the browser little, and the progress
+    changes only with events anyway. Stop lives here so that pressing it reruns only this fragment,
+    not the whole page: the worker is told at once."""
+    ss = st.session_state
+    live: LiveRun | None = ss.get(K_LIVE)
     if live is None:
         return
-    p = live.progress.read()
+    p = live.progress.read()  # also the heartbeat that keeps an open tab's worker alive
+    drawn, at = ss.get(K_DRAWN) or (0, 0.0)
     if p["running"]:
-        frac = min(1.0, p["probes"] / max(1, p["budget"]))
-        state = "Stopping: handing the engine back…" if live.stop_requested else "Running…"
-        st.progress(frac, text=f"{state} {p['steps']} events · {fmt_int(p['probes'])} of {fmt_int(p['budget'])} "
-                               f"probes · last: {p['last_event'] or 'starting'}")
         st.button("Stop", icon=":material/stop:", key="btn_stop", on_click=_do_stop, type="primary",
                   disabled=live.stop_requested)
-        st.session_state["explore_was_running"] = True
-    elif st.session_state.get("explore_was_running"):
-        st.session_state["explore_was_running"] = False
+        ss["explore_was_running"] = True
+        if (live.n_events != drawn or live.stop_requested) and time.monotonic() - at >= PANEL_REFRESH_SECONDS:
+            st.rerun()
+    elif ss.get("explore_was_running"):
+        ss["explore_was_running"] = False
         if p["error"]:
-            st.session_state[K_ERROR] = f"The run stopped with an error: {p['error']}"
+            ss[K_ERROR] = f"The run stopped with an error: {p['error']}"
         st.rerun()  # redraw the whole page with the finished run
 
 
@@ -652,10 +675,13 @@ def render() -> None:
         st.caption("A recorded run is loaded: scrub the moment slider or the timeline to replay it. "
                    "Step starts a live run with the sidebar settings.")
     if view.live is not None and view.live.running:
-        _progress_fragment()
-        _live_panels()  # redraws itself from the worker's events; the rest of the page stays as it is
-    else:
-        _panels(view)
+        ss[K_DRAWN] = (len(view.events), time.monotonic())
+        st.caption(f"Live: the panels redraw as events arrive from the run's worker process (at most every "
+                   f"{PANEL_REFRESH_SECONDS:g} s) · {len(view.events)} events · redrawn at {time.strftime('%H:%M:%S')}")
+        _progress_bar(view.live)
+        ss["explore_was_running"] = True
+        _run_watcher()
+    _panels(view)
     start_engine_warmup()  # after the first render: the first Step then finds torch imported
 
 
@@ -688,9 +714,3 @@ def _panels(view: RunView) -> None:
     with c2:
         _timeline_panel(view, snap)
     _save_panel(view, snap)
-
-
-@st.fragment(run_every=PANEL_REFRESH_SECONDS)
-def _live_panels() -> None:
-    """The panels while "Run to end" goes on: a fragment, so only they rerun, from a fresh view."""
-    _panels(_current_view())
