@@ -32,8 +32,10 @@ import multiprocessing as mp
 import threading
 from pathlib import Path
 
-ENGINE_MODULES = ["hrc.engine.engine", "hrc.engine.checkpoint", "hrc.envs", "hrc.discovery", "hrc.ranking"]
-"""What a run imports (``hrc.engine`` itself imports lazily, PEP 562: naming it imports nothing)."""
+ENGINE_MODULES = ["hrc.engine.engine", "hrc.engine.checkpoint", "hrc.envs", "hrc.discovery", "hrc.discovery.ssd",
+                  "hrc.ranking", "app.engine_preload"]
+"""What a run imports (``hrc.engine`` itself imports lazily, PEP 562: naming it imports nothing);
+``app.engine_preload`` builds a throwaway engine, which loads the rest (torch.optim, sklearn)."""
 PRELOAD = ["__main__", *ENGINE_MODULES, "app.live_worker"]
 """Imported once by the fork server, so each worker starts with torch and the engine loaded
 ("__main__": the server's main script, e.g. Streamlit's CLI, is then not re-imported by every worker)."""

@@ -91,15 +91,25 @@ def _page_ready_seconds(browser, port: int, pid: int) -> tuple[float, float]:
     page = browser.new_page(viewport={"width": 1500, "height": 1200})
     cpu0 = _cpu_seconds(pid)
     t0 = time.perf_counter()
-    page.goto(f"http://127.0.0.1:{port}/")
+    page.goto(f"http://127.0.0.1:{port}/")  # returns at the load event: the frontend's bundle is parsed
+    t_loaded = time.perf_counter() - t0
     page.wait_for_selector("iframe", timeout=120_000)
+    t_iframe = time.perf_counter() - t0
     page.wait_for_selector(IDLE, timeout=120_000)
+    t_idle = time.perf_counter() - t0
     # Read the CPU when the script is done: the engine warm-up thread starts 3 s later.
     cpu = _cpu_seconds(pid) - cpu0
     page.frame_locator("iframe").first.locator("canvas").first.wait_for(timeout=120_000)
     dt = time.perf_counter() - t0
     page.close()
+    PHASES.append({"frontend_loaded_s": t_loaded, "graph_iframe_s": t_iframe, "script_idle_s": t_idle,
+                   "canvas_drawn_s": dt, "server_cpu_s": cpu})
     return dt, cpu
+
+
+PHASES: list[dict] = []
+"""Per page load: when the frontend bundle had loaded, the graph iframe arrived, the script was idle,
+and the graph canvas was drawn (seconds from navigation) beside the server's CPU: where cold load goes."""
 
 
 def cold_start(repeats: int, port: int) -> dict:
@@ -246,6 +256,7 @@ STOP_TARGET_S = 1.0
 CLASSROOM_TARGET_S = {"tree": 15.0, "minicraft": 30.0, "minecraft": 300.0}  # minecraft: to success 0.5
 PLAIN_SCRIPT = r"""
 import json, sys, time
+import app.engine_preload  # the lazy imports of a first engine build, done before the clock (the app's are warm)
 from hrc.engine import HRCConfig, HRCEngine
 cfg = HRCConfig.from_dict(json.loads(sys.argv[1])); cap = float(sys.argv[2])
 t0 = time.perf_counter(); e = HRCEngine(cfg); hit = None
@@ -335,7 +346,7 @@ def _app_run(page, world: str, cap_s: float, stop_after_s: float | None, server_
     cpu0, all0 = _tree_cpu(server_pid), _tree_cpu(os.getpid())[1]
     t0 = time.perf_counter()
     page.get_by_role("button", name="Run to end").click()
-    redraws, seen, started, hit, stop_s = [], None, False, None, None
+    redraws, seen, started, hit, stop_s, stop_ack = [], None, False, None, None, None
     arrivals, last_count = [], 0  # when the progress bar first showed a new event count
     while True:
         now = time.perf_counter() - t0
@@ -359,7 +370,12 @@ def _app_run(page, world: str, cap_s: float, stop_after_s: float | None, server_
         if started and want_stop and stop_s is None and page.get_by_role("button", name="Stop").count():
             t_stop = time.perf_counter()
             page.get_by_role("button", name="Stop").click()
+            stop_ack = None
             while not _run_button_enabled(page) and time.perf_counter() - t_stop < 120:
+                if stop_ack is None:
+                    b = page.get_by_role("button", name="Stop")
+                    if not b.count() or not b.first.is_enabled():  # the server has told the worker
+                        stop_ack = time.perf_counter() - t_stop
                 time.sleep(0.05)
             stop_s = time.perf_counter() - t_stop
             break
@@ -377,7 +393,7 @@ def _app_run(page, world: str, cap_s: float, stop_after_s: float | None, server_
             "to_success_0.5_s": hit, "panel_redraws": len(redraws),
             "max_panel_redraw_gap_s": max(gaps) if gaps else None,
             "median_panel_redraw_gap_s": statistics.median(gaps) if gaps else None, "stop_latency_s": stop_s,
-            "max_staleness_s": max(stale) if stale else None,
+            "stop_acknowledged_s": stop_ack, "max_staleness_s": max(stale) if stale else None,
             "server_cpu_s": cpu1[0] - cpu0[0], "worker_and_children_cpu_s": cpu1[1] - cpu0[1],
             "browser_cpu_s": (all1 - all0) - (cpu1[0] + cpu1[1] - cpu0[0] - cpu0[1])}
 
@@ -420,9 +436,11 @@ def live_runs(worlds: list[str], port: int, minecraft_cap_s: float, stop_world: 
                     _pick_world(page, LIVE_WORLDS[stop_world])
                     stop = _app_run(page, stop_world, 600.0, 6.0, proc.pid)
                     out["stop"] = {"world": stop_world, "after_s": 6.0, "latency_s": stop["stop_latency_s"],
+                                   "acknowledged_s": stop["stop_acknowledged_s"],
                                    "target_s": STOP_TARGET_S, "met": (stop["stop_latency_s"] or 99) <= STOP_TARGET_S,
                                    "loadavg": os.getloadavg()}
-                    print(f"stop on {stop_world} after 6 s: {stop['stop_latency_s']} s", flush=True)
+                    print(f"stop on {stop_world} after 6 s: worker told after {stop['stop_acknowledged_s']} s, run controls "
+                          f"back after {stop['stop_latency_s']} s", flush=True)
             finally:
                 browser.close()
     finally:
@@ -446,13 +464,14 @@ def browser_steps(port: int, steps: int) -> dict:
                 _pick_world(page, "Synthetic semi-ER")
                 times = []
                 for k in range(steps + 1):
-                    n0 = page.locator(r"text=/event \d+ of \d+/").all_inner_texts()
+                    prev = page.evaluate("() => { const t = document.body.innerText.match(/event (\\d+) of/);"
+                                         " return t ? t[0] : ''; }")
                     t0 = time.perf_counter()
                     page.get_by_role("button", name="Step", exact=True).click()
                     page.wait_for_function("(prev) => { const a = document.querySelector(\"[data-testid='stApp']\");"
                                            " const t = document.body.innerText.match(/event (\\d+) of/);"
                                            " return a && a.dataset.testScriptState === 'notRunning' && t && t[0] !== prev; }",
-                                           arg=(n0[0] if n0 else ""), timeout=120_000)
+                                           arg=prev, timeout=120_000)
                     times.append(time.perf_counter() - t0)
             finally:
                 browser.close()
@@ -506,7 +525,8 @@ def main(argv=None) -> int:
         OUT.write_text(json.dumps(results, indent=1), encoding="utf-8")
 
     if "cold" in only:
-        results["cold_start"] = dict(cold_start(a.repeats, a.port), loadavg=[load0, os.getloadavg()])
+        results["cold_start"] = dict(cold_start(a.repeats, a.port), loadavg=[load0, os.getloadavg()],
+                                     phases=PHASES)
         results["apptest_first_run_s"] = apptest_first_run()
         save()
         c = results["cold_start"]

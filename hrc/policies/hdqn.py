@@ -34,9 +34,7 @@ class _Level:
         self.net = GoalQNet(obs_dim, n, n_out, cfg.hidden, gen)
         self.target = GoalQNet(obs_dim, n, n_out, cfg.hidden, gen)
         self.target.load_state_dict(self.net.state_dict())
-        # foreach: one batched kernel per step instead of one per tensor (measured bitwise equal
-        # to the default single-tensor Adam on CPU; the default picks foreach only on CUDA).
-        self.opt = torch.optim.Adam(self.net.parameters(), lr=cfg.lr, foreach=True)
+        self.opt = torch.optim.Adam(self.net.parameters(), lr=cfg.lr)
         self.buffer = ReplayBuffer(capacity, obs_dim, n)
         self.updates = 0
         self.pending = 0.0  # fractional updates owed (new transitions x replay_ratio / batch)
@@ -134,7 +132,7 @@ class HierarchicalDQN:
         loss = F.smooth_l1_loss(q, y)
         lv.opt.zero_grad(set_to_none=True)
         loss.backward()
-        torch.nn.utils.clip_grad_norm_(lv.net.parameters(), cfg.grad_clip, foreach=True)
+        torch.nn.utils.clip_grad_norm_(lv.net.parameters(), cfg.grad_clip)
         lv.opt.step()
         lv.updates += 1
         if lv.updates % cfg.target_period == 0:
