@@ -690,7 +690,8 @@ def _panels(view: RunView) -> None:
     ss = st.session_state
     n = len(view.events)
     if n == 0:
-        st.info("The live run has no events yet: press Step.")
+        st.info("The run is starting in its worker process: the panels appear with its first event."
+                if view.live is not None and view.live.running else "The live run has no events yet: press Step.")
         return
     if ss[K_FOLLOW] or not 1 <= ss.get(K_MOMENT, 0) <= n:
         ss[K_MOMENT] = n
