@@ -20,9 +20,10 @@ working on the page's own engine after the run.
 Stop: a ``multiprocessing.Event``. The worker checks it after every event and, inside the long
 phases, the runner checks it every primitive step (``HierarchicalRunner.interrupt``): a training
 chunk ends early (exactly as when the budget runs out), an intervention sampling in flight is
-abandoned and done again by the next step. Decision: so a stopped run is a valid run that
-continues deterministically from where it stopped, but it is not the same run as one never
-stopped (its training chunk was cut short).
+abandoned (its data is dropped; the policy updates its steps made stay) and done again by the next
+step; an evaluation is not cut (its success figure would change). Decision: so a stopped run is a
+valid run that continues deterministically from where it stopped, but it is not the same run as
+one never stopped.
 """
 
 from __future__ import annotations
