@@ -614,7 +614,7 @@ def _save_panel(view: RunView, snap: S.Snapshot) -> None:
 
 
 def _progress_bar(live: LiveRun) -> None:
-    """The run's progress and its Stop button (drawn by each page redraw while the run goes on)."""
+    """The run's progress (drawn by each page redraw while the run goes on; Stop is in the watcher)."""
     p = live.progress.read()
     frac = min(1.0, p["probes"] / max(1, p["budget"]))
     state = "Stopping: handing the engine back…" if live.stop_requested else "Running…"
