@@ -1,4 +1,5 @@
-"""Warm the engine's imports (torch, the policies) in the background, once per server process.
+"""Warm the engine's imports (torch, the policies) and the fork server of "Run to end" in the
+background, once per server process.
 
 The Explore page opens on a recorded run and needs no engine, so it renders first; right after the
 first render a daemon thread imports ``hrc.engine`` so that the first Step does not wait for torch.
@@ -31,7 +32,12 @@ def start_engine_warmup() -> bool:
 def _import_engine() -> None:
     time.sleep(WARMUP_DELAY_S)
     try:
-        import hrc.engine  # noqa: F401  (the import is the work)
-        import hrc.engine.compare  # noqa: F401
+        import importlib
+
+        from app import live_worker
+        # hrc.engine imports lazily (PEP 562): name the modules a Step uses, or nothing is imported.
+        for name in live_worker.ENGINE_MODULES + ["hrc.engine.compare"]:
+            importlib.import_module(name)
+        live_worker.warm()  # the fork server of "Run to end" imports the engine once, now
     except Exception:  # a broken engine shows its error when the user steps, not here
         pass
