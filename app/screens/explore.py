@@ -9,6 +9,7 @@ event shown; every panel is rebuilt from the events up to that moment.
 from __future__ import annotations
 
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
