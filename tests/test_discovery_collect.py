@@ -90,3 +90,36 @@ def test_exact_l0_recovers_a_mixed_semi_er_graph():
     r = get_method("ssd-l0").fit(data)
     assert set(r.graph.edges) == set(discoverable_parents(g).edges)
     assert r.graph.types[g.index("x10")] == "or" and r.graph.types[g.index("x6")] == "and"
+
+
+AND3 = "recipes:hrc/data/hard/and3_branches.json"
+
+
+def test_three_parent_and_across_branches_is_discovered_by_default():
+    # lantern = AND(plank, brick, glass), each parent on its own branch. The default growing
+    # chain holds all three together before random steps make a lantern; holding at most two
+    # (chain=2, the former default) never makes one, so its parents cannot be found.
+    w = make_batched(AND3, num_envs=64, seed=0)
+    g = w.subgoal_graph
+    every = list(range(g.n))
+    data = collect(w, [], n_samples=32, delta=50).data
+    full = data.concat(collect(w, every, n_samples=32, delta=50, seed=1).data)
+    two = data.concat(collect(w, every, n_samples=32, delta=50, seed=1, chain=2).data)
+    lantern = g.index("lantern")
+    want = {g.index(p) for p in ("plank", "brick", "glass")}
+    assert set(get_method("ssd").fit(full).graph.parents[lantern]) == want
+    assert lantern not in get_method("ssd").fit(two).found     # the failure the default fixes
+
+
+def test_one_segment_holds_any_number_of_interventions():
+    # the engine's plan: one segment with every IS member achieved in turn, then Δ random
+    # steps; with the oracle every trajectory holds all three parents when exploring starts
+    from hrc.discovery.collect import ControllerReacher, sample_plans
+
+    w = make_batched(AND3, num_envs=16, seed=0)
+    g = w.subgoal_graph
+    seg = tuple(g.index(p) for p in ("plank", "brick", "glass"))
+    out = sample_plans(w, ControllerReacher(w, oracle_controller(w), np.random.default_rng(0)), [[seg]] * 16, 5)
+    assert out.trajectories == 16 and out.reached_all == 16 and out.failed == 0
+    assert out.explore_probes == 16 * 5
+    assert out.x_t[:, list(seg)].all()       # every kept row has the three held

@@ -44,7 +44,9 @@ def register(sub) -> None:
     p.add_argument("--interventions", default="all", choices=INTERVENTION_MODES)
     p.add_argument("--samples", type=int, default=DEFAULT_SAMPLES, help="trajectories per intervened subgoal")
     p.add_argument("--delta", type=int, default=DEFAULT_DELTA, help="random steps after each achieved intervention")
-    p.add_argument("--chain", type=int, default=DEFAULT_CHAIN, help="intervened subgoals achieved per trajectory")
+    p.add_argument("--chain", type=int, default=DEFAULT_CHAIN,
+                   help="intervened subgoals achieved per trajectory, each followed by --delta random steps "
+                        "(default: every member, a growing chain)")
     p.add_argument("--num-envs", type=int, default=DEFAULT_NUM_ENVS, help="worlds stepped in parallel")
     p.add_argument("--goal", help="final goal (default: the environment's)")
     p.add_argument("--seed", type=int, default=0)
@@ -56,7 +58,7 @@ def register(sub) -> None:
 def _check_positive(args) -> None:
     for label in ("samples", "delta", "chain", "num_envs"):
         v = getattr(args, label)
-        if v < 1:
+        if v is not None and v < 1:
             raise ValueError(f"--{label.replace('_', '-')} must be ≥ 1, got {v}")
 
 

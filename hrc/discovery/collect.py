@@ -1,10 +1,30 @@
-"""Intervention sampling (HRC.md §3): the data HRC collects for discovery.
+"""Intervention sampling (HRC.md §3): the one sampler of the project, used by the engine
+(:meth:`hrc.policies.runner.HierarchicalRunner.sample`, with the learned policies) and by
+``hrc discover`` (:func:`collect_interventions`, with any controller, e.g. the oracle).
 
-``collect_interventions(world, controllers, intervention_set, n_samples, delta, rng)``
-runs, for every member x of the intervention set, ``n_samples`` trajectories in which x is
-achieved by its controller (an intervention do(X_x = 1): under persistence it stays on)
-and then up to ``delta`` random primitive actions are taken. The transitions of the random
-steps are recorded.
+A trajectory follows a **plan**: a sequence of *segments*; a segment is a tuple of
+intervened subgoals that are achieved in turn (each by its policy or controller; under
+persistence each stays on: do(X = 1)), followed by Δ random primitive actions whose
+transitions are recorded. :func:`sample_plans` runs any number of such plans on a
+batched world, every world at once, refilling a world as soon as its trajectory ends.
+A segment may hold *any* number of intervened subgoals.
+
+* The engine's plan for intervention set IS is one segment, IS in level order (HRC.md §3:
+  "achieve the members of IS in turn, then explore Δ steps").
+* ``hrc discover`` intervenes on many subgoals at once (``--interventions all``); its plan
+  for a member x is the **growing chain** (x), (y1), (y2), ...: achieve x, explore Δ,
+  achieve y1 (x stays held), explore Δ, ... over the other members in seeded random order.
+  Each exploration segment then holds a growing set of interventions, so an AND subgoal
+  with k parents on k separate branches is made by random steps once all k are held.
+
+Decision (``chain``, how many segments a discover trajectory has): default ``None`` = every
+member of the intervention set. A later segment whose targets are all held already (made
+on the way, as prerequisites of earlier members) is skipped: it would intervene on nothing
+new. The cost grows with |IS|² per discover call (|IS| members × |IS| segments × Δ);
+``chain`` caps it. The former default (2) held at most two members
+together, and an AND with 3 parents on separate branches was never discovered: on
+``recipes:hrc/data/hard/and3_branches.json`` SSD missed all 3 of lantern's parents with
+chain 2 and finds all 3 with the full chain (docs/pending/loop.md has the figures).
 
 Decision (what is kept): only the random-step transitions, and in crafting worlds only
 those where the agent acted on an object (pickup/transform on an object cell, the
@@ -12,38 +32,30 @@ world's ``acted_on_object``) — moves never change a subgoal, so they carry no
 information about the structure (the public reference code keeps the same rows). In
 the synthetic world every action addresses a node and every step is kept.
 
-Decision (samples per intervened variable, ``chain``): every member x gets ``n_samples``
-trajectories. A trajectory achieves x (its controller achieves x's prerequisites on the
-way), takes Δ random steps, then achieves ``chain − 1`` further members drawn at random
-(seeded) from the intervention set, each followed by Δ random steps. Default chain = 2:
-with one member per trajectory, an AND subgoal whose parents lie on different branches
-(earrings = silver + diamond in 2D-Minecraft) is never made by random steps, because
-no single member's prerequisites hold both parents — measured on 2D-Minecraft with all
-18 recipes: SSD-L0 SHD against the discoverable graph 4–6 with chain 1, 0 with chain 2.
+Decision (episode limits): each segment's reaching gets at most ``world.max_steps``
+steps (one episode); a reach that ends without its target (a policy's horizon spent) is
+retried within that limit. When the limit is hit the segment's remaining targets are
+skipped, its exploration still runs (the rows record the state that was reached, so they
+are valid data) and the trajectory counts as ``failed``. Exploration continues past the
+episode limit: the batched worlds never auto-reset.
+
 With ``random_play`` (default: only when the intervention set is empty, HRC's first
 iteration), ``n_samples`` trajectories of pure random play (the action root A) are added.
 
-Decision (episode limits): with chain = 1 a trajectory lives inside one episode of the
-world (``world.max_steps``): an unfinished reach is abandoned (counted in ``failed``) and
-random steps stop at the end of the episode. With chain > 1 the trajectory continues past
-the episode limit (the batched worlds never auto-reset) and each reach gets at most
-``world.max_steps`` steps.
-
 Probes (system probes, HRC.md §2) are counted per phase: ``reach`` (steps spent achieving
-the intervention) and ``exploration`` (the random steps, kept or not). The worlds are
-stepped in batches of ``world.num_envs``; a world whose trajectory is over idles until the
-batch ends and those idle steps are not probes.
+interventions) and ``exploration`` (the random steps, kept or not). A world whose
+trajectory is over idles until new work arrives; idle steps are not probes.
 
-Controllers follow a small protocol: ``controller.act(batch_idx, targets) -> actions``
-(``batch_idx`` int array of world indices, ``targets`` the subgoal index each of those
-worlds must achieve); the oracle controller and learned policies both fit it. Pass one
-controller for all targets or a mapping {subgoal index: controller}.
+Reaching is pluggable (:class:`Reacher`): :class:`ControllerReacher` wraps controllers of
+the small protocol ``controller.act(batch_idx, targets) -> actions`` (the oracle; one
+controller for all targets or a mapping {subgoal index: controller}); the engine's
+runner is itself a reacher (its goal-conditioned hierarchical policies).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Mapping, Protocol, Sequence
+from typing import Callable, Mapping, Protocol, Sequence
 
 import numpy as np
 
@@ -52,17 +64,200 @@ from hrc.discovery.data import TransitionData
 DEFAULT_DELTA = 50
 """Random steps after each achieved intervention (the public reference value)."""
 
-DEFAULT_CHAIN = 2
-"""Intervened subgoals achieved per trajectory (see the module docstring)."""
+DEFAULT_CHAIN = None
+"""Segments per discover trajectory: None = every member of the intervention set (see the module docstring)."""
 
 RANDOM_PLAY = -1
 """Target code of a random-play trajectory (the action root A)."""
 
 MAX_RECORDED_TRAJECTORIES = 1000
 
+Plan = Sequence[Sequence[int]]
+"""A trajectory's plan: segments, each a sequence of subgoal indices achieved in turn before Δ random steps."""
+
 
 class Controller(Protocol):
     def act(self, batch_idx: np.ndarray, targets: np.ndarray) -> np.ndarray: ...
+
+
+class Reacher(Protocol):
+    """What :func:`sample_plans` needs to drive worlds toward intervention targets.
+
+    ``items`` is the (B, n) bool backpack/state of every world after the last step.
+    """
+
+    items: np.ndarray
+
+    def reset_envs(self, envs: np.ndarray) -> None:
+        """Start fresh episodes in ``envs``."""
+
+    def begin(self, envs: np.ndarray, targets: np.ndarray) -> None:
+        """Worlds ``envs`` start pursuing ``targets`` (one subgoal each)."""
+
+    def step(self, reaching: np.ndarray, exploring: np.ndarray) -> np.ndarray:
+        """One primitive step of every world: ``reaching`` worlds follow their target, ``exploring`` ones act
+        uniformly at random; returns the actions taken (B,)."""
+
+    def ended(self, reaching: np.ndarray, over: np.ndarray) -> np.ndarray:
+        """Indices of ``reaching`` worlds whose pursuit ended this step (target achieved, the policy gave up, or
+        ``over``: the reach limit is hit, which must end it)."""
+
+
+@dataclass
+class SampledPlans:
+    """Raw output of :func:`sample_plans`."""
+
+    x_t: np.ndarray
+    x_next: np.ndarray
+    action: np.ndarray
+    tags: np.ndarray                  # per kept row: the first target of its trajectory (RANDOM_PLAY for A)
+    trajectories: int
+    reach_probes: int
+    explore_probes: int
+    reached_all: int                  # segments whose every target was held when exploration began
+    failed: int                       # trajectories where some segment hit the reach limit
+    replay: list[dict] = field(default_factory=list)   # {"target", "layout", "steps": [{"items", "action", "phase"[, "agent"]}]}
+
+
+def sample_plans(world, reacher: Reacher, plans: Sequence[Plan], delta: int, rng: np.random.Generator | None = None,
+                 *, n_replay: int = 0, describe: Callable[[int], dict] | None = None,
+                 progress=None) -> SampledPlans:
+    """Run every plan once (see the module docstring); worlds are refilled as trajectories end.
+
+    ``rng`` is unused here (random actions come from the reacher's generator); it is accepted so every caller
+    states where its randomness flows from.
+    """
+    B, n = world.num_envs, world.n_subgoals
+    plans = [[np.asarray(seg, dtype=np.int64) for seg in p] for p in plans]
+    reach_limit = int(world.max_steps)
+    traj = np.full(B, -1, dtype=np.int64)          # plan index per world (-1 idle)
+    seg = np.zeros(B, dtype=np.int64)
+    pos = np.zeros(B, dtype=np.int64)
+    explore_left = np.zeros(B, dtype=np.int64)     # > 0 exploring; 0 reaching
+    reach_steps = np.zeros(B, dtype=np.int64)
+    failed_traj = np.zeros(B, dtype=bool)
+    xs, xn, acts, tags = [], [], [], []
+    first_target = np.array([(p[0][0] if len(p) and len(p[0]) else RANDOM_PLAY) for p in plans], dtype=np.int64)
+    counts = {"reach": 0, "explore": 0, "reached_all": 0, "failed": 0, "done": 0}
+    rec: dict[int, dict] = {}
+    replay: list[dict] = []
+    started = 0
+
+    def enter(b: int) -> None:
+        """World b begins (or resumes) the reaching part of its current segment."""
+        targets = plans[traj[b]][seg[b]]
+        items = reacher.items
+        while pos[b] < targets.size and items[b, targets[pos[b]]]:
+            pos[b] += 1
+        if pos[b] < targets.size:
+            reacher.begin(np.array([b]), targets[pos[b]: pos[b] + 1])
+            return
+        explore_left[b] = delta
+        counts["reached_all"] += 1
+
+    def start_segment(b: int) -> bool:
+        """Begin world b's current segment; False when a later segment has nothing new to intervene on."""
+        targets = plans[traj[b]][seg[b]]
+        if seg[b] > 0 and targets.size and reacher.items[b, targets].all():
+            return False
+        pos[b] = 0
+        reach_steps[b] = 0
+        explore_left[b] = 0
+        enter(b)
+        return True
+
+    while True:
+        idle = np.flatnonzero(traj < 0)
+        k = min(idle.size, len(plans) - started)
+        if k > 0:
+            envs = idle[:k]
+            reacher.reset_envs(envs)
+            for b in envs:
+                b = int(b)
+                traj[b], seg[b], failed_traj[b] = started, 0, False
+                if len(rec) + len(replay) < n_replay:
+                    rec[b] = {"target": int(first_target[started]), "layout": describe(b) if describe else None,
+                              "steps": []}
+                started += 1
+                start_segment(b)
+        active = traj >= 0
+        if not active.any():
+            break
+        exploring = active & (explore_left > 0)
+        reaching = active & ~exploring
+        counts["reach"] += int(reaching.sum())
+        counts["explore"] += int(exploring.sum())
+        before = reacher.items.copy()
+        actions = reacher.step(reaching, exploring)
+        items = reacher.items
+        keep = exploring & np.asarray(world.acted_on_object, dtype=bool)
+        if keep.any():
+            xs.append(before[keep]); xn.append(items[keep]); acts.append(actions[keep])
+            tags.append(first_target[traj[keep]])
+        for b, r in rec.items():
+            step = {"items": [int(i) for i in np.flatnonzero(items[b])], "action": int(actions[b]),
+                    "phase": "explore" if exploring[b] else "reach"}
+            if hasattr(world, "agent_pos"):
+                step["agent"] = [int(v) for v in world.agent_pos[b]]
+            r["steps"].append(step)
+        reach_steps[reaching] += 1
+        explore_left[exploring] -= 1
+        over = reaching & (reach_steps >= reach_limit)
+        for b in reacher.ended(reaching, over).tolist():
+            if over[b]:   # the reach limit: skip the segment's remaining targets, explore what was reached
+                failed_traj[b] = True
+                explore_left[b] = delta
+            else:
+                enter(b)
+        for b in np.flatnonzero(exploring & (explore_left == 0)).tolist():
+            seg[b] += 1
+            while seg[b] < len(plans[traj[b]]) and not start_segment(b):
+                seg[b] += 1
+            if seg[b] < len(plans[traj[b]]):
+                continue
+            counts["done"] += 1
+            counts["failed"] += int(failed_traj[b])
+            traj[b] = -1
+            if b in rec:
+                replay.append(rec.pop(b))
+            if progress is not None:
+                progress.update(1)
+    cat = (lambda parts, dt, shape: np.concatenate(parts).astype(dt) if parts else np.zeros(shape, dtype=dt))
+    return SampledPlans(cat(xs, np.uint8, (0, n)), cat(xn, np.uint8, (0, n)), cat(acts, np.int64, 0),
+                        cat(tags, np.int64, 0), counts["done"], counts["reach"], counts["explore"],
+                        counts["reached_all"], counts["failed"], replay)
+
+
+class ControllerReacher:
+    """A :class:`Reacher` over controllers (``act(batch_idx, targets) -> actions``), e.g. the oracle."""
+
+    def __init__(self, world, controllers, rng: np.random.Generator):
+        self.world, self.controllers, self.rng = world, controllers, rng
+        self.target = np.full(world.num_envs, RANDOM_PLAY, dtype=np.int64)
+        self.items = world.items
+
+    def reset_envs(self, envs: np.ndarray) -> None:
+        self.world.reset(idx=envs)
+        self.items = self.world.items
+        self.target[envs] = RANDOM_PLAY
+
+    def begin(self, envs: np.ndarray, targets: np.ndarray) -> None:
+        self.target[envs] = targets
+
+    def step(self, reaching: np.ndarray, exploring: np.ndarray) -> np.ndarray:
+        world = self.world
+        actions = self.rng.integers(world.n_actions, size=world.num_envs).astype(np.int64)
+        reach = np.flatnonzero(reaching)
+        for tgt in np.unique(self.target[reach]):
+            sel = reach[self.target[reach] == tgt]
+            actions[sel] = np.asarray(_controller_for(self.controllers, int(tgt)).act(sel, self.target[sel]),
+                                      dtype=np.int64)
+        _, self.items, _ = world.step(actions)
+        return actions
+
+    def ended(self, reaching: np.ndarray, over: np.ndarray) -> np.ndarray:
+        got = self.items[np.arange(self.items.shape[0]), np.maximum(self.target, 0)]
+        return np.flatnonzero(reaching & (got | over))
 
 
 @dataclass
@@ -72,9 +267,9 @@ class CollectedData:
     data: TransitionData
     probes: dict[str, int]            # {"reach", "exploration", "total"}
     trajectories: int
-    failed: int                       # trajectories whose target was not achieved in the episode
+    failed: int                       # trajectories where some reach hit its limit (see the module docstring)
     kept: int                         # transitions kept (= len(data))
-    per_target: dict[str, int] = field(default_factory=dict)   # kept transitions per target name ("A": random play)
+    per_target: dict[str, int] = field(default_factory=dict)   # kept transitions per first target ("A": random play)
     replay: list[dict] = field(default_factory=list)
 
     def to_dict(self) -> dict:
@@ -90,16 +285,33 @@ def _controller_for(controllers, target: int):
     return controllers
 
 
+def chain_plans(intervention_set: Sequence[int], n_samples: int, rng: np.random.Generator, *,
+                random_play: bool, chain: int | None = DEFAULT_CHAIN) -> list[list[tuple[int, ...]]]:
+    """Plans of ``hrc discover``: per member x, ``n_samples`` growing chains (x), (y1), ... (see the module docstring).
+
+    ``chain`` caps the segments per trajectory (None: every member). Random-play plans are one empty segment.
+    """
+    iv = list(intervention_set)
+    links = len(iv) if chain is None else max(1, min(int(chain), len(iv)))
+    plans: list[list[tuple[int, ...]]] = [[()] for _ in range(n_samples)] if random_play else []
+    others = np.array(iv, dtype=np.int64)
+    for x in iv:
+        for _ in range(n_samples):
+            rest = rng.permutation(others[others != x])[: links - 1]
+            plans.append([(int(x),)] + [(int(y),) for y in rest])
+    return plans
+
+
 def collect_interventions(world, controllers: Controller | Mapping[int, Controller], intervention_set: Sequence[int],
                           n_samples: int, delta: int, rng: np.random.Generator, *,
-                          random_play: bool | None = None, chain: int = DEFAULT_CHAIN, record: int = 0,
+                          random_play: bool | None = None, chain: int | None = DEFAULT_CHAIN, record: int = 0,
                           progress=None) -> CollectedData:
-    """Collect intervention data (see the module docstring).
+    """Collect intervention data with controllers (see the module docstring).
 
-    ``chain`` > 1: each trajectory achieves its member and then up to ``chain - 1`` other
-    members of the intervention set (seeded random order), each followed by ``delta``
-    random steps. ``record`` > 0 keeps that many trajectories as replay dicts
-    {"target", "layout", "steps": [{"agent", "items", "action", "phase"}]}.
+    Each member x gets ``n_samples`` trajectories following the growing chain of :func:`chain_plans` (``chain``
+    segments at most; None: all members). The world is reseeded from ``rng`` first, so the same ``rng`` state gives
+    the same data. ``record`` > 0 keeps that many trajectories as replay dicts
+    {"target", "layout", "steps": [{"agent", "items", "action", "phase"}]} (names, not indices).
     """
     n = world.n_subgoals
     iv = sorted({int(x) for x in intervention_set})
@@ -110,112 +322,28 @@ def collect_interventions(world, controllers: Controller | Mapping[int, Controll
         raise ValueError(f"n_samples must be a positive integer, got {n_samples!r}")
     if not isinstance(delta, (int, np.integer)) or delta < 1:
         raise ValueError(f"delta must be a positive integer, got {delta!r}")
-    if not isinstance(chain, (int, np.integer)) or chain < 1:
-        raise ValueError(f"chain must be a positive integer, got {chain!r}")
+    if chain is not None and (not isinstance(chain, (int, np.integer)) or chain < 1):
+        raise ValueError(f"chain must be a positive integer (or None: every member), got {chain!r}")
     if not isinstance(rng, np.random.Generator):
         raise ValueError("rng must be a numpy Generator (np.random.default_rng(seed))")
     if record > MAX_RECORDED_TRAJECTORIES:
         raise ValueError(f"record at most {MAX_RECORDED_TRAJECTORIES} trajectories")
     if random_play is None:
         random_play = not iv
-    jobs = ([RANDOM_PLAY] if random_play else []) + iv
-    first = np.repeat(np.array(jobs, dtype=np.int64), int(n_samples))
-    # per trajectory the sequence of members it achieves (RANDOM_PLAY-padded)
-    links = max(1, min(int(chain), len(iv)))
-    plan = np.full((len(first), links), RANDOM_PLAY, dtype=np.int64)
-    plan[:, 0] = first
-    if links > 1:
-        others = np.array(iv, dtype=np.int64)
-        for r in np.flatnonzero(first >= 0):
-            rest = rng.permutation(others[others != first[r]])[: links - 1]
-            plan[r, 1:1 + len(rest)] = rest
-    names = tuple(world.ev_names)
-    B = world.num_envs
-    xs, xn, acts, tgt_rows = [], [], [], []
-    probes = {"reach": 0, "exploration": 0}
-    failed = 0
-    replay: list[dict] = []
-    reach_limit = int(world.max_steps)
-    for start in range(0, len(first), B):
-        chunk = plan[start:start + B]
-        k = len(chunk)
-        world.reset(seed=int(rng.integers(2**31 - 1)))
-        seq = np.full((B, links), RANDOM_PLAY, dtype=np.int64)
-        seq[:k] = chunk
-        link = np.zeros(B, dtype=np.int64)
-        targets = seq[:, 0].copy()
-        # phase 0 reach, 1 explore, 2 done
-        phase = np.where(targets == RANDOM_PLAY, 1, 0)
-        phase[k:] = 2
-        explored = np.zeros(B, dtype=np.int64)
-        reach_steps = np.zeros(B, dtype=np.int64)
-        rec = [i for i in range(k) if len(replay) + i < record]
-        traces = {i: {"target": names[targets[i]] if targets[i] >= 0 else "A",
-                      "layout": world.describe_layout(i) if hasattr(world, "describe_layout") else None,
-                      "steps": []} for i in rec}
-        items = world.items
-        while (phase < 2).any():
-            reach = np.flatnonzero(phase == 0)
-            # targets already held (e.g. made on the way) switch to exploration at once
-            phase[reach[items[reach, targets[reach]]]] = 1
-            reach = np.flatnonzero(phase == 0)
-            explore = np.flatnonzero(phase == 1)
-            if reach.size == 0 and explore.size == 0:
-                break
-            actions = rng.integers(world.n_actions, size=B).astype(np.int64)
-            for tgt in np.unique(targets[reach]):
-                sel = reach[targets[reach] == tgt]
-                actions[sel] = np.asarray(_controller_for(controllers, int(tgt)).act(sel, targets[sel]),
-                                          dtype=np.int64)
-            before = items
-            _, items, t = world.step(actions)
-            probes["reach"] += int(reach.size)
-            probes["exploration"] += int(explore.size)
-            acted = np.asarray(world.acted_on_object, dtype=bool)
-            keep = explore[acted[explore]]
-            if keep.size:
-                xs.append(before[keep])
-                xn.append(items[keep])
-                acts.append(actions[keep])
-                tgt_rows.append(seq[keep, 0])
-            for i in rec:
-                if phase[i] < 2:
-                    step = {"action": int(actions[i]), "items": [names[j] for j in np.flatnonzero(items[i])],
-                            "phase": "reach" if phase[i] == 0 else "explore"}
-                    if hasattr(world, "agent_pos"):
-                        step["agent"] = [int(v) for v in world.agent_pos[i]]
-                    traces[i]["steps"].append(step)
-            explored[explore] += 1
-            reach_steps[reach] += 1
-            # an exploration segment ends after delta steps (or at the episode limit when not chaining):
-            # move on to the next member of the chain, or finish
-            seg_end = explore[(explored[explore] >= delta) | ((links == 1) & (t[explore] >= reach_limit))]
-            link[seg_end] += 1
-            nxt_ok = seg_end[link[seg_end] < links]
-            nxt_ok = nxt_ok[seq[nxt_ok, np.minimum(link[nxt_ok], links - 1)] >= 0]
-            phase[seg_end] = 2
-            if nxt_ok.size:
-                targets[nxt_ok] = seq[nxt_ok, link[nxt_ok]]
-                phase[nxt_ok] = 0
-                explored[nxt_ok] = 0
-                reach_steps[nxt_ok] = 0
-            reached = reach[items[reach, targets[reach]]]
-            phase[reached] = 1
-            give_up = np.flatnonzero((phase == 0) & ((reach_steps >= reach_limit) | ((links == 1) & (t >= reach_limit))))
-            failed += int(give_up.size)
-            phase[give_up] = 2
-        replay.extend(traces[i] for i in rec)
-        if progress is not None:
-            progress.update(k)
-    if xs:
-        x_t = np.concatenate(xs).astype(np.uint8)
-        x_next = np.concatenate(xn).astype(np.uint8)
-        action = np.concatenate(acts)
-        tg = np.concatenate(tgt_rows)
-    else:
+    plans = chain_plans(iv, int(n_samples), rng, random_play=random_play, chain=chain)
+    world.reset(seed=int(rng.integers(2**31 - 1)))
+    describe = getattr(world, "describe_layout", None)
+    out = sample_plans(world, ControllerReacher(world, controllers, rng), plans, int(delta), rng,
+                       n_replay=int(record), describe=describe, progress=progress)
+    if len(out.action) == 0:
         raise ValueError("intervention sampling kept no transitions (every trajectory failed or never acted "
                          "on an object); raise n_samples or delta")
-    data = TransitionData(x_t, x_next, action, frozenset(iv), names)
-    per_target = {("A" if j == RANDOM_PLAY else names[j]): int(np.count_nonzero(tg == j)) for j in jobs}
-    probes["total"] = probes["reach"] + probes["exploration"]
-    return CollectedData(data, probes, int(len(first)), failed, len(data), per_target, replay)
+    names = tuple(world.ev_names)
+    data = TransitionData(out.x_t, out.x_next, out.action, frozenset(iv), names)
+    jobs = ([RANDOM_PLAY] if random_play else []) + iv
+    per_target = {("A" if j == RANDOM_PLAY else names[j]): int(np.count_nonzero(out.tags == j)) for j in jobs}
+    probes = {"reach": out.reach_probes, "exploration": out.explore_probes,
+              "total": out.reach_probes + out.explore_probes}
+    replay = [{"target": "A" if r["target"] == RANDOM_PLAY else names[r["target"]], "layout": r["layout"],
+               "steps": [dict(s, items=[names[j] for j in s["items"]]) for s in r["steps"]]} for r in out.replay]
+    return CollectedData(data, probes, out.trajectories, out.failed, len(data), per_target, replay)

@@ -42,10 +42,10 @@ Decisions (where HRC.md §3 leaves the loop open):
 * Decision: g costs passed to the rules are in HRC.md §5's units: a subgoal made
   controllable when |IS| = k adds k + 1 to the accumulated cost; g(x) is that cost when x
   joined CS.
-* Decision: intervention sampling uses this package's batched runner (the trained
-  policies are the controllers; every env at once) rather than
-  ``hrc.discovery.collect_interventions``; transitions are kept by the same rule
-  (exploration steps that acted on an object).
+* Decision: intervention sampling is the project's one sampler
+  (``hrc.discovery.collect.sample_plans``, also behind ``hrc discover``) driven by the
+  trained policies through ``HierarchicalRunner.sample``: every IS member is achieved in
+  turn (any number of them), then Δ random steps.
 * Decision: oracle-* rules in a crafting world rank on ``TrueModel(true graph,
   oracle_activation_prob)``; in the synthetic world the activation probability is 1 and
   the noise is the world's ρ.
@@ -230,13 +230,15 @@ class HRCEngine:
         cfg = self.config
         targets = sorted(self.intervened, key=lambda i: (self.level(i), i))
         describe = getattr(self.world, "describe_layout", None)
-        parts = []
         n_new_only = int(round(cfg.new_only_fraction * cfg.samples_per_iteration)) if len(targets) > 1 else 0
-        if n_new_only:  # x alone: x on while the rest of IS is off (see HRCConfig.new_only_fraction)
-            parts.append(self.runner.sample([self.intervened[-1]], n_new_only, cfg.delta, learn=True))
-        out = self.runner.sample(targets, cfg.samples_per_iteration - n_new_only, cfg.delta, learn=True,
-                                 n_replay=cfg.n_replay, describe=describe)
-        parts.append(out)
+        # every IS member in turn, and x alone for a share (HRCConfig.new_only_fraction): one sampler call;
+        # the full plans come first so the replayed trajectories show the whole intervention set
+        plans = [[tuple(targets)]] * (cfg.samples_per_iteration - n_new_only)
+        if n_new_only:
+            plans += [[(self.intervened[-1],)]] * n_new_only
+        out = self.runner.sample(targets, len(plans), cfg.delta, learn=True, n_replay=cfg.n_replay,
+                                 describe=describe, plans=plans)
+        parts = [out]
         for part in parts:
             self.data_x = np.concatenate([self.data_x, part.x_t])
             self.data_xn = np.concatenate([self.data_xn, part.x_next])

@@ -64,7 +64,6 @@ class HierarchicalRunner:
         self.ftest = np.zeros((B, self.D), dtype=bool)        # HAC subgoal testing: run greedily
         self.job = np.zeros(B, dtype=np.int64)
         self._last_actions = np.zeros(B, dtype=np.int64)
-        self._reached_all = 0
         self.obs = world.reset()
         self.items = world.items
         # level-0 history for hindsight relabelling (last `horizon` steps per env)
@@ -113,75 +112,29 @@ class HierarchicalRunner:
         return probes
 
     def sample(self, targets: list[int], n_trajectories: int, delta: int, *, learn: bool,
-               n_replay: int = 0, describe: Callable[[int], dict] | None = None) -> SampleOutcome:
-        """Intervention sampling (HRC.md §2): achieve ``targets`` in order, then ``delta`` random actions.
+               n_replay: int = 0, describe: Callable[[int], dict] | None = None,
+               plans: list | None = None) -> SampleOutcome:
+        """Intervention sampling (HRC.md §3) with the learned policies: a thin caller of the project's one
+        sampler, :func:`hrc.discovery.collect.sample_plans` (its docstring states the decisions).
 
-        Decision: the reaching part may use the whole episode (``max_steps``); the ``delta``
-        exploration steps follow it even past the episode limit, so every trajectory
-        explores. Only transitions where the agent acted on an object are kept (the
-        reference's filter; synthetic worlds act on objects at every step).
+        Each of ``n_trajectories`` trajectories achieves every one of ``targets`` in turn (any number of them;
+        each reach gets at most ``max_steps`` steps, retried within it), then takes ``delta`` random actions;
+        ``plans`` (a list of segment lists) replaces that default plan. Only transitions where the agent acted
+        on an object are kept (synthetic worlds act on objects at every step).
         """
-        targets = np.asarray(targets, dtype=np.int64)
-        xs, xn, acts = [], [], []
-        started = done = reach_probes = explore_probes = reached_all = 0
-        qpos = np.zeros(self.B, dtype=np.int64)
-        explore_left = np.zeros(self.B, dtype=np.int64)
-        rec: dict[int, dict] = {}          # env -> replay being recorded
-        replay: list[dict] = []
-        none = np.zeros(self.n, dtype=bool)
+        from hrc.discovery.collect import sample_plans
+
+        if plans is None:
+            plans = [[tuple(int(t) for t in targets)]] * int(n_trajectories)
         self.job[:] = IDLE
         self.depth[:] = 0
-        self._reached_all = 0
-        while True:
-            idle = np.flatnonzero(self.job == IDLE)
-            k = min(idle.size, n_trajectories - started)
-            if k > 0:
-                envs = idle[:k]
-                self._reset(envs)
-                self.job[envs] = SAMPLE
-                qpos[envs] = 0
-                explore_left[envs] = -1  # -1: still reaching
-                for b in envs:
-                    if len(rec) + len(replay) < n_replay:
-                        rec[int(b)] = {"layout": describe(int(b)) if describe else None, "steps": []}
-                started += k
-                self._next_target(envs, targets, qpos, explore_left, delta)
-            active = self.job == SAMPLE
-            if not active.any():
-                break
-            exploring = active & (explore_left > 0)
-            reaching = active & ~exploring
-            reach_probes += int(reaching.sum())
-            explore_probes += int(exploring.sum())
-            before = self.items.copy()
-            t = self._tick(reaching, exploring, none, learn, False)
-            keep = exploring & self.world.acted_on_object
-            if keep.any():
-                xs.append(before[keep]); xn.append(self.items[keep]); acts.append(self._last_actions[keep])
-            for b, r in rec.items():
-                step = {"items": [int(i) for i in np.flatnonzero(self.items[b])], "action": int(self._last_actions[b])}
-                if hasattr(self.world, "agent_pos"):
-                    step["agent"] = [int(v) for v in self.world.agent_pos[b]]
-                r["steps"].append(step)
-            explore_left[exploring] -= 1
-            over = reaching & (t >= self.world.max_steps)
-            finished, _, _ = self._ascend(reaching, over, learn)
-            if finished.size:
-                self._next_target(finished, targets, qpos, explore_left, delta, force=over[finished])
-            ended = np.flatnonzero(exploring & (explore_left == 0))
-            if ended.size:
-                done += ended.size
-                self.job[ended] = IDLE
-                for b in ended:
-                    if int(b) in rec:
-                        replay.append(rec.pop(int(b)))
+        out = sample_plans(self.world, _PolicyReacher(self, learn), plans, int(delta), self.rng,
+                           n_replay=n_replay, describe=describe)
         self.job[:] = IDLE
         self.depth[:] = 0
-        n = self.n
-        cat = (lambda parts, dt: np.concatenate(parts).astype(dt) if parts else np.zeros((0, n), dtype=dt))
-        return SampleOutcome(cat(xs, np.uint8), cat(xn, np.uint8),
-                             np.concatenate(acts).astype(np.int64) if acts else np.zeros(0, dtype=np.int64),
-                             done, reach_probes, explore_probes, self._reached_all, replay)
+        replay = [{"layout": r["layout"], "steps": r["steps"]} for r in out.replay]
+        return SampleOutcome(out.x_t, out.x_next, out.action, out.trajectories, out.reach_probes,
+                             out.explore_probes, out.reached_all, replay)
 
     # ================================================================== jobs
     def _reset(self, envs: np.ndarray) -> None:
@@ -195,21 +148,6 @@ class HierarchicalRunner:
         self._reset(envs)
         self.job[envs] = job
         self._push(envs, goals, np.zeros(envs.size, dtype=bool))
-
-    def _next_target(self, envs, targets, qpos, explore_left, delta, force=None) -> None:
-        """Push the next unheld target of each env, or switch it to exploration."""
-        force = np.zeros(envs.size, dtype=bool) if force is None else force
-        for b, f in zip(envs, force):
-            while not f and qpos[b] < targets.size and self.items[b, targets[qpos[b]]]:
-                qpos[b] += 1
-            if f or qpos[b] >= targets.size:
-                explore_left[b] = delta
-                self.depth[b] = 0
-                if targets.size == 0 or self.items[b, targets].all():
-                    self._reached_all += 1
-            else:
-                self._push(np.array([b]), targets[qpos[b]: qpos[b] + 1], np.zeros(1, dtype=bool))
-                qpos[b] += 1
 
     # ================================================================== the stack machine
     def _push(self, envs: np.ndarray, goals: np.ndarray, test: np.ndarray) -> None:
@@ -376,3 +314,30 @@ class HierarchicalRunner:
     def load_state_arrays(self, arrays) -> None:
         self.obs = np.array(arrays["runner_obs"], dtype=np.float32)
         self.items = np.array(arrays["runner_items"], dtype=bool)
+
+
+class _PolicyReacher:
+    """The runner as a :class:`hrc.discovery.collect.Reacher`: reaching follows the hierarchical policies."""
+
+    def __init__(self, runner: HierarchicalRunner, learn: bool):
+        self.r, self.learn = runner, learn
+        self._none = np.zeros(runner.n, dtype=bool)
+
+    @property
+    def items(self) -> np.ndarray:
+        return self.r.items
+
+    def reset_envs(self, envs: np.ndarray) -> None:
+        self.r._reset(envs)
+        self.r.job[envs] = SAMPLE
+
+    def begin(self, envs: np.ndarray, targets: np.ndarray) -> None:
+        self.r._push(envs, np.asarray(targets, dtype=np.int64), np.zeros(envs.size, dtype=bool))
+
+    def step(self, reaching: np.ndarray, exploring: np.ndarray) -> np.ndarray:
+        self.r._tick(reaching, exploring, self._none, self.learn, False)
+        return self.r._last_actions
+
+    def ended(self, reaching: np.ndarray, over: np.ndarray) -> np.ndarray:
+        finished, _, _ = self.r._ascend(reaching, over, self.learn)
+        return finished
