@@ -38,6 +38,7 @@ SPECIFIC = {
     "SubgoalsTrained": {"results", "controllable"},
     "Evaluated": {"goal", "episodes", "success", "eval_probes", "training_probes"},
     "Finished": {"reason"},
+    "RecoveryStarted": {"subgoals", "failed_rounds", "parents", "held", "trajectories", "transitions", "probes_spent"},
 }
 
 

@@ -48,6 +48,9 @@ def save_engine(engine, directory: Path) -> Path:
         "g_costs": {str(k): v for k, v in engine.g_costs.items()},
         "cum_cost": engine.cum_cost, "plan": engine.plan, "probes": engine.probes,
         "round_attempts": engine.round_attempts, "stall_rounds": engine.stall_rounds,
+        "recovery": {"failed_rounds": {str(k): v for k, v in engine.failed_rounds.items()},
+                     "recovered_with": {str(k): v for k, v in engine.recovered_with.items()},
+                     "queue": engine.recovery_queue, "held": engine.recovery_held},
         "goal_extra_used": engine.goal_extra_used, "success": engine.success,
         "finish_reason": engine.finish_reason, "edges": [list(e) for e in engine.edges],
         "trained_order": engine.trained_order, "wall": engine.wall,
@@ -113,6 +116,11 @@ def load_engine(cls, directory: Path):
         engine.plan = [int(i) for i in state["plan"]]
         engine.probes = {k: int(v) for k, v in state["probes"].items()}
         engine.round_attempts, engine.stall_rounds = int(state["round_attempts"]), int(state["stall_rounds"])
+        rec = state.get("recovery", {})  # absent in checkpoints written before recovery existed
+        engine.failed_rounds = {k: int(v) for k, v in _int_keys(rec.get("failed_rounds", {})).items()}
+        engine.recovered_with = {k: [int(i) for i in v] for k, v in _int_keys(rec.get("recovered_with", {})).items()}
+        engine.recovery_queue = [int(i) for i in rec.get("queue", [])]
+        engine.recovery_held = [int(i) for i in rec.get("held", [])]
         engine.goal_extra_used, engine.success = int(state["goal_extra_used"]), float(state["success"])
         engine.finish_reason = state["finish_reason"]
         engine.edges = [tuple(e) for e in state["edges"]]

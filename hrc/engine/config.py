@@ -26,6 +26,10 @@ def discovery_names() -> tuple[str, ...]:
     return names + (ORACLE_DISCOVERY,)
 
 
+PACING_MODES = ("per-candidate", "shared")
+"""Values of ``HRCConfig.pacing``."""
+
+
 def rule_names() -> tuple[str, ...]:
     from hrc.ranking import RULES
     return tuple(RULES)
@@ -61,6 +65,8 @@ class HRCConfig:
     """Subgoal-training budget per iteration in goal attempts (reference 1000); stops early once every candidate is controllable."""
     train_chunk_attempts: int = 200
     """Attempts per training step of the engine (one SubgoalsTrained + one Evaluated event each)."""
+    pacing: str = "per-candidate"
+    """When the rule may choose (HRC.md §3: train the reachable set, then rank). Decision: ``per-candidate`` (default): every reachable candidate gets up to ``attempts_per_iteration`` attempts of its own in the iteration's training round, and the rule chooses only when every candidate is controllable or has spent that budget (then set aside by keep_threshold, or carried on); so a choice is never forced by training order. ``shared``: the former behaviour, one budget of ``attempts_per_iteration`` shared by all candidates, after which the rule chooses even while candidates are still training."""
     success_window: int = 50
     """A candidate's success ratio is over its last this-many attempts."""
     min_attempts: int = 16
@@ -71,6 +77,8 @@ class HRCConfig:
     """At the end of an iteration's training a candidate above this keeps training; at or below it (and not rising, see min_improvement) it is set aside until its estimated parents change (reference 0.4)."""
     min_improvement: float = 0.1
     """Decision: a candidate at or below keep_threshold is still kept when its success ratio rose by at least this during the iteration (it is learning, not blocked by a wrong parent set)."""
+    recovery_rounds: int = 2
+    """Decision (recovery): a candidate that ends this many training rounds not controllable with the same estimated parents (or is set aside, judged blocked, sooner) triggers a recovery: one extra sampling of 3 × ``samples_per_iteration`` trajectories holding the members of IS ∪ CS (a third all together, a third one member alone, a third all but one member in turn, so a confounded AND parent is seen off while the rest is on), then a refit with those CS members counted as intervened, and the candidate is re-queued. At most one recovery per candidate per held set (IS ∪ CS); 0 disables."""
     max_stall_rounds: int = 3
     """When CS is empty, extra training rounds on the reachable candidates before the run ends with "controllable set empty"."""
     eval_episodes: int = 128
@@ -107,6 +115,8 @@ class HRCConfig:
             raise ValueError(f"unknown discovery method {self.discovery!r}; valid: {', '.join(methods)}")
         if not isinstance(self.env, str) or not self.env:
             raise ValueError(f"env must be a non-empty spec string, got {self.env!r}")
+        if self.pacing not in PACING_MODES:
+            raise ValueError(f"unknown pacing {self.pacing!r}; valid: {', '.join(PACING_MODES)}")
         if not isinstance(self.env_options, dict):
             raise ValueError(f"env_options must be a dict, got {self.env_options!r}")
         for name in ("num_envs", "samples_per_iteration", "delta", "attempts_per_iteration", "train_chunk_attempts",
@@ -114,7 +124,7 @@ class HRCConfig:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v <= 0:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
-        for name in ("min_attempts", "goal_extra_attempts", "n_replay", "max_stall_rounds"):
+        for name in ("min_attempts", "goal_extra_attempts", "n_replay", "max_stall_rounds", "recovery_rounds"):
             v = getattr(self, name)
             if not isinstance(v, int) or v < 0:
                 raise ValueError(f"{name} must be a non-negative integer, got {v!r}")

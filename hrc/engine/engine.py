@@ -62,7 +62,7 @@ import torch
 
 from hrc.engine.config import ORACLE_DISCOVERY, HRCConfig
 from hrc.engine.events import (Evaluated, Event, Finished, GraphUpdated, InterventionChosen, InterventionSampled,
-                               SubgoalsTrained)
+                               RecoveryStarted, SubgoalsTrained)
 from hrc.engine.oracle_discovery import OracleDiscovery
 from hrc.graphs import discoverable_parents
 from hrc.policies.hdqn import HierarchicalDQN
@@ -117,6 +117,10 @@ class HRCEngine:
         self.probes = {"sampling": 0, "exploration": 0, "training": 0, "evaluation": 0}
         self.round_attempts = 0
         self.stall_rounds = 0
+        self.failed_rounds: dict[int, int] = {}          # recovery: rounds a candidate ended not controllable
+        self.recovered_with: dict[int, list[int]] = {}   # recovery: the held set of a candidate's last recovery
+        self.recovery_queue: list[int] = []              # candidates whose recovery sampling is next
+        self.recovery_held: list[int] = []               # CS members held by recovery data (intervened in D)
         self.goal_extra_used = 0
         self.success = 0.0
         self.finish_reason: str | None = None
@@ -159,7 +163,8 @@ class HRCEngine:
         if self.phase == "done":
             raise RuntimeError(f"the run has finished ({self.finish_reason}); nothing left to step")
         handler = {"choose": self._choose, "sample": self._sample, "discover": self._discover,
-                   "train": self._train, "evaluate": self._evaluate, "finish": self._finish}[self.phase]
+                   "train": self._train, "evaluate": self._evaluate, "finish": self._finish,
+                   "recover": self._recover}[self.phase]
         event = handler()
         self.events.append(event)
         return event
@@ -265,7 +270,8 @@ class HRCEngine:
 
         if len(self.data_a) == 0:
             return None
-        data = TransitionData(self.data_x, self.data_xn, self.data_a, frozenset(self.intervened), self.names)
+        sources = frozenset(self.intervened) | frozenset(self.recovery_held)  # recovery data held CS members too
+        data = TransitionData(self.data_x, self.data_xn, self.data_a, sources, self.names)
         return self.method.fit(data, goal=self.goal)
 
     def _discover(self) -> Event:
@@ -279,6 +285,8 @@ class HRCEngine:
         self.candidates = []
         for i in reachable:
             parents = tuple(res.graph.parents[i])
+            if self.hierarchy.get(i) != parents:
+                self.failed_rounds.pop(i, None)  # a new estimate: its failures so far do not count against it
             if self.set_aside.get(i) == parents:
                 continue  # failed with exactly these parents before; wait for the estimate to change
             self.set_aside.pop(i, None)
@@ -320,7 +328,10 @@ class HRCEngine:
     def _train(self) -> Event:
         cfg = self.config
         goals = self._training_goals()
+        per_candidate = cfg.pacing == "per-candidate"
         chunk = min(cfg.train_chunk_attempts, max(cfg.attempts_per_iteration - self.round_attempts, 0))
+        if per_candidate:  # the round's budget is per candidate (see HRCConfig.pacing): limited in pick()
+            chunk = cfg.train_chunk_attempts
         if self.goal in self.controllable:  # improving the goal policy is not bound to an iteration's budget
             chunk = min(cfg.train_chunk_attempts, cfg.goal_extra_attempts - self.goal_extra_used)
         active = list(goals)
@@ -332,10 +343,18 @@ class HRCEngine:
             if st["round_attempts"] == 0:
                 st["round_start_ratio"] = self._ratio(i)
 
+        # per-candidate pacing: attempts each candidate may still start in this round
+        left = {i: cfg.attempts_per_iteration - self.stats[i]["round_attempts"] for i in goals}
+
         def pick(k: int) -> np.ndarray:
             out = []
             while len(out) < k and assigned["n"] < chunk and active:
-                out.append(active[assigned["rr"] % len(active)])
+                i = active[assigned["rr"] % len(active)]
+                if per_candidate and i not in self.controllable and left[i] <= 0:
+                    active.remove(i)  # its round budget is spent; the others go on
+                    continue
+                left[i] -= 1
+                out.append(i)
                 assigned["rr"] += 1
                 assigned["n"] += 1
             return np.array(out, dtype=np.int64)
@@ -422,7 +441,7 @@ class HRCEngine:
         pending = [i for i in self.candidates if i not in self.controllable]
         if self.goal in self.controllable:
             return "train"  # the goal trains on (capped by goal_extra_attempts)
-        if pending and self.round_attempts < cfg.attempts_per_iteration:
+        if pending and self._round_open(pending):
             return "train"
         # the iteration's training budget is spent (or every candidate is controllable)
         for i in pending:
@@ -434,6 +453,8 @@ class HRCEngine:
         self.round_attempts = 0
         for st in self.stats.values():
             st["round_attempts"] = st["round_probes"] = 0
+        if self._queue_recovery(pending):
+            return "recover"
         if self.controllable:
             self.iteration += 1
             return "choose"
@@ -444,6 +465,69 @@ class HRCEngine:
             self.set_aside.clear()
             return "train"
         return self._end("controllable set empty")
+
+    def _round_open(self, pending: list[int]) -> bool:
+        """Pacing (HRCConfig.pacing): is the iteration's training of the reachable set still under way?
+
+        Decision: per-candidate, the round is open while some candidate that is not controllable has
+        attempts left of its own ``attempts_per_iteration``; the rule chooses only after that, so every
+        reachable candidate had its full chance before the ranking (Algorithm 1: train R, then RANK).
+        """
+        cfg = self.config
+        if cfg.pacing == "shared":
+            return self.round_attempts < cfg.attempts_per_iteration
+        return any(self.stats.get(i, {}).get("round_attempts", 0) < cfg.attempts_per_iteration for i in pending)
+
+    # ------------------------------------------------------------------ recover
+    def _held_set(self) -> list[int]:
+        return sorted(set(self.intervened) | set(self.controllable), key=lambda i: (self.level(i), i))
+
+    def _queue_recovery(self, pending: list[int]) -> bool:
+        """Count a failed round for every pending candidate; queue those due a recovery (HRCConfig.recovery_rounds)."""
+        cfg = self.config
+        for i in pending:
+            self.failed_rounds[i] = self.failed_rounds.get(i, 0) + 1
+        if not cfg.recovery_rounds:
+            return False
+        held = self._held_set()
+        due = [i for i in pending if (self.failed_rounds[i] >= cfg.recovery_rounds or i in self.set_aside)
+               and held and self.recovered_with.get(i) != held]
+        if not due:
+            return False
+        self.recovery_queue = due
+        for i in due:
+            self.set_aside.pop(i, None)   # re-queued after the refit
+            if i in self.candidates:
+                self.candidates.remove(i)
+        return True
+
+    def _recover(self) -> Event:
+        """Recovery sampling (see HRCConfig.recovery_rounds), then discovery is refitted and the subgoals re-queued."""
+        cfg, names = self.config, self.names
+        held = self._held_set()
+        # a third holds all of IS ∪ CS; a third one member alone (with what its policy makes on the way); a third
+        # all but one member: an AND parent confounded with the others is then seen off while they are on
+        n = cfg.samples_per_iteration
+        plans = [[tuple(held)]] * n
+        plans += [[(held[k % len(held)],)] for k in range(n)]
+        plans += [[tuple(i for i in held if i != held[k % len(held)])] for k in range(n)]
+        out = self.runner.sample(held, len(plans), cfg.delta, learn=True, plans=plans)
+        self.data_x = np.concatenate([self.data_x, out.x_t])
+        self.data_xn = np.concatenate([self.data_xn, out.x_next])
+        self.data_a = np.concatenate([self.data_a, out.action])
+        self.probes["sampling"] += out.reach_probes
+        self.probes["exploration"] += out.explore_probes
+        self.recovery_held = sorted(set(self.recovery_held) | set(self.controllable))
+        queue, self.recovery_queue = self.recovery_queue, []
+        for i in queue:
+            self.recovered_with[i] = list(held)
+        self.phase = "discover"
+        return RecoveryStarted(**self._common(), subgoals=[names[i] for i in queue],
+                               failed_rounds={names[i]: int(self.failed_rounds.get(i, 0)) for i in queue},
+                               parents={names[i]: [names[p] for p in self.hierarchy.get(i, ())] for i in queue},
+                               held=[names[i] for i in held], trajectories=out.trajectories,
+                               transitions=int(len(out.action)), probes_spent=out.reach_probes + out.explore_probes,
+                               reach_probes=out.reach_probes, explore_probes=out.explore_probes)
 
     def _end(self, reason: str) -> str:
         self.finish_reason = reason

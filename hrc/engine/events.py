@@ -95,13 +95,29 @@ class Evaluated(Event):
 
 
 @dataclass
+class RecoveryStarted(Event):
+    """Subgoals that kept failing training with their estimated parents: more data was collected
+    holding ``held`` (IS ∪ CS) and discovery is refitted next (a GraphUpdated follows); they are re-queued."""
+    subgoals: list[str] = field(default_factory=list)
+    failed_rounds: dict[str, int] = field(default_factory=dict)     # rounds each ended not controllable
+    parents: dict[str, list[str]] = field(default_factory=dict)     # the estimated parents they failed with
+    held: list[str] = field(default_factory=list)                   # subgoals the recovery trajectories achieved
+    trajectories: int = 0
+    transitions: int = 0
+    probes_spent: int = 0
+    reach_probes: int = 0
+    explore_probes: int = 0
+    kind: ClassVar[str] = "RecoveryStarted"
+
+
+@dataclass
 class Finished(Event):
     reason: str = ""
     kind: ClassVar[str] = "Finished"
 
 
 EVENT_TYPES = {cls.kind: cls for cls in (InterventionChosen, InterventionSampled, GraphUpdated, SubgoalsTrained,
-                                         Evaluated, Finished)}
+                                         Evaluated, Finished, RecoveryStarted)}
 
 
 def event_from_dict(d: dict) -> Event:

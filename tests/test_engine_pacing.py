@@ -1,0 +1,91 @@
+"""Pacing (HRCConfig.pacing) and recovery (HRCConfig.recovery_rounds) of the engine loop."""
+
+import json
+
+import pytest
+
+from hrc.engine import HRCConfig, HRCEngine, InterventionChosen, SubgoalsTrained
+from hrc.policies import PolicyConfig
+
+TWINS = "recipes:hrc/data/hard/twin_products.json"
+
+
+def four_roots(tmp_path) -> str:
+    """A synthetic world with four roots and a goal over three of them."""
+    nodes = [{"id": "A"}] + [{"id": f"r{i}", "type": "and"} for i in range(4)] + [{"id": "g", "type": "and"}]
+    edges = [{"source": "A", "target": f"r{i}"} for i in range(4)] + [{"source": f"r{i}", "target": "g"} for i in range(3)]
+    path = tmp_path / "four_roots.json"
+    path.write_text(json.dumps({"directed": True, "graph": {"goal": "g"}, "nodes": nodes, "edges": edges}))
+    return f"graph:{path}"
+
+
+def small(**kw) -> HRCConfig:
+    base = dict(env="tree:b=3,d=2", discovery="oracle", rule="random", seed=1, budget=60_000, num_envs=16,
+                samples_per_iteration=16, delta=10, attempts_per_iteration=60, train_chunk_attempts=30,
+                eval_episodes=16, rank_rollouts=16, goal_extra_attempts=60,
+                policy=PolicyConfig(replay_capacity=20_000, replay_capacity_high=5_000))
+    base.update(kw)
+    return HRCConfig(**base)
+
+
+def forced_choices(events, budget) -> int:
+    """Choices made while a reachable candidate was neither controllable nor done with its round budget."""
+    forced, last = 0, None
+    for ev in events:
+        if isinstance(ev, SubgoalsTrained) and ev.results:
+            last = ev
+        if isinstance(ev, InterventionChosen) and last is not None:
+            forced += any(not r["accepted"] and r["attempts"] < budget for r in last.results)
+    return forced
+
+
+def test_per_candidate_pacing_chooses_only_after_every_candidate_had_its_round(tmp_path):
+    # four roots share the first round. With the shared budget (60 attempts for all) the
+    # rule runs while roots are still training; per candidate, never.
+    env = four_roots(tmp_path)
+    paced = HRCEngine(small(env=env, pacing="per-candidate"))
+    ev = paced.run(until="intervention")
+    assert isinstance(ev[-1], InterventionChosen)
+    assert forced_choices(ev, 60) == 0
+    assert len(paced.controllable) + 1 >= 2   # more than one candidate when the first choice was made
+    shared = HRCEngine(small(env=env, pacing="shared"))
+    ev = shared.run(until="intervention")
+    assert forced_choices(ev, 60) == 1        # the failure the pacing rule removes (same seed)
+
+
+def test_pacing_is_validated():
+    with pytest.raises(ValueError, match="pacing"):
+        small(pacing="eager").validate()
+
+
+def test_recovery_state_survives_a_checkpoint(tmp_path):
+    eng = HRCEngine(small())
+    eng.run(until="intervention")
+    eng.failed_rounds, eng.recovered_with = {4: 2}, {4: [0, 1]}
+    eng.recovery_queue, eng.recovery_held = [4], [2]
+    back = HRCEngine.load(eng.save(tmp_path / "ck"))
+    assert (back.failed_rounds, back.recovered_with, back.recovery_queue, back.recovery_held) == \
+        ({4: 2}, {4: [0, 1]}, [4], [2])
+
+
+def twins(recovery_rounds: int) -> HRCEngine:
+    # One action makes flour and bran together (identical columns). Without x-alone
+    # trajectories (new_only_fraction = 0), bread = AND(flour, salt) is estimated with the
+    # single parent bran: its salt parent is missed and bread never trains.
+    return HRCEngine(HRCConfig(env=TWINS, discovery="ssd", rule="hybrid", seed=0, budget=250_000, num_envs=32,
+                               samples_per_iteration=64, delta=50, attempts_per_iteration=200,
+                               train_chunk_attempts=100, eval_episodes=32, rank_rollouts=32, goal_extra_attempts=200,
+                               new_only_fraction=0.0, recovery_rounds=recovery_rounds))
+
+
+@pytest.mark.slow
+def test_recovery_refits_a_subgoal_with_a_missing_parent():
+    eng = twins(2)
+    events = eng.run("end")
+    rec = [e for e in events if e.kind == "RecoveryStarted"]
+    assert rec and rec[0].subgoals == ["bread"]
+    assert "salt" not in rec[0].parents["bread"]               # it failed with the wrong parents
+    assert {"salt", "flour", "bran"} <= set(rec[0].held) and rec[0].transitions > 0
+    after = next(e for e in events[events.index(rec[0]):] if e.kind == "GraphUpdated")
+    assert ["salt", "bread"] in after.edges                   # the refit found the missing parent
+    assert eng.finish_reason == "goal controllable"
