@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hrc.discovery.data import TransitionData
+from hrc.discovery.groups import indistinguishable_groups
 from hrc.discovery.result import DiscoveryResult, Mechanisms
 from hrc.discovery.stats import CleanTable, choose_type, clean_table
 from hrc.graphs import ACTION, AND, OR, SubgoalGraph
@@ -66,6 +67,7 @@ class DiscoveryMethod(ABC):
         found = found & np.array([bool(s.parents) or bool(root_ok[i]) for i, s in enumerate(selections)])
         result = assemble(self.name, data, table, selections, found, goal, self.params())
         object.__setattr__(result, "fit_seconds", time.perf_counter() - t0)
+        object.__setattr__(result, "groups", indistinguishable_groups(data.x_t, data.x_next))
         return result
 
 

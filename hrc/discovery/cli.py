@@ -109,7 +109,8 @@ def run_env(args) -> dict:
                 data = data.concat(collect(iv, False, None))
                 result = method.fit(data, goal=truth.goal)
                 bar.update(1)
-    out = report(result, truth)
+    book = getattr(world, "book", None)
+    out = report(result, truth, book.twin_groups() if book is not None else ())
     out["env"] = args.env
     out["probes"] = probes
     out["settings"] = {"interventions": args.interventions, "samples": args.samples, "delta": args.delta,
@@ -139,10 +140,11 @@ def run_data(args) -> dict:
     return out
 
 
-def report(result, truth) -> dict:
+def report(result, truth, twins=()) -> dict:
+    """The result's dict; with a truth, its comparison (twins: the truth's indistinguishable groups, indices)."""
     out = result.to_dict()
     if truth is not None:
-        out["comparison"] = result.compare(truth)
+        out["comparison"] = result.compare(truth, twins)
         out["truth_edges"] = [list(e) for e in truth.edge_names(include_action=True)]
     return out
 

@@ -82,6 +82,8 @@ class DiscoveryResult:
     n_transitions: int
     n_clean: int
     params: dict = field(default_factory=dict)
+    groups: tuple[tuple[int, ...], ...] = ()
+    """Indistinguishable subgoals: columns identical in every row of D (:mod:`hrc.discovery.groups`)."""
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -104,24 +106,47 @@ class DiscoveryResult:
         lv = self.graph.levels()
         return {self.names[i]: lv[i] for i in sorted(self.found)}
 
-    def compare(self, truth: SubgoalGraph) -> dict:
+    def compare(self, truth: SubgoalGraph, twins: Iterable[Iterable[int]] = ()) -> dict:
         """SHD/missing/extra against the true graph and its discoverable-parent graph.
 
         ``subgoal_edges`` counts edges between subgoals (the published metric); the
         ``with_action`` variant also scores the ``A -> root`` edges.
+
+        ``twins``: the truth's indistinguishable groups (indices; see
+        :func:`hrc.graphs.discoverable_parents`). Against the discoverable graph, edges out of a twin are not
+        scored one by one: they are left out of both sides and scored per group under ``"groups"`` (an edge
+        from group G to i is correct when the estimate has an edge from some member of G to i).
         """
         if tuple(truth.names) != self.names:
             raise ValueError("the reference graph is over different subgoal names than the data")
-        disc = discoverable_parents(truth)
+        twins = [tuple(sorted(int(i) for i in g)) for g in twins]
+        twins = [g for g in twins if len(g) > 1]
+        members = {i for g in twins for i in g}
+        disc = discoverable_parents(truth, twins)
         est_all = set(self.edges())
         out = {}
         for label, ref in (("true", truth), ("discoverable", disc)):
-            sub = compare_graphs(self.graph, ref, include_action=False).to_dict()
+            est_graph, est_names = self.graph, est_all
+            if label == "discoverable" and members:
+                est_graph = self.graph.with_parents([set(ps) - members for ps in self.graph.parents])
+                est_names = {e for e in est_all if e[0] not in {self.names[i] for i in members}}
+            sub = compare_graphs(est_graph, ref, include_action=False).to_dict()
             ref_all = set(ref.edge_names(include_action=True))
-            act = compare_graphs(est_all, ref_all, include_action=True)
+            act = compare_graphs(est_names, ref_all, include_action=True)
             sub["with_action"] = {"shd": act.shd, "missing": act.missing, "extra": act.extra}
             out[label] = sub
+        if twins:
+            out["groups"] = [self._group_score(g, truth) for g in twins]
         return out
+
+    def _group_score(self, group: tuple[int, ...], truth: SubgoalGraph) -> dict:
+        """Children of a twin group, true vs estimated (edges out of any member, pooled)."""
+        nm = self.names
+        true_ch = {i for i in range(truth.n) if set(truth.parents[i]) & set(group)}
+        est_ch = {i for i in range(self.graph.n) if set(self.graph.parents[i]) & set(group)}
+        return {"group": [nm[i] for i in group], "children_true": sorted(nm[i] for i in true_ch),
+                "children_estimated": sorted(nm[i] for i in est_ch),
+                "missing": len(true_ch - est_ch), "extra": len(est_ch - true_ch)}
 
     def to_dict(self) -> dict:
         n = self.graph.n
@@ -141,4 +166,5 @@ class DiscoveryResult:
             "n_transitions": self.n_transitions,
             "n_clean_transitions": self.n_clean,
             "params": self.params,
+            "groups": [[self.names[i] for i in g] for g in self.groups],
         }

@@ -90,7 +90,9 @@ class HRCEngine:
             options["goal"] = cfg.goal
         self.world = make_batched(cfg.env, cfg.num_envs, None, rng=self.world_rng, **options)
         self.true_graph = self.world.subgoal_graph
-        self.discoverable_graph = discoverable_parents(self.true_graph)
+        book = getattr(self.world, "book", None)   # twins (one action makes them together): crafting worlds only
+        self.twins = book.twin_groups() if book is not None else ()
+        self.discoverable_graph = discoverable_parents(self.true_graph, self.twins)
         self.names = tuple(self.true_graph.names)
         self.n = len(self.names)
         self.goal = int(self.true_graph.goal)
@@ -293,7 +295,7 @@ class HRCEngine:
             self.hierarchy[i] = parents
             self.candidates.append(i)
         self._install_hierarchy(res)
-        cmp = res.compare(self.true_graph) if res is not None else None
+        cmp = res.compare(self.true_graph, self.twins) if res is not None else None
         pick = (lambda d: {"shd": int(d["shd"]), "missing": int(d["missing"]), "extra": int(d["extra"])})
         self.phase = "train"
         return GraphUpdated(**self._common(), method=self.config.discovery, edges=[list(e) for e in edges],
@@ -303,6 +305,7 @@ class HRCEngine:
                             shd_true=pick(cmp["true"]) if cmp else {}, shd_discoverable=pick(cmp["discoverable"])
                             if cmp else {}, reachable=[names[i] for i in reachable],
                             levels={names[i]: self.level(i) for i in sorted(self.hierarchy)},
+                            groups=[[names[i] for i in g] for g in getattr(res, "groups", ())],
                             fit_seconds=float(getattr(res, "fit_seconds", 0.0)) if res is not None else 0.0)
 
     def level(self, i: int) -> int:

@@ -72,6 +72,7 @@ class GraphUpdated(Event):
     reachable: list[str] = field(default_factory=list)
     levels: dict[str, int] = field(default_factory=dict)
     fit_seconds: float = 0.0
+    groups: list[list[str]] = field(default_factory=list)   # indistinguishable subgoals (identical in all of D)
     kind: ClassVar[str] = "GraphUpdated"
 
 

@@ -37,8 +37,8 @@ class OracleDiscovery:
         skip = iv | set(controllable)
         return frozenset(i for i in self.found if i not in skip)
 
-    def compare(self, truth: SubgoalGraph) -> dict:
+    def compare(self, truth: SubgoalGraph, twins=()) -> dict:
         out = {}
-        for label, ref in (("true", truth), ("discoverable", discoverable_parents(truth))):
+        for label, ref in (("true", truth), ("discoverable", discoverable_parents(truth, twins))):
             out[label] = compare_graphs(self.graph, ref).to_dict()
         return out

@@ -141,6 +141,15 @@ class RecipeBook:
             self.item_index(goal)  # clear error for unknown names
         return self._graph.with_goal(goal)
 
+    def twin_groups(self) -> tuple[tuple[int, ...], ...]:
+        """Items no data can tell apart: the same recipes (operation, place, requirements), so one action always
+        makes them together. Decision: this is how the truth side knows twins (hrc.graphs.discoverable)."""
+        by_recipes: dict[frozenset, list[int]] = {}
+        for i, item in enumerate(self.items):
+            key = frozenset((r.op, r.at, frozenset(r.requires)) for r in self.recipes_for(item))
+            by_recipes.setdefault(key, []).append(i)
+        return tuple(sorted(tuple(g) for g in by_recipes.values() if len(g) > 1))
+
     def objects_needed(self, goal: str | int) -> tuple[str, ...]:
         """Map objects used by some recipe of the goal or of one of its ancestors (book order)."""
         g = self.subgoal_graph(goal)

@@ -26,9 +26,19 @@ and (x is a root, or x is AND and all its parents can, or x is OR and one can).
 Passes use Python integers as bitsets over the nodes: O(n) word operations each, so a
 500-node semi-ER graph takes well under a second. Edges from the action ``A`` to the
 root subgoals are always discoverable (random actions toggle them).
+
+**Twins.** Items that one operation always makes together (the same recipe: operation,
+station and requirements) have identical columns in every possible data set, so no data
+can tell them apart. Decision: the truth side knows twins from the world (a recipe book's
+:meth:`~hrc.envs.recipes.RecipeBook.twin_groups`; synthetic worlds have none), and an edge
+out of a twin is not discoverable: ``discoverable_parents(graph, twins)`` drops it. Which
+twin a method names as the parent is arbitrary; it is scored at the level of the group
+(:meth:`hrc.discovery.result.DiscoveryResult.compare`).
 """
 
 from __future__ import annotations
+
+from typing import Iterable, Sequence
 
 from hrc.graphs.model import AND, SubgoalGraph
 
@@ -51,8 +61,14 @@ def _feasible_without(graph: SubgoalGraph, forbidden: int, masks: list[int]) -> 
     return ok
 
 
-def discoverable_parents(graph: SubgoalGraph) -> SubgoalGraph:
-    """The graph that keeps exactly the discoverable parent edges of ``graph``."""
+def twin_members(twins: Iterable[Sequence[int]] = ()) -> frozenset[int]:
+    """Every subgoal index that belongs to a twin group of two or more."""
+    return frozenset(int(i) for g in twins if len(g) > 1 for i in g)
+
+
+def discoverable_parents(graph: SubgoalGraph, twins: Iterable[Sequence[int]] = ()) -> SubgoalGraph:
+    """The graph that keeps exactly the discoverable parent edges of ``graph``; edges out of a member of a
+    ``twins`` group (indices) are not discoverable (see the module docstring)."""
     masks = [sum(1 << p for p in ps) for ps in graph.parents]
     keep: list[set[int]] = [set() for _ in range(graph.n)]
     for j in range(graph.n):
@@ -70,4 +86,7 @@ def discoverable_parents(graph: SubgoalGraph) -> SubgoalGraph:
             others = masks[i] & ~(1 << j)
             if _feasible_without(graph, others, masks) >> j & 1:
                 keep[i].add(j)
+    tw = twin_members(twins)
+    if tw:
+        keep = [k - tw for k in keep]
     return graph.with_parents(keep)
