@@ -44,7 +44,8 @@ def one_run(world: str, pacing: str, rule: str, seed: int, budget: int, extra: d
     from hrc.engine import HRCConfig, HRCEngine
     from hrc.engine.events import Evaluated, InterventionChosen
 
-    out = RUNS / f"{world}-{pacing}-{rule}-s{seed}.json"
+    tag = "".join(f"-{k}={v}" for k, v in sorted(extra.items()))
+    out = RUNS / f"{world}-{pacing}-{rule}{tag}-s{seed}.json"
     if out.is_file():
         return json.loads(out.read_text())
     cfg = HRCConfig(env=WORLDS[world], rule=rule, discovery="ssd", seed=seed, budget=budget, pacing=pacing, **extra)
@@ -65,6 +66,7 @@ def one_run(world: str, pacing: str, rule: str, seed: int, budget: int, extra: d
     eng.run(callback=watch)
     kinds = [e.kind for e in eng.events]
     res = {"world": world, "spec": WORLDS[world], "pacing": pacing, "rule": rule, "seed": seed, "budget": budget,
+           "settings": extra,
            "choices": len(sizes), "single_candidate": sum(s == 1 for s in sizes),
            "single_candidate_fraction": (sum(s == 1 for s in sizes) / len(sizes)) if sizes else None,
            "cs_sizes": sizes, "chosen": chosen,

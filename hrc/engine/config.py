@@ -80,7 +80,7 @@ class HRCConfig:
     recovery_rounds: int = 2
     """Decision (recovery): a candidate that ends this many training rounds not controllable with the same estimated parents (or is set aside, judged blocked, sooner) triggers a recovery: one extra sampling of 3 × ``samples_per_iteration`` trajectories holding the members of IS ∪ CS (a third all together, a third one member alone, a third all but one member in turn, so a confounded AND parent is seen off while the rest is on), then a refit with those CS members counted as intervened, and the candidate is re-queued. At most one recovery per candidate per held set (IS ∪ CS); 0 disables."""
     max_stall_rounds: int = 3
-    """When CS is empty, extra training rounds on the reachable candidates before the run ends with "controllable set empty"."""
+    """When CS is empty, extra training rounds on the reachable candidates before the run ends with "controllable set empty"; with nothing reachable either, extra sampling rounds of IS (a child that needs all of IS together may not have shown up yet)."""
     eval_episodes: int = 128
     """Episodes per evaluation of the final goal (evaluation probes are counted separately). 128: standard error ≈ 0.04 at 0.5, so a first crossing of 0.5 is rarely noise."""
     goal_target_success: float = 0.9

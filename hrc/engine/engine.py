@@ -467,6 +467,11 @@ class HRCEngine:
             self.candidates = sorted(set(pending) | {i for i in self.set_aside if i in self.hierarchy})
             self.set_aside.clear()
             return "train"
+        if self.stall_rounds < cfg.max_stall_rounds and self.intervened and not pending and not self.set_aside:
+            # Decision: nothing reachable and nothing to intervene on: sample IS again (D grows), because a child
+            # that needs every member of IS together (an AND across branches) may just not have shown up yet
+            self.stall_rounds += 1
+            return "sample"
         return self._end("controllable set empty")
 
     def _round_open(self, pending: list[int]) -> bool:
