@@ -32,8 +32,10 @@ Decisions (where HRC.md §3 leaves the loop open):
   controllable, then they are frozen (its policies were trained with those options).
 * Decision: a candidate is accepted into CS the moment its success ratio over its last
   ``success_window`` attempts reaches ``controllable_threshold`` (after ``min_attempts``)
-  and is trained no further as a candidate; the round ends when the iteration's attempt
-  budget is spent or every candidate is accepted. At the round's end a candidate at or
+  and is trained no further as a candidate; the round ends when every candidate is
+  accepted or has spent its own ``attempts_per_iteration`` (``HRCConfig.pacing``), and only
+  then does the rule choose. A candidate that keeps failing triggers a recovery phase
+  (``HRCConfig.recovery_rounds``, a RecoveryStarted event) before the next choice. At the round's end a candidate at or
   below ``keep_threshold`` that is not rising is set aside until its estimated parents
   change. When CS is empty the reachable candidates (set-aside ones included) get up to
   ``max_stall_rounds`` more rounds before the run ends with "controllable set empty".
