@@ -98,9 +98,13 @@ def main(argv=None) -> int:
                 print(f"{world:13s} {pacing:13s} s{seed}: single {r['single_candidate']}/{r['choices']}, "
                       f"off-ancestry {len(r['off_ancestry'])}, to 0.5 {r['probes_to_0.5']}, "
                       f"{r['finish_reason']}, recoveries {r['recoveries']}, {r['wall_s']} s", flush=True)
+    # the JSON aggregates every run on disk (earlier invocations too), keyed by world/pacing/rule/settings
+    rows = [json.loads(f.read_text()) for f in sorted(RUNS.glob("*.json"))]
     agg = {}
     for r in rows:
-        a = agg.setdefault(f"{r['world']}/{r['pacing']}", {"choices": 0, "single": 0, "off_ancestry": 0, "seeds": []})
+        tag = "".join(f",{k}={v}" for k, v in sorted(r.get("settings", {}).items()))
+        a = agg.setdefault(f"{r['world']}/{r['rule']}/{r['pacing']}{tag}",
+                           {"choices": 0, "single": 0, "off_ancestry": 0, "seeds": []})
         a["choices"] += r["choices"]; a["single"] += r["single_candidate"]; a["off_ancestry"] += len(r["off_ancestry"])
         a["seeds"].append({"seed": r["seed"], "probes_to_0.5": r["probes_to_0.5"], "finish": r["finish_reason"]})
     for a in agg.values():
