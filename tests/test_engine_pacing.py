@@ -89,3 +89,18 @@ def test_recovery_refits_a_subgoal_with_a_missing_parent():
     after = next(e for e in events[events.index(rec[0]):] if e.kind == "GraphUpdated")
     assert ["salt", "bread"] in after.edges                   # the refit found the missing parent
     assert eng.finish_reason == "goal controllable"
+
+
+@pytest.mark.slow
+def test_resume_at_a_recovery_continues_exactly(tmp_path):
+    # stop just before the recovery phase, checkpoint, and compare the next events of the
+    # uninterrupted run with the resumed one (timings aside)
+    eng = twins(2)
+    while eng.phase != "recover":
+        eng.step()
+    back = HRCEngine.load(eng.save(tmp_path / "ck"))
+    a = [eng.step().to_dict() for _ in range(4)]
+    b = [back.step().to_dict() for _ in range(4)]
+    for d in a + b:
+        d.pop("wall"), d.pop("fit_seconds", None)
+    assert a[0]["kind"] == "RecoveryStarted" and a == b
