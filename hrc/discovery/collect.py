@@ -119,13 +119,11 @@ class SampledPlans:
     replay: list[dict] = field(default_factory=list)   # {"target", "layout", "steps": [{"items", "action", "phase"[, "agent"]}]}
 
 
-def sample_plans(world, reacher: Reacher, plans: Sequence[Plan], delta: int, rng: np.random.Generator | None = None,
-                 *, n_replay: int = 0, describe: Callable[[int], dict] | None = None,
-                 progress=None) -> SampledPlans:
+def sample_plans(world, reacher: Reacher, plans: Sequence[Plan], delta: int, *, n_replay: int = 0,
+                 describe: Callable[[int], dict] | None = None, progress=None) -> SampledPlans:
     """Run every plan once (see the module docstring); worlds are refilled as trajectories end.
 
-    ``rng`` is unused here (random actions come from the reacher's generator); it is accepted so every caller
-    states where its randomness flows from.
+    Every random choice (actions, layouts) is the reacher's and the world's, from their seeded generators.
     """
     B, n = world.num_envs, world.n_subgoals
     plans = [[np.asarray(seg, dtype=np.int64) for seg in p] for p in plans]
@@ -333,7 +331,7 @@ def collect_interventions(world, controllers: Controller | Mapping[int, Controll
     plans = chain_plans(iv, int(n_samples), rng, random_play=random_play, chain=chain)
     world.reset(seed=int(rng.integers(2**31 - 1)))
     describe = getattr(world, "describe_layout", None)
-    out = sample_plans(world, ControllerReacher(world, controllers, rng), plans, int(delta), rng,
+    out = sample_plans(world, ControllerReacher(world, controllers, rng), plans, int(delta),
                        n_replay=int(record), describe=describe, progress=progress)
     if len(out.action) == 0:
         raise ValueError("intervention sampling kept no transitions (every trajectory failed or never acted "

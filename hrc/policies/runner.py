@@ -128,7 +128,7 @@ class HierarchicalRunner:
             plans = [[tuple(int(t) for t in targets)]] * int(n_trajectories)
         self.job[:] = IDLE
         self.depth[:] = 0
-        out = sample_plans(self.world, _PolicyReacher(self, learn), plans, int(delta), self.rng,
+        out = sample_plans(self.world, _PolicyReacher(self, learn), plans, int(delta),
                            n_replay=n_replay, describe=describe)
         self.job[:] = IDLE
         self.depth[:] = 0
