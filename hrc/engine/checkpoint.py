@@ -49,7 +49,7 @@ CHECKPOINT_VERSION = 2
 READABLE_VERSIONS = (1, 2)
 FILES = ("state.json", "torch.pt", "arrays.npz", "events.jsonl")
 DATA_FILES = FILES[1:]
-ENGINE_PHASES = ("choose", "sample", "discover", "train", "evaluate", "finish", "done")
+ENGINE_PHASES = ("choose", "sample", "recover", "discover", "train", "evaluate", "finish", "done")
 
 
 class CheckpointError(ValueError):
@@ -73,6 +73,8 @@ class Field:
     name: str
     dump: Callable[[Any], Any]
     load: Callable[[Any, Ctx], Any]
+    missing: Callable[[], Any] | None = None
+    """The value for a checkpoint written before this field existed (None: the field is required)."""
 
 
 def _fail(name: str, problem: str) -> None:
@@ -211,6 +213,14 @@ FIELDS: tuple[Field, ...] = (
     Field("finish_reason", _same, _load_reason),
     Field("edges", lambda es: [list(e) for e in es], _load_edges),
     Field("trained_order", list, _load_names),
+    # recovery (HRCConfig.recovery_rounds); absent in checkpoints written before recovery existed
+    Field("failed_rounds", lambda d: {str(k): v for k, v in d.items()},
+          lambda v, c: {_key(k, c, "failed_rounds"): _int(x, f"failed_rounds[{k}]")
+                        for k, x in _dict(v, "failed_rounds").items()}, dict),
+    Field("recovered_with", _dump_parents,
+          lambda v, c: {i: list(ps) for i, ps in _parents_map(v, c, "recovered_with").items()}, dict),
+    Field("recovery_queue", list, lambda v, c: _indices(v, c, "recovery_queue"), list),
+    Field("recovery_held", list, lambda v, c: _indices(v, c, "recovery_held"), list),
 )
 """Every piece of the engine's loop state that state.json holds, in one place."""
 
@@ -425,7 +435,10 @@ def _restore(engine, state: dict, tstate: dict, arrays: dict, events: list) -> N
     ctx = Ctx(engine.n, tuple(engine.names))
     for f in FIELDS:
         if f.name not in state:
-            raise KeyError(f.name)
+            if f.missing is None:
+                raise KeyError(f.name)
+            setattr(engine, f.name, f.missing())
+            continue
         setattr(engine, f.name, f.load(state[f.name], ctx))
     _check_state(engine)
     rng = _dict(state["rng"], "rng")
