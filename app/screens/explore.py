@@ -9,6 +9,7 @@ event shown; every panel is rebuilt from the events up to that moment.
 from __future__ import annotations
 
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,8 +28,19 @@ from app.views import snapshot as S
 from app.views import world as W
 from app.views.style import EXPLAIN, card, fmt_int, set_chips
 
-POLL_SECONDS = 0.5
-"""How often the Run-to-end progress fragment refreshes."""
+POLL_SECONDS = 1.0
+"""How often the invisible Run-to-end watcher fragment looks for new events. Measured: every
+fragment run costs the Streamlit server about 50 ms of CPU however little it draws (a run_every
+0.5 s fragment that draws nothing took 10 % of a core at load 7), time taken from the engine's
+worker on 2 cores; once a second keeps that at 5 % and a shown state under 2 s old."""
+PANEL_REFRESH_SECONDS = 1.0
+"""While a run goes on in its worker process, the page redraws its panels when new events have
+arrived, at most this often (so a shown state is never more than this plus one poll old).
+
+Decision: redraw on new events, rate-limited, rather than on a fixed timer: a redraw costs the
+server and the browser a few tenths of a CPU second, and on a 2-core machine that time is taken
+from the engine's worker; redrawing unchanged panels would only slow the run."""
+K_DRAWN = "explore_drawn"              # (events drawn, monotonic time) of the last live redraw
 TIMELINE_HEIGHT_PX = 300
 
 # session_state keys (all prefixed, initialised only when missing)
@@ -216,6 +228,15 @@ def _do_stop() -> None:
         live.stop()
 
 
+def _on_world() -> None:
+    """A newly chosen world starts from its classroom preset (budget and size)."""
+    ss = st.session_state
+    preset = ES.preset_for(ss.ex_world)
+    ss.ex_budget = preset.budget
+    for k, v in preset.sidebar.items():
+        ss[f"ex_{k}"] = v
+
+
 def _on_moment() -> None:
     ss = st.session_state
     n = len(_current_view().events)
@@ -305,7 +326,8 @@ def _sidebar(view: RunView) -> None:
     with st.sidebar:
         st.markdown("#### World")
         st.selectbox("Environment", ES.ENV_CHOICES, key="ex_world", help=ES.ENV_HELP.get(ss.ex_world),
-                     disabled=running)
+                     disabled=running, on_change=_on_world)
+        st.caption(ES.preset_for(ss.ex_world).describe())
         if ss.ex_world == "2D-Minecraft":
             goals = ES.minecraft_goals()
             if ss.ex_goal not in goals:
@@ -567,22 +589,38 @@ def _save_panel(view: RunView, snap: S.Snapshot) -> None:
                                    on_click="ignore")
 
 
+def _progress_bar(live: LiveRun) -> None:
+    """The run's progress (drawn by each page redraw while the run goes on; Stop is in the watcher)."""
+    p = live.progress.read()
+    frac = min(1.0, p["probes"] / max(1, p["budget"]))
+    state = "Stopping: handing the engine back…" if live.stop_requested else "Running…"
+    st.progress(frac, text=f"{state} {p['steps']} events · {fmt_int(p['probes'])} of {fmt_int(p['budget'])} "
+                           f"probes · last: {p['last_event'] or 'starting'}")
+
+
 @st.fragment(run_every=POLL_SECONDS)
-def _progress_fragment() -> None:
-    live: LiveRun | None = st.session_state.get(K_LIVE)
+def _run_watcher() -> None:
+    """Draws only the Stop button: reruns the page when the worker has sent new events (at most
+    every PANEL_REFRESH_SECONDS) and once when the run has ended. Decision: a watcher that draws
+    (almost) nothing, so the frequent poll costs the server and the browser little, and the progress
+    changes only with events anyway. Stop lives here so that pressing it reruns only this fragment,
+    not the whole page: the worker is told at once."""
+    ss = st.session_state
+    live: LiveRun | None = ss.get(K_LIVE)
     if live is None:
         return
-    p = live.progress.read()
+    p = live.progress.read()  # also the heartbeat that keeps an open tab's worker alive
+    drawn, at = ss.get(K_DRAWN) or (0, 0.0)
     if p["running"]:
-        frac = min(1.0, p["probes"] / max(1, p["budget"]))
-        st.progress(frac, text=f"Running… {p['steps']} events · {fmt_int(p['probes'])} of {fmt_int(p['budget'])} "
-                               f"probes · last: {p['last_event']}")
-        st.button("Stop", icon=":material/stop:", key="btn_stop", on_click=_do_stop, type="primary")
-        st.session_state["explore_was_running"] = True
-    elif st.session_state.get("explore_was_running"):
-        st.session_state["explore_was_running"] = False
+        st.button("Stop", icon=":material/stop:", key="btn_stop", on_click=_do_stop, type="primary",
+                  disabled=live.stop_requested)
+        ss["explore_was_running"] = True
+        if (live.n_events != drawn or live.stop_requested) and time.monotonic() - at >= PANEL_REFRESH_SECONDS:
+            st.rerun()
+    elif ss.get("explore_was_running"):
+        ss["explore_was_running"] = False
         if p["error"]:
-            st.session_state[K_ERROR] = f"The run stopped with an error: {p['error']}"
+            ss[K_ERROR] = f"The run stopped with an error: {p['error']}"
         st.rerun()  # redraw the whole page with the finished run
 
 
@@ -613,11 +651,23 @@ def render() -> None:
         st.caption("A recorded run is loaded: scrub the moment slider or the timeline to replay it. "
                    "Step starts a live run with the sidebar settings.")
     if view.live is not None and view.live.running:
-        _progress_fragment()
+        ss[K_DRAWN] = (len(view.events), time.monotonic())
+        st.caption(f"Live: the panels redraw as events arrive from the run's worker process (at most every "
+                   f"{PANEL_REFRESH_SECONDS:g} s) · {len(view.events)} events · redrawn at {time.strftime('%H:%M:%S')}")
+        _progress_bar(view.live)
+        ss["explore_was_running"] = True
+        _run_watcher()
+    _panels(view)
+    start_engine_warmup()  # after the first render: the first Step then finds torch imported
 
+
+def _panels(view: RunView) -> None:
+    """Everything below the header, drawn from the view's events."""
+    ss = st.session_state
     n = len(view.events)
     if n == 0:
-        st.info("The live run has no events yet: press Step.")
+        st.info("The run is starting in its worker process: the panels appear with its first event."
+                if view.live is not None and view.live.running else "The live run has no events yet: press Step.")
         return
     if ss[K_FOLLOW] or not 1 <= ss.get(K_MOMENT, 0) <= n:
         ss[K_MOMENT] = n
@@ -642,4 +692,3 @@ def render() -> None:
         _timeline_panel(view, snap)
     TP.render_branch(_branch_source(view), _branch_folder, _show_branch)
     _save_panel(view, snap)
-    start_engine_warmup()  # after the first render: the first Step then finds torch imported

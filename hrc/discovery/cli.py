@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 import numpy as np
 
@@ -44,7 +43,9 @@ def register(sub) -> None:
     p.add_argument("--interventions", default="all", choices=INTERVENTION_MODES)
     p.add_argument("--samples", type=int, default=DEFAULT_SAMPLES, help="trajectories per intervened subgoal")
     p.add_argument("--delta", type=int, default=DEFAULT_DELTA, help="random steps after each achieved intervention")
-    p.add_argument("--chain", type=int, default=DEFAULT_CHAIN, help="intervened subgoals achieved per trajectory")
+    p.add_argument("--chain", type=int, default=DEFAULT_CHAIN,
+                   help="intervened subgoals achieved per trajectory, each followed by --delta random steps "
+                        "(default: every member, a growing chain)")
     p.add_argument("--num-envs", type=int, default=DEFAULT_NUM_ENVS, help="worlds stepped in parallel")
     p.add_argument("--goal", help="final goal (default: the environment's)")
     p.add_argument("--seed", type=int, default=0)
@@ -58,7 +59,8 @@ def _check_positive(args) -> None:
 
     maxima = {"samples": MAX_SAMPLES, "delta": MAX_DELTA, "chain": MAX_GRAPH_NODES, "num_envs": MAX_NUM_ENVS}
     for label, limit in maxima.items():
-        check_count(getattr(args, label), f"--{label.replace('_', '-')}", limit)
+        if getattr(args, label) is not None:  # --chain None: every intervened member, a growing chain
+            check_count(getattr(args, label), f"--{label.replace('_', '-')}", limit)
 
 
 def _method(args):
@@ -110,7 +112,8 @@ def run_env(args) -> dict:
                 data = data.concat(collect(iv, False, None))
                 result = method.fit(data, goal=truth.goal)
                 bar.update(1)
-    out = report(result, truth)
+    book = getattr(world, "book", None)
+    out = report(result, truth, book.twin_groups() if book is not None else ())
     out["env"] = args.env
     out["probes"] = probes
     out["settings"] = {"interventions": args.interventions, "samples": args.samples, "delta": args.delta,
@@ -140,10 +143,11 @@ def run_data(args) -> dict:
     return out
 
 
-def report(result, truth) -> dict:
+def report(result, truth, twins=()) -> dict:
+    """The result's dict; with a truth, its comparison (twins: the truth's indistinguishable groups, indices)."""
     out = result.to_dict()
     if truth is not None:
-        out["comparison"] = result.compare(truth)
+        out["comparison"] = result.compare(truth, twins)
         out["truth_edges"] = [list(e) for e in truth.edge_names(include_action=True)]
     return out
 
