@@ -76,7 +76,12 @@ def test_every_event_kind_has_a_sentence():
             text = S.describe_event(e)
             assert text and text != e["kind"], e["kind"]
             seen.add(e["kind"])
-    assert seen == set(EVENT_TYPES)   # the recorded runs cover every kind the engine emits
+    assert seen <= set(EVENT_TYPES)
+    # kinds no recorded run holds yet: the engine's own event with its default fields
+    for kind in set(EVENT_TYPES) - seen:
+        e = EVENT_TYPES[kind](iteration=0, probes=0, probes_by_phase={}, reference_probes=0, wall=0.0).to_dict()
+        text = S.describe_event(e)
+        assert text and text != kind, kind
 
 
 # ------------------------------------------------------------------ graph views

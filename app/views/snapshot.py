@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable, Sequence
 
 from hrc.engine.events import (PHASES, Evaluated, Finished, GraphUpdated, InterventionChosen,  # noqa: F401
-                               InterventionSampled, SubgoalsTrained)
+                               InterventionSampled, RecoveryStarted, SubgoalsTrained)
 from hrc.engine.metrics import SUCCESS_THRESHOLD as SUCCESS_TARGET, first_crossing  # the one definition
 
 ACTION = "A"
@@ -27,6 +27,7 @@ KIND_GRAPH = GraphUpdated.kind
 KIND_TRAINED = SubgoalsTrained.kind
 KIND_EVALUATED = Evaluated.kind
 KIND_FINISHED = Finished.kind
+KIND_RECOVERY = RecoveryStarted.kind
 
 
 @dataclass
@@ -211,11 +212,15 @@ def describe_event(ev: dict) -> str:
         return f"trained {len(res)} subgoal(s); now controllable: {_fmt_set(ok) if ok else 'none new'}"
     if kind == KIND_EVALUATED:
         return f"evaluated goal {ev.get('goal')}: success {float(ev.get('success', 0)):.2f}"
+    if kind == KIND_RECOVERY:
+        stuck = _names(ev.get("subgoals"))
+        return (f"recovery: {_fmt_set(stuck)} kept failing with their estimated parents; "
+                f"sampled {ev.get('trajectories', '?')} more trajectories to refit discovery")
     if kind == KIND_FINISHED:
         return f"finished: {ev.get('reason')}"
     return str(kind)
 
 
 KIND_ICONS = {KIND_CHOSEN: "➜", KIND_SAMPLED: "⚄", KIND_GRAPH: "⬡", KIND_TRAINED: "✚",
-              KIND_EVALUATED: "◆", KIND_FINISHED: "⚑"}
+              KIND_EVALUATED: "◆", KIND_FINISHED: "⚑", KIND_RECOVERY: "↻"}
 """Plain symbols that DejaVu Sans draws: Debian's Chromium has no emoji font (emoji are empty boxes)."""
