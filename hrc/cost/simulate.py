@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hrc.cost.graph import INF, CostGraph
+from hrc.cost.graph import INF, CostGraph, bits
 from hrc.cost.rules import (ECE, ECE_LIMIT, HYBRID, NO_ERRORS, RANDOM, SHORTEST_PATH,
                             check_error_model, check_rule, goal_ancestors_avoiding, hybrid_plan)
 
@@ -176,13 +176,7 @@ class _Loop:
         if rule == RANDOM:
             return None
         if rule in (ECE, ECE_LIMIT):
-            m = self.cs_mask & (self.effect if rule == ECE else self.nec[self.g.goal])
-            out = []
-            while m:
-                low = m & -m
-                out.append(low.bit_length() - 1)
-                m ^= low
-            return out
+            return bits(self.cs_mask & (self.effect if rule == ECE else self.nec[self.g.goal]))
         if rule == SHORTEST_PATH:
             heap = self.heap
             while heap and not self.in_cs[heap[0][1]]:
