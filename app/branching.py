@@ -24,7 +24,9 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Callable
 
-CHOSEN = "InterventionChosen"
+from hrc.engine.events import Evaluated, InterventionChosen
+
+CHOSEN = InterventionChosen.kind
 
 
 class BranchError(ValueError):
@@ -148,7 +150,7 @@ def make_branch(config: dict, events: list[dict], point: ChoicePoint | None, cho
     with RunWriter(out) as writer:
         for ev in list(engine.events):
             d = writer.event(ev)
-            if d["kind"] == "Evaluated":
+            if d["kind"] == Evaluated.kind:
                 writer.curve_point(d["probes"], d["training_probes"], d["success"])
         while not engine.finished:
             if should_stop():
@@ -159,7 +161,7 @@ def make_branch(config: dict, events: list[dict], point: ChoicePoint | None, cho
                 break
             d = writer.event(engine.step())
             n_branch += 1
-            if d["kind"] == "Evaluated":
+            if d["kind"] == Evaluated.kind:
                 writer.curve_point(d["probes"], d["training_probes"], d["success"])
             report(n_branch, 0)
         import pandas as pd
