@@ -104,14 +104,24 @@ class DiscoveryResult:
         lv = self.graph.levels()
         return {self.names[i]: lv[i] for i in sorted(self.found)}
 
-    def compare(self, truth: SubgoalGraph) -> dict:
+    def compare(self, truth: SubgoalGraph, full: SubgoalGraph | None = None) -> dict:
         """SHD/missing/extra against the true graph and its discoverable-parent graph.
 
         ``subgoal_edges`` counts edges between subgoals (the published metric); the
         ``with_action`` variant also scores the ``A -> root`` edges.
+
+        With hidden subgoals (``full``: the full truth, ``truth``: its marginalisation over the
+        data's subgoals, :mod:`hrc.graphs.hidden`), "true" is scored by edge names against the
+        full truth, "marginalised" against ``truth`` and "discoverable" against ``truth``'s
+        discoverable parents. Without, "marginalised" repeats "true".
         """
         if tuple(truth.names) != self.names:
             raise ValueError("the reference graph is over different subgoal names than the data")
+        if full is not None and tuple(full.names) != self.names:
+            from hrc.graphs.hidden import hidden_comparison, marginalise
+
+            hidden = [nm for nm in full.names if nm not in set(self.names)]
+            return hidden_comparison(self.edges(), marginalise(full, hidden))
         disc = discoverable_parents(truth)
         est_all = set(self.edges())
         out = {}
@@ -121,6 +131,7 @@ class DiscoveryResult:
             act = compare_graphs(est_all, ref_all, include_action=True)
             sub["with_action"] = {"shd": act.shd, "missing": act.missing, "extra": act.extra}
             out[label] = sub
+        out["marginalised"] = out["true"]
         return out
 
     def to_dict(self) -> dict:

@@ -88,7 +88,7 @@ class HRCEngine:
         options = dict(cfg.env_options)
         if cfg.goal is not None:
             options["goal"] = cfg.goal
-        self.world = make_batched(cfg.env, cfg.num_envs, None, rng=self.world_rng, **options)
+        self.world = make_batched(cfg.env, cfg.num_envs, cfg.seed, rng=self.world_rng, **options)  # seed: hidden= draw
         self.true_graph = self.world.subgoal_graph
         self.discoverable_graph = discoverable_parents(self.true_graph)
         self.names = tuple(self.true_graph.names)
@@ -143,7 +143,7 @@ class HRCEngine:
         book, counts = getattr(self.world, "book", None), getattr(self.world, "counts", None)
         if book is None or counts is None:
             return self.true_graph.achievable()
-        ok = np.zeros(self.n, dtype=bool)
+        ok = np.zeros(len(book.items), dtype=bool)
         changed = True
         while changed:  # fixed point: an item is obtainable by some recipe whose station/resource is placed
             changed = False
@@ -151,7 +151,7 @@ class HRCEngine:
                 i = book.item_index(r.item)
                 if not ok[i] and counts.get(r.at, 0) > 0 and all(ok[book.item_index(q)] for q in r.requires):
                     ok[i] = changed = True
-        return ok
+        return ok[getattr(self.world, "visible", slice(None))]  # a HiddenEVWorld: the agent's subgoals
 
     # ================================================================== the loop
     def step(self) -> Event:
@@ -283,7 +283,7 @@ class HRCEngine:
             self.hierarchy[i] = parents
             self.candidates.append(i)
         self._install_hierarchy(res)
-        cmp = res.compare(self.true_graph) if res is not None else None
+        cmp = res.compare(self.true_graph, getattr(self.world, "full_graph", None)) if res is not None else None
         pick = (lambda d: {"shd": int(d["shd"]), "missing": int(d["missing"]), "extra": int(d["extra"])})
         self.phase = "train"
         return GraphUpdated(**self._common(), method=self.config.discovery, edges=[list(e) for e in edges],
@@ -291,7 +291,9 @@ class HRCEngine:
                             edge_scores={f"{s}->{t}": float(v) for (s, t), v in sorted(res.edge_scores.items())}
                             if res is not None else {},
                             shd_true=pick(cmp["true"]) if cmp else {}, shd_discoverable=pick(cmp["discoverable"])
-                            if cmp else {}, reachable=[names[i] for i in reachable],
+                            if cmp else {}, shd_marginalised=pick(cmp["marginalised"]) if cmp else {},
+                            hidden_notes=self.world.notes_for([names[i] for i in reachable])
+                            if hasattr(self.world, "notes_for") else [], reachable=[names[i] for i in reachable],
                             levels={names[i]: self.level(i) for i in sorted(self.hierarchy)},
                             fit_seconds=float(getattr(res, "fit_seconds", 0.0)) if res is not None else 0.0)
 

@@ -37,8 +37,12 @@ class OracleDiscovery:
         skip = iv | set(controllable)
         return frozenset(i for i in self.found if i not in skip)
 
-    def compare(self, truth: SubgoalGraph) -> dict:
+    def compare(self, truth: SubgoalGraph, full: SubgoalGraph | None = None) -> dict:
+        if full is not None and tuple(full.names) != self.names:  # hidden subgoals: see DiscoveryResult.compare
+            from hrc.graphs.hidden import hidden_comparison, marginalise
+            return hidden_comparison(self.edges(), marginalise(full, [n for n in full.names if n not in self.names]))
         out = {}
         for label, ref in (("true", truth), ("discoverable", discoverable_parents(truth))):
             out[label] = compare_graphs(self.graph, ref).to_dict()
+        out["marginalised"] = out["true"]
         return out

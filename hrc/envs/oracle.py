@@ -148,6 +148,8 @@ class CraftingOracle:
 
 def oracle_controller(world) -> SyntheticOracle | CraftingOracle:
     """The scripted planner for a batched world (crafting or synthetic)."""
+    if hasattr(world, "inner") and hasattr(world, "oracle"):  # a HiddenEVWorld: the inner world's planner
+        return world.oracle()
     if isinstance(world, BatchedCraftingWorld):
         return CraftingOracle(world)
     if isinstance(world, BatchedSyntheticWorld):

@@ -12,6 +12,10 @@ semi-er    synthetic world over semi-Erdős–Rényi G(n, p): n=, c= (same optio
 graph      synthetic world over a graph file: ``graph:PATH`` (noise=, false=, goal=, max_steps=)
 ========== ============================================================================
 
+Every kind also takes ``hidden=`` (a fraction of the non-goal subgoals, e.g. ``hidden=0.2``, or
+names joined by ``+``, e.g. ``hidden=stick+coal``) and ``hidden_seed=`` (default: the factory's
+``seed``, else 0): :func:`make_batched` then returns a :class:`~hrc.envs.hidden_world.HiddenEVWorld`.
+
 Keyword options given to :func:`make_batched` / ``make_env`` override the spec's values
 (``counts={"workspace": 3}`` for crafting worlds is accepted as an option only).
 In a synthetic spec ``seed=`` seeds the graph generator (default 0; as a keyword option
@@ -31,8 +35,9 @@ CRAFTING_KINDS = ("minecraft", "minicraft", "recipes")
 SYNTHETIC_KINDS = ("tree", "semi-er", "graph")
 KINDS = CRAFTING_KINDS + SYNTHETIC_KINDS
 PATH_KINDS = ("recipes", "graph")
-_CRAFT_KEYS = ("goal", "layout", "max_steps", "counts")
-_SYN_KEYS = ("goal", "noise", "false", "false_rate", "max_steps", "graph_seed")
+_HIDDEN_KEYS = ("hidden", "hidden_seed")  # see hrc.graphs.hidden.choose_hidden
+_CRAFT_KEYS = ("goal", "layout", "max_steps", "counts") + _HIDDEN_KEYS
+_SYN_KEYS = ("goal", "noise", "false", "false_rate", "max_steps", "graph_seed") + _HIDDEN_KEYS
 VALID_KEYS = {
     "minecraft": _CRAFT_KEYS, "minicraft": _CRAFT_KEYS, "recipes": ("path",) + _CRAFT_KEYS,
     "tree": ("b", "d", "types", "seed") + _SYN_KEYS,
@@ -173,7 +178,7 @@ def _goal(goal: Any, names: tuple[str, ...]) -> str | int | None:
 def world_args(spec: str | EnvSpec, **options) -> tuple[str, Any, dict[str, Any]]:
     """Resolve a spec + options to ("crafting", book, kwargs) or ("synthetic", graph, kwargs)."""
     es = _merged(spec, options)
-    p = dict(es.params)
+    p = {k: v for k, v in es.params.items() if k not in _HIDDEN_KEYS}  # hidden: see hidden_request
     if es.is_crafting:
         book = book_for(es)
         kw = {k: p[k] for k in ("layout", "counts", "max_steps") if k in p}
@@ -205,11 +210,42 @@ def make_batched(spec: str | EnvSpec, num_envs: int = 1, seed: int | None = None
     family, source, kw = world_args(spec, **options)
     try:
         if family == "crafting":
-            return BatchedCraftingWorld(source, num_envs, seed, rng=rng, **kw)
-        return BatchedSyntheticWorld(source, num_envs, seed, rng=rng, **kw)
+            world = BatchedCraftingWorld(source, num_envs, seed, rng=rng, **kw)
+        else:
+            world = BatchedSyntheticWorld(source, num_envs, seed, rng=rng, **kw)
     except TypeError as e:  # e.g. a string where a number belongs
         raise ValueError(f"environment {spec}: {e}") from None
+    return _with_hidden(world, spec, seed, options)
+
+
+def hidden_request(spec: str | EnvSpec, seed: int | None = None, **options) -> tuple[Any, int]:
+    """The ``hidden=`` request of a spec + options and the seed of its draw (``hidden_seed=``, else ``seed``, else 0)."""
+    p = _merged(spec, options).params
+    hseed = p.get("hidden_seed", seed if seed is not None else 0)
+    if not isinstance(hseed, int) or isinstance(hseed, bool) or hseed < 0:
+        raise ValueError(f"hidden_seed must be a non-negative integer, got {hseed!r}")
+    return p.get("hidden"), hseed
+
+
+def _with_hidden(world, spec, seed, options):
+    from hrc.graphs.hidden import choose_hidden
+
+    request, hseed = hidden_request(spec, seed, **options)
+    hidden = choose_hidden(world.subgoal_graph, request, hseed)
+    if not hidden:
+        return world
+    from hrc.envs.hidden_world import HiddenEVWorld
+    return HiddenEVWorld(world, hidden)
+
+
+def hidden_truth(spec: str | EnvSpec, seed: int | None = None, **options):
+    """The :class:`~hrc.graphs.hidden.Marginalised` truth of a spec (nothing hidden: an identity one)."""
+    from hrc.graphs.hidden import choose_hidden, marginalise
+
+    full = ground_truth_graph(spec, **options)
+    request, hseed = hidden_request(spec, seed, **options)
+    return marginalise(full, choose_hidden(full, request, hseed))
 
 
 __all__ = ["EnvSpec", "ENV_SPECS", "KINDS", "parse_env_spec", "make_batched", "world_args",
-           "ground_truth_graph", "book_for", "graph_for", "GraphError"]
+           "ground_truth_graph", "book_for", "graph_for", "GraphError", "hidden_request", "hidden_truth"]
