@@ -47,6 +47,7 @@ def register(sub) -> None:
     p.add_argument("--chain", type=int, default=DEFAULT_CHAIN, help="intervened subgoals achieved per trajectory")
     p.add_argument("--num-envs", type=int, default=DEFAULT_NUM_ENVS, help="worlds stepped in parallel")
     p.add_argument("--goal", help="final goal (default: the environment's)")
+    p.add_argument("--hidden", help="subgoals hidden from the agent: a fraction (0.2) or names (stick+coal)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--save-data", help="also write the collected transitions to this .npz")
     p.add_argument("--out", help="output JSON file (default: print to stdout)")
@@ -70,9 +71,13 @@ def run_env(args) -> dict:
     from hrc.discovery.collect import collect_interventions
     from hrc.envs import make_batched, oracle_controller
 
+    from hrc.graphs.hidden import parse_hidden_arg
+
     options = {"goal": args.goal} if args.goal else {}
+    if getattr(args, "hidden", None) is not None:
+        options["hidden"] = parse_hidden_arg(args.hidden)
     world = make_batched(args.env, num_envs=args.num_envs, seed=args.seed, **options)
-    truth = world.subgoal_graph
+    truth = world.subgoal_graph  # with hidden subgoals: the marginalised truth (world.full_graph: the full one)
     oracle = oracle_controller(world)
     rng = np.random.default_rng(args.seed)
     method = _method(args)
@@ -107,7 +112,9 @@ def run_env(args) -> dict:
                 data = data.concat(collect(iv, False, None))
                 result = method.fit(data, goal=truth.goal)
                 bar.update(1)
-    out = report(result, truth)
+    out = report(result, truth, getattr(world, "full_graph", None))
+    if hasattr(world, "marginalised"):
+        out["hidden"] = world.marginalised.to_dict()
     out["env"] = args.env
     out["probes"] = probes
     out["settings"] = {"interventions": args.interventions, "samples": args.samples, "delta": args.delta,
@@ -137,10 +144,10 @@ def run_data(args) -> dict:
     return out
 
 
-def report(result, truth) -> dict:
+def report(result, truth, full=None) -> dict:
     out = result.to_dict()
     if truth is not None:
-        out["comparison"] = result.compare(truth)
+        out["comparison"] = result.compare(truth, full)
         out["truth_edges"] = [list(e) for e in truth.edge_names(include_action=True)]
     return out
 
@@ -159,6 +166,8 @@ def handler(args) -> int:
         if c:
             line += (f"; SHD vs true {c['true']['shd']} (missing {c['true']['missing']}, extra {c['true']['extra']}),"
                      f" vs discoverable {c['discoverable']['shd']}")
+            if "hidden" in out:
+                line += f", vs marginalised {c['marginalised']['shd']} ({len(out['hidden']['hidden'])} hidden)"
         print(line)
         print(f"wrote {args.out}")
     else:

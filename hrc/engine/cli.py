@@ -23,6 +23,7 @@ def register(sub) -> None:
     p.add_argument("--env", default=None, help="environment spec (default minicraft), e.g. minecraft, tree:b=3,d=3")
     p.add_argument("--goal", default=None, help="final goal name (default: the environment's)")
     p.add_argument("--layout", default=None, help="crafting worlds: full (default) or task")
+    p.add_argument("--hidden", default=None, help="subgoals hidden from the agent: a fraction (0.2) or names (stick+coal)")
     p.add_argument("--rule", default=None, help="ranking rule: random, ece, shortest-path, hybrid, oracle-<rule>")
     p.add_argument("--discovery", default=None, help="ssd, ssd-l0, sdi or oracle (the true graph)")
     p.add_argument("--seed", type=int, default=None)
@@ -64,6 +65,9 @@ def build_config(args) -> "HRCConfig":
             data[key] = v
     if args.layout is not None:
         data.setdefault("env_options", {})["layout"] = args.layout
+    if getattr(args, "hidden", None) is not None:
+        from hrc.graphs.hidden import parse_hidden_arg
+        data.setdefault("env_options", {})["hidden"] = parse_hidden_arg(args.hidden)
     policy = dict(data.pop("policy", {}) or {})
     valid = {f.name for f in fields(HRCConfig)}
     valid_policy = {f.name for f in fields(PolicyConfig)}

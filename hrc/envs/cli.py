@@ -33,6 +33,8 @@ def cmd_envs(args: argparse.Namespace) -> int:
 
 
 def cmd_graph(args: argparse.Namespace) -> int:
+    if getattr(args, "hidden", None) is not None:
+        return _hidden_graph(args)
     graph = ground_truth_graph(args.env, goal=args.goal)
     path = save_graph(graph, args.out)
     print(f"wrote the ground-truth subgoal graph of {args.env!r} ({graph.n} subgoals, {len(graph.edges)} edges "
@@ -52,4 +54,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--env", required=True, help="environment spec, e.g. minecraft, tree:b=3,d=4, recipes:PATH")
     p.add_argument("--goal", default=None, help="final goal (item or node name; default: the environment's)")
     p.add_argument("--out", required=True, help="output file: .json, .graphml or .dot")
+    p.add_argument("--hidden", default=None, help="hide subgoals (a fraction 0.2 or names stick+coal): write the "
+                                                  "truth with them marginalised out")
+    p.add_argument("--seed", type=int, default=0, help="seed of a hidden fraction's draw (as a run's --seed)")
     p.set_defaults(func=cmd_graph)
+
+
+def _hidden_graph(args: argparse.Namespace) -> int:
+    from hrc.envs.specs import hidden_truth
+    from hrc.graphs.hidden import parse_hidden_arg
+
+    m = hidden_truth(args.env, args.seed, goal=args.goal, hidden=parse_hidden_arg(args.hidden))
+    path = save_graph(m.graph, args.out)
+    print(f"wrote the marginalised subgoal graph of {args.env!r} ({m.graph.n} visible subgoals, hidden: "
+          f"{', '.join(m.hidden) or 'none'}; {len(m.marginal_edges)} marginalised edge(s), {len(m.lost_edges)} "
+          f"undiscoverable true edge(s)) to {path}")
+    for note in m.notes()[1:]:
+        print("  " + note)
+    return 0

@@ -297,3 +297,13 @@ def hidden_comparison(estimate_edges: Iterable[tuple[str, str]], marg: Marginali
         sub["with_action"] = {"shd": act.shd, "missing": act.missing, "extra": act.extra}
         out[label] = sub
     return out
+
+
+def parse_hidden_arg(text: str | None):
+    """A ``--hidden`` command-line value: a number is a fraction, anything else names (``a+b``)."""
+    if text is None:
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        return text.strip()
