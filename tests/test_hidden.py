@@ -176,3 +176,25 @@ def test_small_synthetic_run_with_one_hidden_node_reaches_the_goal():
     # against the full truth the hidden x2's edges stay missing; against the marginalised truth they do not count
     assert last.shd_true["shd"] > last.shd_marginalised["shd"]
     assert any("x2" in n for n in last.hidden_notes)
+
+
+# ----------------------------------------------------------------- the app's truth pane
+def test_truth_pane_greys_hidden_nodes_and_dashes_marginalised_edges():
+    from app.views import graph_view as G
+    from app.views import hidden_style as HS
+
+    m = hidden_truth("minecraft", goal="iron", hidden="stick")
+    view = HS.with_hidden(G.overlay_view(m.graph, discoverable_parents(m.graph), [], show="truth"), m)
+    hidden_nodes = [n for n in view.nodes if n.role == HS.HIDDEN_ROLE]
+    assert [n.name for n in hidden_nodes] == ["stick"]
+    status = {(e.source, e.target): e.status for e in view.edges}
+    assert status[("wood", "stick")] == status[("stick", "stone pickaxe")] == HS.LOST  # the true edges of stick
+    assert status[("wood", "stone pickaxe")] == "marginal:correct:stick"               # stands for wood -> stick -> ...
+    # the markers survive the cache key, and the drawing greys / dashes exactly those
+    again = G.view_from_key(view.key())
+    stick = HS.node_dict(G._node_dict, next(n for n in again.nodes if n.name == "stick"), 0, 0, False)
+    assert stick["color"]["background"] == HS.GREY and stick["label"] == "stick (hidden)"
+    marg = HS.edge_dict(G._edge_dict, next(e for e in again.edges if e.status.startswith("marginal")), False)
+    assert marg["dashes"] == [12, 6] and "through hidden stick" in marg["title"]
+    plain = next(e for e in again.edges if e.status == "correct")
+    assert HS.edge_dict(G._edge_dict, plain, False) == G._edge_dict(plain, False)  # others untouched

@@ -437,9 +437,14 @@ def _graph_panel(view: RunView, snap: S.Snapshot) -> None:
     gv = G.overlay_view(view.true_graph, view.disc_graph, snap.edges, snap.intervened, snap.controllable,
                         snap.reachable, snap.levels, snap.edge_scores,
                         show={"overlay": "overlay", "discovered": "estimate", "truth": "truth"}[mode])
+    if mode == "truth":  # hidden subgoals greyed, marginalised edges dashed (app/views/hidden_style.py)
+        from app.views import hidden_style as HS
+        gv = HS.with_hidden(gv, HS.marginalised_of(view))
     html = _graph_html(gv.key())
     st.iframe(html, height=G.iframe_height(gv))
     st.markdown(G.legend_html(), unsafe_allow_html=True)
+    if mode == "truth":
+        st.markdown(HS.legend_html(gv), unsafe_allow_html=True)
     c = gv.counts
     st.caption(f"edges: {c.get('correct', 0)} correct · {c.get('missing', 0)} missing · {c.get('extra', 0)} extra · "
                f"{c.get('undiscoverable', 0)} not discoverable. " + EXPLAIN["hierarchy"]

@@ -19,6 +19,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Iterable, Sequence
 
+from app.views import hidden_style
 from app.views.colors import EDGE_COLORS, EDGE_LABELS, ROLE_COLORS, ROLE_FONT, ROLE_LABELS
 
 ACTION = "A"
@@ -253,11 +254,11 @@ def graph_to_html(view: GraphView) -> str:
     pos = layered_positions(view)
     for n in view.nodes:
         x, y = pos[n.name]
-        d = _node_dict(n, x, y, big)
+        d = hidden_style.node_dict(_node_dict, n, x, y, big)
         nid = d.pop("id")
         net.add_node(nid, **d)
     for e in view.edges:
-        d = _edge_dict(e, big)
+        d = hidden_style.edge_dict(_edge_dict, e, big)
         net.add_edge(d.pop("from"), d.pop("to"), **d)
     options = {
         "physics": {"enabled": False},

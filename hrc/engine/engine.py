@@ -292,6 +292,7 @@ class HRCEngine:
                             if res is not None else {},
                             shd_true=pick(cmp["true"]) if cmp else {}, shd_discoverable=pick(cmp["discoverable"])
                             if cmp else {}, shd_marginalised=pick(cmp["marginalised"]) if cmp else {},
+                            hidden=list(getattr(self.world, "hidden_names", ())),
                             hidden_notes=self.world.notes_for([names[i] for i in reachable])
                             if hasattr(self.world, "notes_for") else [], reachable=[names[i] for i in reachable],
                             levels={names[i]: self.level(i) for i in sorted(self.hierarchy)},

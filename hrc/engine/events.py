@@ -73,6 +73,7 @@ class GraphUpdated(Event):
     levels: dict[str, int] = field(default_factory=dict)
     fit_seconds: float = 0.0
     shd_marginalised: dict[str, int] = field(default_factory=dict)  # vs the truth with hidden subgoals marginalised out
+    hidden: list[str] = field(default_factory=list)                 # subgoals hidden from the agent (world option hidden=)
     hidden_notes: list[str] = field(default_factory=list)           # what hidden subgoals cost (hrc.graphs.hidden)
     kind: ClassVar[str] = "GraphUpdated"
 
