@@ -115,17 +115,13 @@ class HiddenEVWorld:
         return _VisibleTargets()
 
     def notes_for(self, reachable: list[str]) -> list[str]:
-        """Event notes: who is hidden, the undiscoverable edges, and for each reachable subgoal whose
-        marginal parents pass through hidden ones, that its policy must make them unseen."""
+        """Event notes: who is hidden, the undiscoverable edges, and for each reachable subgoal below a
+        hidden one, that its policy must make it unseen (and when its marginal type is approximate)."""
         m = self.marginalised
         out = m.notes()[:1]
-        through: dict[str, set[str]] = {}
-        for (_, t), hs in m.via.items():
-            through.setdefault(t, set()).update(hs)
         for name in reachable:
-            if name in through:
-                out.append(f"{name}: its policy must also make hidden {', '.join(sorted(through[name]))} "
-                           f"without seeing it (marginal condition {m.forms[name]}); it may stay uncontrollable")
+            if name in m.makes_hidden:
+                out.append(m.policy_note(name))
             if name in m.inexact:
                 out.append(m.inexact[name])
         return out

@@ -103,6 +103,8 @@ class Marginalised:
             marginal condition exactly (see the module docstring).
         via: marginalised edge (source, target) names -> the hidden subgoals it passes through.
         forms: visible node name -> its exact marginal condition as text.
+        makes_hidden: visible node name -> the hidden subgoals between it and its marginal
+            parents (hidden-only paths): its policy has to make them without seeing them.
     """
 
     graph: SubgoalGraph
@@ -112,6 +114,7 @@ class Marginalised:
     inexact: dict[str, str] = field(default_factory=dict)
     via: dict[tuple[str, str], tuple[str, ...]] = field(default_factory=dict)
     forms: dict[str, str] = field(default_factory=dict)
+    makes_hidden: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
     @property
     def marginal_edges(self) -> list[tuple[str, str]]:
@@ -131,16 +134,17 @@ class Marginalised:
             return []
         out = [f"hidden from the agent: {', '.join(self.hidden)}; "
                f"{len(self.lost_edges)} true edge(s) touch them and cannot be discovered"]
-        by_target: dict[str, set[str]] = {}
-        for (s, t), hs in self.via.items():
-            by_target.setdefault(t, set()).update(hs)
-        for t in sorted(by_target):
-            hs = ", ".join(sorted(by_target[t]))
-            out.append(f"{t}: its policy must also make hidden {hs} without seeing it "
-                       f"(marginal condition {self.forms[t]}); it may stay uncontrollable")
+        for name in sorted(self.makes_hidden):
+            out.append(self.policy_note(name))
         for name in sorted(self.inexact):
             out.append(self.inexact[name])
         return out
+
+    def policy_note(self, name: str) -> str:
+        """Why a visible subgoal may stay uncontrollable: the hidden subgoals its policy must make unseen."""
+        hs = ", ".join(self.makes_hidden[name])
+        return (f"{name}: its policy must also make hidden {hs} without seeing it (marginal condition "
+                f"{self.forms[name]}); it may stay uncontrollable")
 
     def to_dict(self) -> dict:
         return {"hidden": list(self.hidden), "graph": self.graph.to_dict(),
@@ -212,14 +216,16 @@ def marginalise(graph: SubgoalGraph, hidden: Iterable[str | int]) -> Marginalise
         types.append(t)
         parents.append(tuple(new_index[x] for x in ps))
     marg = SubgoalGraph(tuple(names[v] for v in visible), tuple(types), tuple(parents), new_index[graph.goal])
-    via = _via(graph, hid, marg, visible, cond)
-    return Marginalised(marg, graph, tuple(names[i] for i in sorted(hid)), visible, inexact, via, forms)
+    via, makes = _via(graph, hid, marg, visible, cond)
+    return Marginalised(marg, graph, tuple(names[i] for i in sorted(hid)), visible, inexact, via, forms, makes)
 
 
-def _via(graph: SubgoalGraph, hid: set[int], marg: SubgoalGraph, visible: tuple[int, ...], cond: dict) -> dict:
-    """For each marginalised edge, the hidden subgoals between its ends (hidden-only paths)."""
+def _via(graph: SubgoalGraph, hid: set[int], marg: SubgoalGraph, visible: tuple[int, ...], cond: dict):
+    """For each marginalised edge, the hidden subgoals between its ends (hidden-only paths); and for
+    each visible node, every hidden subgoal on a hidden-only path above it."""
     full_edges = set(graph.edge_names(include_action=True))
     out: dict[tuple[str, str], tuple[str, ...]] = {}
+    makes: dict[str, tuple[str, ...]] = {}
     for k, v in enumerate(visible):
         # hidden ancestors of v reached through hidden nodes only
         up, stack = set(), [p for p in graph.parents[v] if p in hid]
@@ -230,6 +236,7 @@ def _via(graph: SubgoalGraph, hid: set[int], marg: SubgoalGraph, visible: tuple[
                 stack.extend(p for p in graph.parents[h] if p in hid)
         if not up:
             continue
+        makes[marg.names[k]] = tuple(sorted(graph.names[h] for h in up))
         srcs = [marg.names[p] for p in marg.parents[k]] or [ACTION]
         for s in srcs:
             e = (s, marg.names[k])
@@ -240,7 +247,7 @@ def _via(graph: SubgoalGraph, hid: set[int], marg: SubgoalGraph, visible: tuple[
                              if (s == ACTION and frozenset() in cond[h]) or
                              (s != ACTION and any(graph.index(s) in t for t in cond[h])))
             out[e] = tuple(through or sorted(graph.names[h] for h in up))
-    return out
+    return out, makes
 
 
 # ------------------------------------------------------------------ the world option
