@@ -198,3 +198,25 @@ def test_truth_pane_greys_hidden_nodes_and_dashes_marginalised_edges():
     assert marg["dashes"] == [12, 6] and "through hidden stick" in marg["title"]
     plain = next(e for e in again.edges if e.status == "correct")
     assert HS.edge_dict(G._edge_dict, plain, False) == G._edge_dict(plain, False)  # others untouched
+
+
+def test_resumed_hidden_run_continues_exactly(tmp_path):
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_engine_loop import small, stream
+    from hrc.engine import HRCEngine
+
+    # the hidden set is drawn again from the config's seed on load: nothing new to checkpoint
+    cfg = small(env="tree:b=2,d=3,types=and,hidden=0.2", budget=8_000)
+    whole = HRCEngine(cfg)
+    whole.run("end")
+    part = HRCEngine(cfg)
+    part.run("iteration")
+    part.step()
+    part.save(tmp_path / "ck")
+    resumed = HRCEngine.load(tmp_path / "ck")
+    assert resumed.world.hidden_names == whole.world.hidden_names and len(whole.world.hidden_names) == 1
+    resumed.run("end")
+    assert stream(resumed.events) == stream(whole.events)
