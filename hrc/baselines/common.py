@@ -65,6 +65,10 @@ class BaselineConfig:
             raise ValueError(f"eval_episodes must be positive, got {self.eval_episodes!r}")
         if self.stop_at_success is not None and not 0.0 < self.stop_at_success <= 1.0:
             raise ValueError(f"stop_at_success must be in (0, 1], got {self.stop_at_success!r}")
+        from hrc.envs.specs import hidden_request
+        if hidden_request(self.env, **self.env_options)[0] not in (None, 0, 0.0):  # the Gymnasium envs see every EV
+            raise ValueError(f"environment {self.env}: hidden= is for HRC runs (hrc run, hrc discover); "
+                             "the baselines' Gymnasium envs do not take it")
 
     def make_env(self, **extra):
         """A fresh env of this run's spec and goal."""
