@@ -220,3 +220,26 @@ def test_resumed_hidden_run_continues_exactly(tmp_path):
     assert resumed.world.hidden_names == whole.world.hidden_names and len(whole.world.hidden_names) == 1
     resumed.run("end")
     assert stream(resumed.events) == stream(whole.events)
+
+
+@pytest.mark.slow
+def test_app_live_run_with_a_hidden_subgoal_greys_it_in_the_truth_pane():
+    from pathlib import Path
+
+    from streamlit.testing.v1 import AppTest
+
+    main = str(Path(__file__).resolve().parent.parent / "app" / "main.py")
+    at = AppTest.from_file(main, default_timeout=90).run()
+    at.selectbox(key="ex_world").set_value("Synthetic tree").run()
+    at.number_input(key="ex_tree_d").set_value(3).run()
+    at.text_input(key="ex_hidden").set_value("x2").run()
+    at.button(key="btn_step").click().run()
+    at.button(key="btn_step").click().run()
+    assert not at.exception, at.exception
+    live = at.session_state["explore_live"]
+    assert live.engine.world.hidden_names == ("x2",) and "x2" not in live.engine.names
+    assert live.events[1]["kind"] == "GraphUpdated" and live.events[1]["hidden"] == ["x2"]
+    at.session_state["ex_graph_mode"] = "truth"
+    at.run()
+    pages = [el.proto.srcdoc for el in at.get("iframe") if getattr(el.proto, "srcdoc", "")]
+    assert any("x2 (hidden)" in p for p in pages)  # the hidden node is drawn, greyed, in the truth pane

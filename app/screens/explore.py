@@ -152,6 +152,7 @@ def _settings() -> dict:
     spec = ES.env_spec(ss.ex_world, goal=ss.ex_goal, tree_b=ss.ex_tree_b, tree_d=ss.ex_tree_d, er_n=ss.ex_er_n,
                        er_c=ss.ex_er_c, noise=ss.ex_noise, seed=ss.ex_seed,
                        upload_spec=upload[1] if upload else None)
+    spec = ES.with_hidden(spec, ss.get("ex_hidden"))
     goal = ss.ex_goal if ss.ex_world == "2D-Minecraft" else None
     return {"env": spec, "goal": goal, "rule": ss.ex_rule, "discovery": ss.ex_discovery, "seed": int(ss.ex_seed),
             "budget": int(ss.ex_budget)}
@@ -333,6 +334,8 @@ def _sidebar(view: RunView) -> None:
                 st.error(ss[K_UPLOAD_ERR])
             elif ss[K_UPLOAD]:
                 st.success(f"{ss[K_UPLOAD][0]}: {ss[K_UPLOAD][2]}")
+        st.text_input("Hidden subgoals", key="ex_hidden", placeholder="none, 0.2 or stick+coal", disabled=running,
+                      help="Hide subgoals from the agent: a fraction of the non-goal ones (drawn from the seed) or names.")
         st.markdown("#### Method")
         rules = ES.rule_names()
         if ss.ex_rule not in rules:

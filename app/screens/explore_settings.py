@@ -65,6 +65,14 @@ def env_spec(choice: str, *, goal: str | None = None, tree_b: int = 2, tree_d: i
     raise UploadError(f"unknown world {choice!r}; choose one of {', '.join(ENV_CHOICES)}")
 
 
+def with_hidden(spec: str, hidden: str | None) -> str:
+    """The spec with the sidebar's "hidden subgoals" text (a fraction 0.2 or names stick+coal) appended."""
+    text = (hidden or "").strip().replace(",", "+").replace(" + ", "+")
+    if not text:
+        return spec
+    return f"{spec}{',' if ':' in spec else ':'}hidden={text}"
+
+
 def validate_upload(name: str, raw: bytes, folder: str | None = None) -> tuple[str, str, str]:
     """Validate an uploaded world file with hrc's loaders and store it.
 
