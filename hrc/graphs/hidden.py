@@ -132,8 +132,10 @@ class Marginalised:
         """Plain sentences for the events and the app: what the hidden subgoals cost the agent."""
         if not self.hidden:
             return []
+        lost = [f"{a}→{b}" for a, b in self.lost_edges]
+        shown = ", ".join(lost[:8]) + (f", … ({len(lost) - 8} more)" if len(lost) > 8 else "")
         out = [f"hidden from the agent: {', '.join(self.hidden)}; "
-               f"{len(self.lost_edges)} true edge(s) touch them and cannot be discovered"]
+               f"{len(lost)} true edge(s) touch them and cannot be discovered ({shown})"]
         for name in sorted(self.makes_hidden):
             out.append(self.policy_note(name))
         for name in sorted(self.inexact):
