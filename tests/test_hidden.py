@@ -130,7 +130,7 @@ def test_discovery_data_and_the_comparison_use_the_visible_subgoals():
     c = collect_interventions(w, oracle_controller(w), [0, 1], 8, 20, np.random.default_rng(0))
     assert c.data.names == w.ev_names and "stick" not in c.data.names and c.data.x_t.shape[1] == 17
     res = get_method("ssd").fit(c.data, goal=w.goal)
-    cmp = res.compare(w.subgoal_graph, w.full_graph)
+    cmp = res.compare(w.subgoal_graph, full=w.full_graph)
     assert set(cmp) == {"true", "marginalised", "discoverable"}
     # against the full truth the edges through stick always count: they can never be found
     assert {("wood", "stick"), ("stick", "stone pickaxe")} <= {tuple(e) for e in cmp["true"]["missing_edges"]}

@@ -26,6 +26,7 @@ import numpy as np
 from hrc.discovery.collect import DEFAULT_CHAIN, DEFAULT_DELTA
 from hrc.discovery.data import load_npz
 from hrc.discovery.methods import METHOD_NAMES, get_method
+from hrc.envs.hidden_world import world_twin_groups
 
 DEFAULT_SAMPLES = 128
 DEFAULT_NUM_ENVS = 64
@@ -44,7 +45,9 @@ def register(sub) -> None:
     p.add_argument("--interventions", default="all", choices=INTERVENTION_MODES)
     p.add_argument("--samples", type=int, default=DEFAULT_SAMPLES, help="trajectories per intervened subgoal")
     p.add_argument("--delta", type=int, default=DEFAULT_DELTA, help="random steps after each achieved intervention")
-    p.add_argument("--chain", type=int, default=DEFAULT_CHAIN, help="intervened subgoals achieved per trajectory")
+    p.add_argument("--chain", type=int, default=DEFAULT_CHAIN,
+                   help="intervened subgoals achieved per trajectory, each followed by --delta random steps "
+                        "(default: every member, a growing chain)")
     p.add_argument("--num-envs", type=int, default=DEFAULT_NUM_ENVS, help="worlds stepped in parallel")
     p.add_argument("--goal", help="final goal (default: the environment's)")
     p.add_argument("--hidden", help="subgoals hidden from the agent: a fraction (0.2) or names (stick+coal)")
@@ -57,7 +60,7 @@ def register(sub) -> None:
 def _check_positive(args) -> None:
     for label in ("samples", "delta", "chain", "num_envs"):
         v = getattr(args, label)
-        if v < 1:
+        if v is not None and v < 1:
             raise ValueError(f"--{label.replace('_', '-')} must be ≥ 1, got {v}")
 
 
@@ -112,7 +115,7 @@ def run_env(args) -> dict:
                 data = data.concat(collect(iv, False, None))
                 result = method.fit(data, goal=truth.goal)
                 bar.update(1)
-    out = report(result, truth, getattr(world, "full_graph", None))
+    out = report(result, truth, world_twin_groups(world), getattr(world, "full_graph", None))
     if hasattr(world, "marginalised"):
         out["hidden"] = world.marginalised.to_dict()
     out["env"] = args.env
@@ -144,10 +147,12 @@ def run_data(args) -> dict:
     return out
 
 
-def report(result, truth, full=None) -> dict:
+def report(result, truth, twins=(), full=None) -> dict:
+    """The result's dict; with a truth, its comparison (twins: the truth's indistinguishable groups, indices;
+    full: the full truth of a world with hidden subgoals)."""
     out = result.to_dict()
     if truth is not None:
-        out["comparison"] = result.compare(truth, full)
+        out["comparison"] = result.compare(truth, twins, full)
         out["truth_edges"] = [list(e) for e in truth.edge_names(include_action=True)]
     return out
 

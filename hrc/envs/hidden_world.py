@@ -114,6 +114,16 @@ class HiddenEVWorld:
 
         return _VisibleTargets()
 
+    def twin_groups(self) -> tuple[tuple[int, ...], ...]:
+        """The inner book's twin groups (items one action always makes together) over the visible subgoals:
+        a hidden twin drops out, and a group left with one visible member is no longer a group."""
+        book = getattr(self.inner, "book", None)
+        if book is None:
+            return ()
+        pos = {int(f): k for k, f in enumerate(self.visible)}
+        groups = (tuple(sorted(pos[i] for i in g if i in pos)) for g in book.twin_groups())
+        return tuple(sorted(g for g in groups if len(g) > 1))
+
     def notes_for(self, reachable: list[str]) -> list[str]:
         """Event notes: who is hidden, the undiscoverable edges, and for each reachable subgoal below a
         hidden one, that its policy must make it unseen (and when its marginal type is approximate)."""
@@ -125,3 +135,12 @@ class HiddenEVWorld:
             if name in m.inexact:
                 out.append(m.inexact[name])
         return out
+
+
+def world_twin_groups(world) -> tuple[tuple[int, ...], ...]:
+    """Twin groups (indices of the agent's subgoals) of any batched world: a crafting world's book's,
+    a :class:`HiddenEVWorld`'s over its visible subgoals, none for a world without recipes."""
+    if isinstance(world, HiddenEVWorld):
+        return world.twin_groups()
+    book = getattr(world, "book", None)
+    return book.twin_groups() if book is not None else ()

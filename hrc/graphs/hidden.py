@@ -291,14 +291,15 @@ def choose_hidden(graph: SubgoalGraph, request, seed: int | None = 0) -> tuple[i
     return tuple(sorted(set(out)))
 
 
-def hidden_comparison(estimate_edges: Iterable[tuple[str, str]], marg: Marginalised) -> dict:
+def hidden_comparison(estimate_edges: Iterable[tuple[str, str]], marg: Marginalised, twins=()) -> dict:
     """SHD/missing/extra of an estimate (name edges, ``A`` edges allowed) against the full truth,
-    the marginalised truth and the discoverable parents of the marginalised truth (subgoal edges)."""
+    the marginalised truth and the discoverable parents of the marginalised truth (subgoal edges;
+    ``twins``: indistinguishable groups over the visible subgoals, whose out-edges are not discoverable)."""
     from hrc.graphs.discoverable import discoverable_parents
     from hrc.graphs.metrics import compare_graphs
 
     est = {tuple(e) for e in estimate_edges}
-    refs = (("true", marg.full), ("marginalised", marg.graph), ("discoverable", discoverable_parents(marg.graph)))
+    refs = (("true", marg.full), ("marginalised", marg.graph), ("discoverable", discoverable_parents(marg.graph, twins)))
     out = {}
     for label, ref in refs:
         sub = compare_graphs(est, set(ref.edge_names(include_action=False)), include_action=False).to_dict()
