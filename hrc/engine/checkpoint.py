@@ -51,6 +51,7 @@ def save_engine(engine, directory: Path) -> Path:
         "recovery": {"failed_rounds": {str(k): v for k, v in engine.failed_rounds.items()},
                      "recovered_with": {str(k): v for k, v in engine.recovered_with.items()},
                      "queue": engine.recovery_queue, "held": engine.recovery_held},
+        "empty_recoveries": [[list(k), v] for k, v in engine.empty_recoveries.items()],
         "goal_extra_used": engine.goal_extra_used, "success": engine.success,
         "finish_reason": engine.finish_reason, "edges": [list(e) for e in engine.edges],
         "trained_order": engine.trained_order, "wall": engine.wall,
@@ -121,6 +122,7 @@ def load_engine(cls, directory: Path):
         engine.recovered_with = {k: [int(i) for i in v] for k, v in _int_keys(rec.get("recovered_with", {})).items()}
         engine.recovery_queue = [int(i) for i in rec.get("queue", [])]
         engine.recovery_held = [int(i) for i in rec.get("held", [])]
+        engine.empty_recoveries = {tuple(int(i) for i in k): int(v) for k, v in state.get("empty_recoveries", [])}
         engine.goal_extra_used, engine.success = int(state["goal_extra_used"]), float(state["success"])
         engine.finish_reason = state["finish_reason"]
         engine.edges = [tuple(e) for e in state["edges"]]

@@ -79,6 +79,10 @@ class HRCConfig:
     """Decision: a candidate at or below keep_threshold is still kept when its success ratio rose by at least this during the iteration (it is learning, not blocked by a wrong parent set)."""
     recovery_rounds: int = 2
     """Decision (recovery): a candidate that ends this many training rounds not controllable with the same estimated parents (or is set aside, judged blocked, sooner) triggers a recovery: one extra sampling of 3 × ``samples_per_iteration`` trajectories holding the members of IS ∪ CS (a third all together, a third one member alone, a third all but one member in turn, so a confounded AND parent is seen off while the rest is on), then a refit with those CS members counted as intervened, and the candidate is re-queued. At most one recovery per candidate per held set (IS ∪ CS); 0 disables."""
+    empty_recovery_rounds: int = 2
+    """Decision (hidden EVs): when nothing is reachable and nothing is left to train, instead of ending "controllable set empty" at once, up to this many recovery samplings (the recovery's 3 × ``samples_per_iteration`` trajectories holding IS ∪ CS) are collected and discovery refitted, per held set. A child whose mechanism needs an unobserved step (a hidden parent) turns on in a few Δ-step explorations only, too few for SSD's BIC penalty (measured: Mini-Craft ``hidden=pickaxe``, gold ore 6 activations in D, rejected); more rows from the same states raise the evidence linearly while the penalty grows as log N. 0 disables."""
+    episode_memory: bool = False
+    """Decision (hidden EVs): the policies see, beside the observation, the agent's own record of the operations it did this episode at each map-object type (hrc.policies.memory.EpisodeMemory), so a subgoal whose mechanism needs an unobserved item first has a Markov state to learn on."""
     max_stall_rounds: int = 3
     """When CS is empty, extra training rounds on the reachable candidates before the run ends with "controllable set empty"."""
     eval_episodes: int = 128
@@ -124,7 +128,8 @@ class HRCConfig:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v <= 0:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
-        for name in ("min_attempts", "goal_extra_attempts", "n_replay", "max_stall_rounds", "recovery_rounds"):
+        for name in ("min_attempts", "goal_extra_attempts", "n_replay", "max_stall_rounds", "recovery_rounds",
+                     "empty_recovery_rounds"):
             v = getattr(self, name)
             if not isinstance(v, int) or v < 0:
                 raise ValueError(f"{name} must be a non-negative integer, got {v!r}")

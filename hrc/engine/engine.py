@@ -67,6 +67,7 @@ from hrc.engine.oracle_discovery import OracleDiscovery
 from hrc.envs.hidden_world import world_twin_groups
 from hrc.graphs import discoverable_parents
 from hrc.policies.hdqn import HierarchicalDQN
+from hrc.policies.memory import EpisodeMemory
 from hrc.policies.runner import HierarchicalRunner
 
 UNTIL = ("intervention", "iteration", "end")
@@ -97,9 +98,11 @@ class HRCEngine:
         self.n = len(self.names)
         self.goal = int(self.true_graph.goal)
         self._check_goal_reachable()
-        self.learner = HierarchicalDQN(self.world.obs_dim, self.n, self.world.n_actions, cfg.policy,
+        # the world as the agent's policies step it: with its episode memory (HRCConfig.episode_memory)
+        agent_world = EpisodeMemory(self.world) if cfg.episode_memory else self.world
+        self.learner = HierarchicalDQN(agent_world.obs_dim, self.n, self.world.n_actions, cfg.policy,
                                        seed=int(s_torch.generate_state(1)[0]))
-        self.runner = HierarchicalRunner(self.world, self.learner, cfg.policy, self.policy_rng)
+        self.runner = HierarchicalRunner(agent_world, self.learner, cfg.policy, self.policy_rng)
         self.method = None
         if cfg.discovery != ORACLE_DISCOVERY:
             from hrc.discovery import get_method
@@ -123,6 +126,7 @@ class HRCEngine:
         self.recovered_with: dict[int, list[int]] = {}   # recovery: the held set of a candidate's last recovery
         self.recovery_queue: list[int] = []              # candidates whose recovery sampling is next
         self.recovery_held: list[int] = []               # CS members held by recovery data (intervened in D)
+        self.empty_recoveries: dict[tuple[int, ...], int] = {}  # recoveries with nothing reachable, per held set
         self.goal_extra_used = 0
         self.success = 0.0
         self.finish_reason: str | None = None
@@ -470,7 +474,21 @@ class HRCEngine:
             self.candidates = sorted(set(pending) | {i for i in self.set_aside if i in self.hierarchy})
             self.set_aside.clear()
             return "train"
+        if self._queue_blind_recovery():
+            return "recover"
         return self._end("controllable set empty")
+
+    def _queue_blind_recovery(self) -> bool:
+        """Nothing is reachable and nothing is left to train (HRCConfig.empty_recovery_rounds): before the run
+        ends, the recovery sampling (``_recover``, no subgoal queued) collects more data holding IS ∪ CS and
+        discovery is refitted, so a child whose activations were too rare for SSD gets more positives."""
+        held = tuple(self._held_set())
+        used = self.empty_recoveries.get(held, 0)
+        if not held or used >= self.config.empty_recovery_rounds:
+            return False
+        self.empty_recoveries[held] = used + 1
+        self.recovery_queue = []
+        return True
 
     def _round_open(self, pending: list[int]) -> bool:
         """Pacing (HRCConfig.pacing): is the iteration's training of the reachable set still under way?

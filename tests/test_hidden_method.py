@@ -1,0 +1,111 @@
+"""The method's answers to hidden EVs: episode memory (HRCConfig.episode_memory) and the
+recovery when nothing is reachable (HRCConfig.empty_recovery_rounds)."""
+
+import numpy as np
+import pytest
+
+from hrc.engine import HRCConfig, HRCEngine
+from hrc.envs import make_batched
+from hrc.policies import PolicyConfig
+from hrc.policies.memory import PICKUP, EpisodeMemory
+
+
+def walk_until_pickup_of(world, name: str, rng, steps: int = 4000):
+    """Random steps (pickups made more likely) until env 0 performs pickup on an object of type ``name``;
+    returns the observation just before and just after that step."""
+    k = list(world.object_names).index(name)
+    obs = world.reset()
+    for _ in range(steps):
+        a = rng.integers(0, world.n_actions, size=world.num_envs)
+        under = obs[0, 5 * k + 4] > 0.5
+        if under:
+            a[0] = PICKUP
+        before = obs
+        obs, _, _ = world.step(a)
+        if under:
+            return before, obs
+    raise AssertionError(f"never stood on {name}")
+
+
+def test_memory_records_a_pickup_of_a_hidden_item_the_observation_does_not_show():
+    # Mini-Craft with stone hidden: picking stone up changes nothing the agent observes (objects
+    # stay, the backpack bit is removed); the memory flag (pickup, stone) is the only trace of it.
+    world = EpisodeMemory(make_batched("minicraft", 4, 0, hidden=["stone"]))
+    inner = world.inner
+    k = list(world.object_names).index("stone")
+    assert world.obs_dim == inner.obs_dim + 2 * world.n_objects
+    before, after = walk_until_pickup_of(world, "stone", np.random.default_rng(0))
+    base = inner.obs_dim
+    assert np.array_equal(before[0, :base], after[0, :base])        # the world's view: no change at all
+    assert before[0, base + k] == 0 and after[0, base + k] == 1      # the memory: stone was picked up
+    changed = np.flatnonzero(after[0, base:] != before[0, base:])
+    assert changed.tolist() == [k]                                   # and nothing else was recorded
+    assert world.items.shape[1] == 3 and world.ev().shape[1] == 4    # EVs and discovery data are untouched
+    world.reset(idx=[0])
+    assert world.obs()[0, base:].sum() == 0                          # a new episode forgets
+
+
+def test_memory_state_round_trips():
+    world = EpisodeMemory(make_batched("minicraft", 4, 0))
+    walk_until_pickup_of(world, "wood", np.random.default_rng(1))
+    state = world.get_state()
+    mem = world.obs()[:, world.inner.obs_dim:].copy()
+    assert mem.sum() >= 1
+    world.reset()
+    world.set_state(state)
+    assert np.array_equal(world.obs()[:, world.inner.obs_dim:], mem)
+
+
+def test_memory_in_a_world_without_objects_records_the_actions_taken():
+    world = EpisodeMemory(make_batched("tree:b=2,d=2", 2, 0))
+    assert world.n_memory == world.n_actions
+    world.reset()
+    world.step(np.array([1, 0]))
+    mem = world.obs()[:, world.inner.obs_dim:]
+    assert mem[0, 1] == 1 and mem[1, 0] == 1 and mem.sum() == 2
+
+
+def test_engine_policies_see_the_memory_and_discovery_does_not():
+    eng = HRCEngine(HRCConfig(env="minicraft", seed=0, num_envs=8, episode_memory=True))
+    assert eng.learner.obs_dim == eng.world.obs_dim + 2 * eng.world.n_objects
+    assert eng.runner.world.items.shape[1] == eng.n     # the runner's EVs are the world's
+
+
+def nothing_reachable(**kw) -> HRCEngine:
+    # The state in which Mini-Craft with the pickaxe hidden ended "controllable set empty" (seed 0):
+    # wood and stone intervened, no candidate reachable, nothing controllable, nothing set aside.
+    eng = HRCEngine(HRCConfig(env="minicraft", env_options={"hidden": ["pickaxe"]}, seed=0, num_envs=8,
+                              samples_per_iteration=8, delta=10, policy=PolicyConfig(replay_capacity=5_000,
+                              replay_capacity_high=1_000), **kw))
+    eng.intervened, eng.controllable, eng.candidates, eng.set_aside = [0, 1], [], [], {}
+    eng.stall_rounds = eng.config.max_stall_rounds
+    return eng
+
+
+def test_nothing_reachable_triggers_recovery_sampling_before_the_run_ends():
+    eng = nothing_reachable(empty_recovery_rounds=2)
+    for _ in range(2):   # two recoveries for this held set, then the run ends as before
+        assert eng._after_evaluation() == "recover"
+        eng.phase = "recover"
+        n_rows = len(eng.data_a)
+        ev = eng.step()
+        assert ev.kind == "RecoveryStarted" and ev.subgoals == [] and ev.held == ["wood", "stone"]
+        assert len(eng.data_a) > n_rows and eng.phase == "discover"   # more data, then a refit
+    assert eng._after_evaluation() == "finish" and eng.finish_reason == "controllable set empty"
+
+
+def test_without_empty_recovery_the_run_ends_at_once():
+    eng = nothing_reachable(empty_recovery_rounds=0)
+    assert eng._after_evaluation() == "finish"
+
+
+def test_empty_recoveries_survive_a_checkpoint(tmp_path):
+    eng = nothing_reachable()
+    eng.empty_recoveries = {(0, 1): 1}
+    back = HRCEngine.load(eng.save(tmp_path / "ck"))
+    assert back.empty_recoveries == {(0, 1): 1}
+
+
+def test_empty_recovery_rounds_is_validated():
+    with pytest.raises(ValueError, match="empty_recovery_rounds"):
+        HRCConfig(empty_recovery_rounds=-1).validate()
