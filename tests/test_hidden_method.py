@@ -83,7 +83,7 @@ def nothing_reachable(**kw) -> HRCEngine:
 
 
 def test_nothing_reachable_triggers_recovery_sampling_before_the_run_ends():
-    eng = nothing_reachable(empty_recovery_rounds=2)
+    eng = nothing_reachable(empty_recovery_rounds=2, empty_recovery_max_rounds=2)
     for _ in range(2):   # two recoveries for this held set, then the run ends as before
         assert eng._after_evaluation() == "recover"
         eng.phase = "recover"
@@ -91,11 +91,45 @@ def test_nothing_reachable_triggers_recovery_sampling_before_the_run_ends():
         ev = eng.step()
         assert ev.kind == "RecoveryStarted" and ev.subgoals == [] and ev.held == ["wood", "stone"]
         assert len(eng.data_a) > n_rows and eng.phase == "discover"   # more data, then a refit
+        # exploration went on to the episode's end (empty_recovery_delta 0), far past Δ = 10 per trajectory
+        assert ev.explore_probes > ev.trajectories * 4 * eng.config.delta
     assert eng._after_evaluation() == "finish" and eng.finish_reason == "controllable set empty"
+
+
+def test_a_recovery_for_failing_subgoals_keeps_delta():
+    eng = nothing_reachable()
+    eng.recovery_queue = [2]   # gold ore failed training: the ordinary recovery, Δ random steps
+    eng.phase = "recover"
+    ev = eng.step()
+    assert ev.subgoals == ["gold ore"] and ev.explore_probes <= ev.trajectories * eng.config.delta
+
+
+def with_gold_ore_turning_on(eng, times: int) -> None:
+    width = eng.data_x.shape[1]
+    x, xn = np.zeros((times, width), dtype=eng.data_x.dtype), np.zeros((times, width), dtype=eng.data_x.dtype)
+    x[:, :2] = xn[:, :2] = 1
+    xn[:, 2] = 1                                   # gold ore: off -> on with wood and stone held
+    eng.data_x, eng.data_xn = np.concatenate([eng.data_x, x]), np.concatenate([eng.data_xn, xn])
+    eng.data_a = np.concatenate([eng.data_a, np.zeros(times, dtype=eng.data_a.dtype)])
+
+
+@pytest.mark.parametrize("times,more", [(3, True), (25, False), (0, False)])
+def test_recoveries_go_on_while_a_child_has_too_few_positives_to_decide(times, more):
+    # after the 2 default rounds: 3 activations are too few for SSD to decide (go on), 25 are enough
+    # (stop), none give nothing to decide (stop)
+    eng = nothing_reachable(empty_recovery_rounds=2, empty_recovery_min_positives=20)
+    eng.empty_recoveries = {(0, 1): 2}
+    with_gold_ore_turning_on(eng, times)
+    assert (eng._after_evaluation() == "recover") is more
+    eng = nothing_reachable(empty_recovery_max_rounds=2)
+    eng.empty_recoveries = {(0, 1): 2}
+    with_gold_ore_turning_on(eng, 3)
+    assert eng._after_evaluation() == "finish"      # the cap holds whatever the evidence
 
 
 def test_without_empty_recovery_the_run_ends_at_once():
     eng = nothing_reachable(empty_recovery_rounds=0)
+    with_gold_ore_turning_on(eng, 3)                # undecided evidence does not matter: 0 disables
     assert eng._after_evaluation() == "finish"
 
 

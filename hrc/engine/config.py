@@ -80,7 +80,13 @@ class HRCConfig:
     recovery_rounds: int = 2
     """Decision (recovery): a candidate that ends this many training rounds not controllable with the same estimated parents (or is set aside, judged blocked, sooner) triggers a recovery: one extra sampling of 3 × ``samples_per_iteration`` trajectories holding the members of IS ∪ CS (a third all together, a third one member alone, a third all but one member in turn, so a confounded AND parent is seen off while the rest is on), then a refit with those CS members counted as intervened, and the candidate is re-queued. At most one recovery per candidate per held set (IS ∪ CS); 0 disables."""
     empty_recovery_rounds: int = 2
-    """Decision (hidden EVs): when nothing is reachable and nothing is left to train, instead of ending "controllable set empty" at once, up to this many recovery samplings (the recovery's 3 × ``samples_per_iteration`` trajectories holding IS ∪ CS) are collected and discovery refitted, per held set. A child whose mechanism needs an unobserved step (a hidden parent) turns on in a few Δ-step explorations only, too few for SSD's BIC penalty (measured: Mini-Craft ``hidden=pickaxe``, gold ore 6 activations in D, rejected); more rows from the same states raise the evidence linearly while the penalty grows as log N. 0 disables."""
+    """Decision (hidden EVs): when nothing is reachable and nothing is left to train, instead of ending "controllable set empty" at once, up to this many recovery samplings (the recovery's 3 × ``samples_per_iteration`` trajectories holding IS ∪ CS) are collected and discovery refitted, per held set. A child whose mechanism needs an unobserved step (a hidden parent) turns on in a few Δ-step explorations only, too few for SSD's BIC penalty (measured: Mini-Craft ``hidden=pickaxe``, gold ore 6 activations in D, rejected); more rows from the same states raise the evidence linearly while the penalty grows as log N. 0 disables them (also those of empty_recovery_min_positives)."""
+    empty_recovery_min_positives: int = 20
+    """Decision (a lower bound on positives before giving up): after ``empty_recovery_rounds``, recoveries with nothing reachable go on (up to ``empty_recovery_max_rounds``) while some subgoal outside the held set has turned on in D at least once but fewer than this many times: too few rows for SSD's BIC to decide its parents (measured: 6 activations were refused, Mini-Craft gold ore; 16 accepted, 2D-Minecraft stone pickaxe)."""
+    empty_recovery_max_rounds: int = 6
+    """Cap on the recoveries with nothing reachable per held set (each costs 3 × samples_per_iteration episodes)."""
+    empty_recovery_delta: int = 0
+    """Decision: the random steps after the held set is achieved in a recovery with nothing reachable (see empty_recovery_rounds); 0 (default): the world's episode length, i.e. exploration keeps going from the held states to the episode's end. A mechanism that needs k unobserved operations turns on in a T-step walk at a rate that grows about like T^k (measured: 2D-Minecraft iron, hidden stone + stick + silver ore, seed 0: stone pickaxe turned on 1 time in D after two recoveries with Δ = 50, 16 times with Δ = 90, and SSD then found wood -> stone pickaxe)."""
     episode_memory: bool = False
     """Decision (hidden EVs): the policies see, beside the observation, the agent's own record of the operations it did this episode at each map-object type (hrc.policies.memory.EpisodeMemory), so a subgoal whose mechanism needs an unobserved item first has a Markov state to learn on."""
     max_stall_rounds: int = 3
@@ -129,7 +135,8 @@ class HRCConfig:
             if not isinstance(v, int) or isinstance(v, bool) or v <= 0:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
         for name in ("min_attempts", "goal_extra_attempts", "n_replay", "max_stall_rounds", "recovery_rounds",
-                     "empty_recovery_rounds"):
+                     "empty_recovery_rounds", "empty_recovery_delta",
+                     "empty_recovery_min_positives", "empty_recovery_max_rounds"):
             v = getattr(self, name)
             if not isinstance(v, int) or v < 0:
                 raise ValueError(f"{name} must be a non-negative integer, got {v!r}")

@@ -478,13 +478,31 @@ class HRCEngine:
             return "recover"
         return self._end("controllable set empty")
 
+    def _undecided_children(self, held) -> list[int]:
+        """Subgoals outside the held set that turned on in D, but fewer than
+        ``HRCConfig.empty_recovery_min_positives`` times: too few for SSD to accept or refuse an edge with
+        confidence, so more rows from the held states can still decide them."""
+        if len(self.data_a) == 0:
+            return []
+        n = self.n
+        turned_on = ((self.data_xn[:, :n] == 1) & (self.data_x[:, :n] == 0)).sum(axis=0)
+        return [i for i in range(n) if i not in held and i not in self.hierarchy
+                and 0 < turned_on[i] < self.config.empty_recovery_min_positives]
+
+    def _empty_recovery_delta(self) -> int:
+        """Δ of a recovery with nothing reachable (HRCConfig.empty_recovery_delta; 0: the episode's length)."""
+        return int(self.config.empty_recovery_delta or self.world.max_steps)
+
     def _queue_blind_recovery(self) -> bool:
         """Nothing is reachable and nothing is left to train (HRCConfig.empty_recovery_rounds): before the run
         ends, the recovery sampling (``_recover``, no subgoal queued) collects more data holding IS ∪ CS and
         discovery is refitted, so a child whose activations were too rare for SSD gets more positives."""
+        cfg = self.config
         held = tuple(self._held_set())
         used = self.empty_recoveries.get(held, 0)
-        if not held or used >= self.config.empty_recovery_rounds:
+        if not held or not cfg.empty_recovery_rounds or used >= cfg.empty_recovery_max_rounds:
+            return False
+        if used >= cfg.empty_recovery_rounds and not self._undecided_children(held):
             return False
         self.empty_recoveries[held] = used + 1
         self.recovery_queue = []
@@ -535,7 +553,8 @@ class HRCEngine:
         plans = [[tuple(held)]] * n
         plans += [[(held[k % len(held)],)] for k in range(n)]
         plans += [[tuple(i for i in held if i != held[k % len(held)])] for k in range(n)]
-        out = self.runner.sample(held, len(plans), cfg.delta, learn=True, plans=plans)
+        delta = cfg.delta if self.recovery_queue else self._empty_recovery_delta()   # nothing reachable: explore on
+        out = self.runner.sample(held, len(plans), delta, learn=True, plans=plans)
         self.data_x = np.concatenate([self.data_x, out.x_t])
         self.data_xn = np.concatenate([self.data_xn, out.x_next])
         self.data_a = np.concatenate([self.data_a, out.action])
