@@ -143,3 +143,19 @@ def test_empty_recoveries_survive_a_checkpoint(tmp_path):
 def test_empty_recovery_rounds_is_validated():
     with pytest.raises(ValueError, match="empty_recovery_rounds"):
         HRCConfig(empty_recovery_rounds=-1).validate()
+
+
+def test_a_checkpoint_from_before_episode_memory_resumes_without_it(tmp_path):
+    # its networks were built on the observation alone; a resume must not add the memory inputs
+    import json
+
+    eng = HRCEngine(HRCConfig(env="tree:b=2,d=2", seed=0, num_envs=8, episode_memory=False, eval_episodes=8,
+                              policy=PolicyConfig(replay_capacity=5_000, replay_capacity_high=1_000)))
+    eng.step()
+    ck = eng.save(tmp_path / "ck")
+    state_path = next(p for p in [ck / "state.json", ck.parent / "ck" / "state.json"] if p.is_file())
+    state = json.loads(state_path.read_text())
+    del state["config"]["episode_memory"]
+    state_path.write_text(json.dumps(state))
+    back = HRCEngine.load(ck)
+    assert back.config.episode_memory is False and back.learner.obs_dim == back.world.obs_dim

@@ -91,7 +91,8 @@ def load_engine(cls, directory: Path):
         state = json.loads((directory / "state.json").read_text())
         if state.get("version") != CHECKPOINT_VERSION:
             raise ValueError(f"checkpoint version {state.get('version')!r}, expected {CHECKPOINT_VERSION}")
-        config = HRCConfig.from_dict(state["config"])
+        # a checkpoint written before HRCConfig.episode_memory existed ran without it (its networks' inputs)
+        config = HRCConfig.from_dict({"episode_memory": False, **state["config"]})
         tstate = torch.load(directory / "torch.pt", weights_only=True)
         with np.load(directory / "arrays.npz", allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}

@@ -87,8 +87,8 @@ class HRCConfig:
     """Cap on the recoveries with nothing reachable per held set (each costs 3 × samples_per_iteration episodes)."""
     empty_recovery_delta: int = 0
     """Decision: the random steps after the held set is achieved in a recovery with nothing reachable (see empty_recovery_rounds); 0 (default): the world's episode length, i.e. exploration keeps going from the held states to the episode's end. A mechanism that needs k unobserved operations turns on in a T-step walk at a rate that grows about like T^k (measured: 2D-Minecraft iron, hidden stone + stick + silver ore, seed 0: stone pickaxe turned on 1 time in D after two recoveries with Δ = 50, 16 times with Δ = 90, and SSD then found wood -> stone pickaxe)."""
-    episode_memory: bool = False
-    """Decision (hidden EVs): the policies see, beside the observation, the agent's own record of the operations it did this episode at each map-object type (hrc.policies.memory.EpisodeMemory), so a subgoal whose mechanism needs an unobserved item first has a Markov state to learn on."""
+    episode_memory: bool = True
+    """Decision (hidden EVs): the policies see, beside the observation, the agent's own record of the operations it did this episode at each map-object type (hrc.policies.memory.EpisodeMemory), so a subgoal whose mechanism needs an unobserved item first has a Markov state to learn on. Discovery data, EVs and rewards do not contain it. Default on, measured (hybrid + SSD, seed 0 unless said, probes to goal success 0.5): Mini-Craft with nothing hidden 73 k -> 63 k (seed 1: 62 k -> 69 k), tree:b=2,d=3 28 k -> 21 k; Mini-Craft hidden=stone never (success 0 at 150 k) -> 131 k, hidden=wood never -> 118 k. Without it the pickaxe's policy stayed at 0.0–0.06 over 1000 attempts with any level-0 horizon (15, 30, 60)."""
     max_stall_rounds: int = 3
     """When CS is empty, extra training rounds on the reachable candidates before the run ends with "controllable set empty"."""
     eval_episodes: int = 128
