@@ -46,6 +46,9 @@ Decisions (where HRC.md §3 leaves the loop open):
   (``hrc.discovery.collect.sample_plans``, also behind ``hrc discover``) driven by the
   trained policies through ``HierarchicalRunner.sample``: every IS member is achieved in
   turn (any number of them), then Δ random steps.
+* Decision (hidden EVs): the policies step the world through ``EpisodeMemory`` (HRCConfig.episode_memory);
+  when nothing is reachable the loop's recovery sampling runs first, exploring to the episode's end
+  (HRCConfig.empty_recovery_*), before the run ends "controllable set empty".
 * Decision: oracle-* rules in a crafting world rank on ``TrueModel(true graph,
   oracle_activation_prob)``; in the synthetic world the activation probability is 1 and
   the noise is the world's ρ.
