@@ -44,7 +44,8 @@ def one_run(world: str, pacing: str, rule: str, seed: int, budget: int, extra: d
     from hrc.engine import HRCConfig, HRCEngine
     from hrc.engine.events import Evaluated, InterventionChosen
 
-    out = RUNS / f"{world}-{pacing}-{rule}-s{seed}.json"
+    tag = "".join(f"-{k}={v}" for k, v in sorted(extra.items()))
+    out = RUNS / f"{world}-{pacing}-{rule}{tag}-s{seed}.json"
     if out.is_file():
         return json.loads(out.read_text())
     cfg = HRCConfig(env=WORLDS[world], rule=rule, discovery="ssd", seed=seed, budget=budget, pacing=pacing, **extra)
@@ -65,6 +66,7 @@ def one_run(world: str, pacing: str, rule: str, seed: int, budget: int, extra: d
     eng.run(callback=watch)
     kinds = [e.kind for e in eng.events]
     res = {"world": world, "spec": WORLDS[world], "pacing": pacing, "rule": rule, "seed": seed, "budget": budget,
+           "settings": extra,
            "choices": len(sizes), "single_candidate": sum(s == 1 for s in sizes),
            "single_candidate_fraction": (sum(s == 1 for s in sizes) / len(sizes)) if sizes else None,
            "cs_sizes": sizes, "chosen": chosen,
@@ -96,9 +98,13 @@ def main(argv=None) -> int:
                 print(f"{world:13s} {pacing:13s} s{seed}: single {r['single_candidate']}/{r['choices']}, "
                       f"off-ancestry {len(r['off_ancestry'])}, to 0.5 {r['probes_to_0.5']}, "
                       f"{r['finish_reason']}, recoveries {r['recoveries']}, {r['wall_s']} s", flush=True)
+    # the JSON aggregates every run on disk (earlier invocations too), keyed by world/pacing/rule/settings
+    rows = [json.loads(f.read_text()) for f in sorted(RUNS.glob("*.json"))]
     agg = {}
     for r in rows:
-        a = agg.setdefault(f"{r['world']}/{r['pacing']}", {"choices": 0, "single": 0, "off_ancestry": 0, "seeds": []})
+        tag = "".join(f",{k}={v}" for k, v in sorted(r.get("settings", {}).items()))
+        a = agg.setdefault(f"{r['world']}/{r['rule']}/{r['pacing']}{tag}",
+                           {"choices": 0, "single": 0, "off_ancestry": 0, "seeds": []})
         a["choices"] += r["choices"]; a["single"] += r["single_candidate"]; a["off_ancestry"] += len(r["off_ancestry"])
         a["seeds"].append({"seed": r["seed"], "probes_to_0.5": r["probes_to_0.5"], "finish": r["finish_reason"]})
     for a in agg.values():

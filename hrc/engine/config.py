@@ -90,7 +90,7 @@ class HRCConfig:
     episode_memory: bool = True
     """Decision (hidden EVs): the policies see, beside the observation, the agent's own record of the operations it did this episode at each map-object type (hrc.policies.memory.EpisodeMemory), so a subgoal whose mechanism needs an unobserved item first has a Markov state to learn on. Discovery data, EVs and rewards do not contain it. Default on, measured (hybrid + SSD, seed 0 unless said, probes to goal success 0.5): Mini-Craft with nothing hidden 73 k -> 63 k (seed 1: 62 k -> 69 k), tree:b=2,d=3 28 k -> 21 k; Mini-Craft hidden=stone never (success 0 at 150 k) -> 131 k, hidden=wood never -> 118 k. Without it the pickaxe's policy stayed at 0.0–0.06 over 1000 attempts with any level-0 horizon (15, 30, 60)."""
     max_stall_rounds: int = 3
-    """When CS is empty, extra training rounds on the reachable candidates before the run ends with "controllable set empty"."""
+    """When CS is empty, extra training rounds on the reachable candidates before the run ends with "controllable set empty"; with nothing reachable either, extra sampling rounds of IS (a child that needs all of IS together may not have shown up yet)."""
     eval_episodes: int = 128
     """Episodes per evaluation of the final goal (evaluation probes are counted separately). 128: standard error ≈ 0.04 at 0.5, so a first crossing of 0.5 is rarely noise."""
     goal_target_success: float = 0.9
