@@ -67,6 +67,8 @@ def one_run(a, goal: str, fraction: float, combo: str, seed: int) -> str:
                     f.unlink()
         cmd = ["run", "--env", spec(a.env, fraction), "--goal", goal, "--rule", rule, "--discovery", discovery,
                "--seed", str(seed), "--budget", str(a.budget), "--out", str(d), "--quiet"]
+        for kv in a.set:
+            cmd += ["--set", kv]
     d.parent.mkdir(parents=True, exist_ok=True)
     t = time.time()
     env = dict(os.environ, PYTHONPATH=str(ROOT))
@@ -229,6 +231,8 @@ def main(argv=None) -> int:
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--name", default="hidden", help="results file stem (smoke runs: another name)")
     p.add_argument("--report-only", action="store_true")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="an HRCConfig override passed to every new run (e.g. episode_memory=false; use its own --name)")
     a = p.parse_args(argv)
     goals = [g.strip() for g in a.goals.split(",") if g.strip()]
     fractions = [float(f) for f in a.fractions.split(",") if f.strip()]
