@@ -505,9 +505,10 @@ class HRCEngine:
         return int(self.config.empty_recovery_delta or self.world.max_steps)
 
     def _queue_blind_recovery(self) -> bool:
-        """Nothing is reachable and nothing is left to train (HRCConfig.empty_recovery_rounds): before the run
-        ends, the recovery sampling (``_recover``, no subgoal queued) collects more data holding IS ∪ CS and
-        discovery is refitted, so a child whose activations were too rare for SSD gets more positives."""
+        """Where the run would end "controllable set empty" (CS empty, stall rounds spent, no recovery due;
+        HRCConfig.empty_recovery_rounds): the recovery sampling (``_recover``, no subgoal queued) first collects
+        more data holding IS ∪ CS and discovery is refitted, so a child whose activations were too rare for SSD
+        gets more positives, and a set-aside candidate is judged again on more data."""
         cfg = self.config
         held = tuple(self._held_set())
         used = self.empty_recoveries.get(held, 0)
