@@ -159,3 +159,20 @@ def test_a_checkpoint_from_before_episode_memory_resumes_without_it(tmp_path):
     state_path.write_text(json.dumps(state))
     back = HRCEngine.load(ck)
     assert back.config.episode_memory is False and back.learner.obs_dim == back.world.obs_dim
+
+
+def test_twin_groups_of_a_hidden_world_are_over_its_visible_subgoals():
+    # flour and bran are made by one action (twins); hiding one of them leaves no group, and hiding
+    # another item shifts the indices to the agent's subgoals
+    from hrc.envs.hidden_world import world_twin_groups
+
+    spec = "recipes:hrc/data/hard/twin_products.json"
+    full = make_batched(spec, 2, 0)
+    names = list(full.subgoal_graph.names)
+    (group,) = world_twin_groups(full)
+    assert sorted(names[i] for i in group) == ["bran", "flour"]
+    assert world_twin_groups(make_batched(spec, 2, 0, hidden=["bran"])) == ()
+    other = next(n for n in names if n not in ("bran", "flour") and n != full.subgoal_graph.goal_name)
+    w = make_batched(spec, 2, 0, hidden=[other])
+    (group,) = world_twin_groups(w)
+    assert sorted(w.subgoal_graph.names[i] for i in group) == ["bran", "flour"]
