@@ -48,6 +48,9 @@ Decisions (where HRC.md §3 leaves the loop open):
   (``hrc.discovery.collect.sample_plans``, also behind ``hrc discover``) driven by the
   trained policies through ``HierarchicalRunner.sample``: every IS member is achieved in
   turn (any number of them), then Δ random steps.
+* Decision (hidden EVs): the policies step the world through ``EpisodeMemory`` (HRCConfig.episode_memory);
+  when nothing is reachable the loop's recovery sampling runs first, exploring to the episode's end
+  (HRCConfig.empty_recovery_*), before the run ends "controllable set empty".
 * Decision: oracle-* rules in a crafting world rank on ``TrueModel(true graph,
   oracle_activation_prob)``; in the synthetic world the activation probability is 1 and
   the noise is the world's ρ.
@@ -66,8 +69,10 @@ from hrc.engine.config import ORACLE_DISCOVERY, HRCConfig
 from hrc.engine.events import (Evaluated, Event, Finished, GraphUpdated, InterventionChosen, InterventionSampled,
                                RecoveryStarted, SubgoalsTrained)
 from hrc.engine.oracle_discovery import OracleDiscovery
+from hrc.envs.hidden_world import world_twin_groups
 from hrc.graphs import discoverable_parents
 from hrc.policies.hdqn import HierarchicalDQN
+from hrc.policies.memory import EpisodeMemory
 from hrc.policies.runner import HierarchicalRunner
 
 UNTIL = ("intervention", "iteration", "end")
@@ -90,18 +95,21 @@ class HRCEngine:
         options = dict(cfg.env_options)
         if cfg.goal is not None:
             options["goal"] = cfg.goal
-        self.world = make_batched(cfg.env, cfg.num_envs, None, rng=self.world_rng, **options)
+        self.world = make_batched(cfg.env, cfg.num_envs, cfg.seed, rng=self.world_rng, **options)  # seed: hidden= draw
         self.true_graph = self.world.subgoal_graph
-        book = getattr(self.world, "book", None)   # twins (one action makes them together): crafting worlds only
-        self.twins = book.twin_groups() if book is not None else ()
+        self.twins = world_twin_groups(self.world)   # twins (one action makes them together): crafting worlds only
         self.discoverable_graph = discoverable_parents(self.true_graph, self.twins)
         self.names = tuple(self.true_graph.names)
         self.n = len(self.names)
         self.goal = int(self.true_graph.goal)
         self._check_goal_reachable()
-        self.learner = HierarchicalDQN(self.world.obs_dim, self.n, self.world.n_actions, cfg.policy,
+        # the world as the agent's policies step it: with its episode memory (HRCConfig.episode_memory)
+        hides = bool(getattr(self.world, "hidden_names", ()))
+        use_memory = cfg.episode_memory == "on" or (cfg.episode_memory == "auto" and hides)
+        agent_world = EpisodeMemory(self.world) if use_memory else self.world
+        self.learner = HierarchicalDQN(agent_world.obs_dim, self.n, self.world.n_actions, cfg.policy,
                                        seed=int(s_torch.generate_state(1)[0]))
-        self.runner = HierarchicalRunner(self.world, self.learner, cfg.policy, self.policy_rng)
+        self.runner = HierarchicalRunner(agent_world, self.learner, cfg.policy, self.policy_rng)
         self.method = None
         if cfg.discovery != ORACLE_DISCOVERY:
             from hrc.discovery import get_method
@@ -125,6 +133,7 @@ class HRCEngine:
         self.recovered_with: dict[int, list[int]] = {}   # recovery: the held set of a candidate's last recovery
         self.recovery_queue: list[int] = []              # candidates whose recovery sampling is next
         self.recovery_held: list[int] = []               # CS members held by recovery data (intervened in D)
+        self.empty_recoveries: dict[tuple[int, ...], int] = {}  # recoveries with nothing reachable, per held set
         self.goal_extra_used = 0
         self.success = 0.0
         self.finish_reason: str | None = None
@@ -151,7 +160,7 @@ class HRCEngine:
         book, counts = getattr(self.world, "book", None), getattr(self.world, "counts", None)
         if book is None or counts is None:
             return self.true_graph.achievable()
-        ok = np.zeros(self.n, dtype=bool)
+        ok = np.zeros(len(book.items), dtype=bool)
         changed = True
         while changed:  # fixed point: an item is obtainable by some recipe whose station/resource is placed
             changed = False
@@ -159,7 +168,7 @@ class HRCEngine:
                 i = book.item_index(r.item)
                 if not ok[i] and counts.get(r.at, 0) > 0 and all(ok[book.item_index(q)] for q in r.requires):
                     ok[i] = changed = True
-        return ok
+        return ok[getattr(self.world, "visible", slice(None))]  # a HiddenEVWorld: the agent's subgoals
 
     # ================================================================== the loop
     def step(self, choice: int | str | None = None) -> Event:
@@ -397,7 +406,7 @@ class HRCEngine:
             self.hierarchy[i] = parents
             self.candidates.append(i)
         self._install_hierarchy(res)
-        cmp = res.compare(self.true_graph, self.twins) if res is not None else None
+        cmp = res.compare(self.true_graph, self.twins, getattr(self.world, "full_graph", None)) if res is not None else None
         pick = (lambda d: {"shd": int(d["shd"]), "missing": int(d["missing"]), "extra": int(d["extra"])})
         self.phase = "train"
         return GraphUpdated(**self._common(), method=self.config.discovery, edges=[list(e) for e in edges],
@@ -405,7 +414,10 @@ class HRCEngine:
                             edge_scores={f"{s}->{t}": float(v) for (s, t), v in sorted(res.edge_scores.items())}
                             if res is not None else {},
                             shd_true=pick(cmp["true"]) if cmp else {}, shd_discoverable=pick(cmp["discoverable"])
-                            if cmp else {}, reachable=[names[i] for i in reachable],
+                            if cmp else {}, shd_marginalised=pick(cmp["marginalised"]) if cmp else {},
+                            hidden=list(getattr(self.world, "hidden_names", ())),
+                            hidden_notes=self.world.notes_for([names[i] for i in reachable])
+                            if hasattr(self.world, "notes_for") else [], reachable=[names[i] for i in reachable],
                             levels={names[i]: self.level(i) for i in sorted(self.hierarchy)},
                             groups=[[names[i] for i in g] for g in getattr(res, "groups", ())],
                             fit_seconds=float(getattr(res, "fit_seconds", 0.0)) if res is not None else 0.0)
@@ -574,7 +586,41 @@ class HRCEngine:
             # that needs every member of IS together (an AND across branches) may just not have shown up yet
             self.stall_rounds += 1
             return "sample"
+        # the stall re-samplings are spent: escalate to recovery samplings that explore to the episode's end
+        if self._queue_blind_recovery():
+            return "recover"
         return self._end("controllable set empty")
+
+    def _undecided_children(self, held) -> list[int]:
+        """Subgoals outside the held set that turned on in D, but fewer than
+        ``HRCConfig.empty_recovery_min_positives`` times: too few for SSD to accept or refuse an edge with
+        confidence, so more rows from the held states can still decide them."""
+        if len(self.data_a) == 0:
+            return []
+        n = self.n
+        turned_on = ((self.data_xn[:, :n] == 1) & (self.data_x[:, :n] == 0)).sum(axis=0)
+        return [i for i in range(n) if i not in held and i not in self.hierarchy
+                and 0 < turned_on[i] < self.config.empty_recovery_min_positives]
+
+    def _empty_recovery_delta(self) -> int:
+        """Δ of a recovery with nothing reachable (HRCConfig.empty_recovery_delta; 0: the episode's length)."""
+        return int(self.config.empty_recovery_delta or self.world.max_steps)
+
+    def _queue_blind_recovery(self) -> bool:
+        """Where the run would end "controllable set empty" (CS empty, stall rounds spent, no recovery due;
+        HRCConfig.empty_recovery_rounds): the recovery sampling (``_recover``, no subgoal queued) first collects
+        more data holding IS ∪ CS and discovery is refitted, so a child whose activations were too rare for SSD
+        gets more positives, and a set-aside candidate is judged again on more data."""
+        cfg = self.config
+        held = tuple(self._held_set())
+        used = self.empty_recoveries.get(held, 0)
+        if not held or not cfg.empty_recovery_rounds or used >= cfg.empty_recovery_max_rounds:
+            return False
+        if used >= cfg.empty_recovery_rounds and not self._undecided_children(held):
+            return False
+        self.empty_recoveries[held] = used + 1
+        self.recovery_queue = []
+        return True
 
     def _round_open(self, pending: list[int]) -> bool:
         """Pacing (HRCConfig.pacing): is the iteration's training of the reachable set still under way?
@@ -621,7 +667,8 @@ class HRCEngine:
         plans = [[tuple(held)]] * n
         plans += [[(held[k % len(held)],)] for k in range(n)]
         plans += [[tuple(i for i in held if i != held[k % len(held)])] for k in range(n)]
-        out = self.runner.sample(held, len(plans), cfg.delta, learn=True, plans=plans)
+        delta = cfg.delta if self.recovery_queue else self._empty_recovery_delta()   # nothing reachable: explore on
+        out = self.runner.sample(held, len(plans), delta, learn=True, plans=plans)
         self.data_x = np.concatenate([self.data_x, out.x_t])
         self.data_xn = np.concatenate([self.data_xn, out.x_next])
         self.data_a = np.concatenate([self.data_a, out.action])

@@ -45,7 +45,11 @@ def pane_captions(discovered: G.GraphView, truth: G.GraphView) -> tuple[str, str
     return left, right
 
 
-def render(true_graph, disc_graph, snap, node_styles=None, edge_styles=None) -> None:
+def render(true_graph, disc_graph, snap, node_styles=None, edge_styles=None, marginalised=None) -> None:
+    """``marginalised``: a world's :class:`~hrc.graphs.hidden.Marginalised` truth when it hides subgoals
+    (the truth pane then greys them and dashes the marginalised edges, app/views/hidden_style.py)."""
+    from app.views import hidden_style as HS
+
     head, mode_col = st.columns([3, 2], vertical_alignment="bottom")
     head.markdown("##### Subgoal graph: discovered vs truth")
     mode = mode_col.segmented_control("show", list(MODES), format_func=MODES.get, default="side",
@@ -58,6 +62,7 @@ def render(true_graph, disc_graph, snap, node_styles=None, edge_styles=None) -> 
     styles = {"node_styles": node_styles, "edge_styles": edge_styles}
     if mode == "side":
         discovered, truth = G.side_by_side_views(*args, **styles)
+        truth = HS.with_hidden(truth, marginalised)
         cap_left, cap_right = pane_captions(discovered, truth)
         c1, c2 = st.columns(2, gap="small")
         with c1:
@@ -77,6 +82,8 @@ def render(true_graph, disc_graph, snap, node_styles=None, edge_styles=None) -> 
                    f"{c.get('extra', 0)} extra · {c.get('undiscoverable', 0)} not discoverable.")
         big = len(gv.nodes) >= G.LARGE_GRAPH_NODES
     st.markdown(G.legend_html(), unsafe_allow_html=True)
+    if mode == "side" and marginalised is not None:
+        st.markdown(HS.legend_html(truth), unsafe_allow_html=True)
     st.caption(EXPLAIN["hierarchy"] + (" Large graph: edges are told apart by colour only (no dashes), labels "
                                        "show when zoomed in." if big else ""))
     st.markdown(f'<div class="hrc-explain">{md_bold(EXPLAIN["undiscoverable"])}</div>', unsafe_allow_html=True)
