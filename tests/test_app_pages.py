@@ -70,10 +70,13 @@ def test_explore_opens_on_the_recorded_run():
     assert not at.exception and len(at.get("iframe")) == 1
     # The whole story of the recorded run is shown: the final event is a Finished one.
     assert "finished" in text
-    assert len(at.get("plotly_chart")) == 1  # one curve at a time; the selector picks which
+    # one curve at a time (the selector picks which); the other chart is the ranking's ECE bars
+    curves = [c for c in at.get("plotly_chart") if str(getattr(c, "key", "")).startswith("ex_fig_")]
+    assert len(curves) == 1
     for kind in ("train", "phase", "shd"):
         at.button_group(key="ex_curve").set_value(kind).run()
-        assert not at.exception and len(at.get("plotly_chart")) == 1
+        assert not at.exception
+        assert len([c for c in at.get("plotly_chart") if str(getattr(c, "key", "")).startswith("ex_fig_")]) == 1
     assert len(at.dataframe) >= 2            # ranking table and timeline
 
 
@@ -188,6 +191,7 @@ def test_compare_adds_every_seed_of_a_benchmark_method():
     # HRC_h and every baseline of the comparison are there (bench_baselines.py --ship).
     assert {"hybrid+ssd", "cdhrl", "ppo", "dqn-her", "hac"} <= set(methods)
     at = _page("compare").run()
+    at.multiselect(key="compare_pick").set_value([]).run()  # the benchmark runs alone (no recorded demo runs)
     at.multiselect(key="compare_bench").set_value(["hybrid+ssd", "cdhrl"]).run()
     assert not at.exception, at.exception
     table = at.dataframe[0].value
@@ -195,12 +199,26 @@ def test_compare_adds_every_seed_of_a_benchmark_method():
         rows = table[table["group"] == m]
         # Every seed of the method once, under the method's own name (cdhrl is not random+sdi).
         assert sorted(rows["seed"]) == sorted({int(p.name.rsplit("seed", 1)[1]) for p in methods[m]})
-    # The shipped demo run minecraft-iron-hybrid is the very run of benchmark seed 0: shown once, and said.
-    twins = " ".join(c.value for c in at.caption if c.value.startswith("Left out, the same run"))
-    assert "hybrid-ssd-seed0" in twins
     groups_table = at.dataframe[1].value  # several seeds of one method: the per-group table appears
     g = groups_table.set_index("group")
     assert g.loc["hybrid+ssd", "runs"] == len(methods["hybrid+ssd"]) and g.loc["cdhrl", "runs"] == len(methods["cdhrl"])
+
+
+def test_the_same_run_picked_twice_counts_once():
+    # A seed must count once in a mean: a run shown twice (here one benchmark run, copied under another
+    # name) is left out the second time, and the page says so.
+    import shutil
+    import tempfile
+
+    from app import runs as R
+    from app.screens import compare as C
+
+    run = sorted(R.benchmark_groups()["minecraft-iron"]["hybrid+ssd"])[0]
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = Path(tmp) / "copy-of-seed"
+        shutil.copytree(run, copy)
+        infos, twins = C._without_twins([C._recorded(run), C._recorded(copy)])
+    assert len(infos) == 1 and twins == ["copy-of-seed"]
 
 
 def test_compare_refuses_a_bad_zip():
