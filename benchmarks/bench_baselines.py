@@ -231,7 +231,7 @@ def write_figure(dirs: list[Path]) -> Path | None:
     return FIGURE
 
 
-def snapshot_png(html: Path, png: Path) -> bool:
+def snapshot_png(html: Path, png: Path, width: int = 1100, height: int = 560) -> bool:
     """A picture of the plot for the README, drawn by Debian's chromium (False if it is missing)."""
     try:
         from playwright.sync_api import sync_playwright
@@ -242,7 +242,7 @@ def snapshot_png(html: Path, png: Path) -> bool:
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-gpu"])
         try:
-            page = browser.new_page(viewport={"width": 1100, "height": 560})
+            page = browser.new_page(viewport={"width": width, "height": height})
             page.goto(html.resolve().as_uri())
             page.wait_for_selector(".main-svg", timeout=30_000)
             page.screenshot(path=str(png))

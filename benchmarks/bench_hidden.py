@@ -39,7 +39,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 RESULTS = ROOT / "benchmarks" / "results"
-CHROMIUM = "/usr/bin/chromium"
 GRID_POINTS = 41
 PUBLISHED = "HRC_h with SSD stays fairly robust with up to 20 % of the EVs missing (HRC.md §8; Figure 12 of the paper)"
 
@@ -195,27 +194,10 @@ def write_figure(result: dict, path: Path) -> Path | None:
     fig.update_layout(title="2D-Minecraft: success vs probes with 0 %, 10 %, 20 % of the EVs hidden",
                       width=1100, height=520, template="plotly_white")
     fig.write_html(path, include_plotlyjs="inline")
-    _snapshot_png(path, path.with_suffix(".png"))
+    from bench_baselines import snapshot_png  # the benchmarks' one Chromium snapshot of a plot
+
+    snapshot_png(path, path.with_suffix(".png"), height=520)
     return path
-
-
-def _snapshot_png(html: Path, png: Path) -> bool:
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        return False
-    if not Path(CHROMIUM).exists():
-        return False
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-gpu"])
-        try:
-            page = browser.new_page(viewport={"width": 1100, "height": 520})
-            page.goto(html.resolve().as_uri())
-            page.wait_for_selector(".main-svg", timeout=30_000)
-            page.screenshot(path=str(png))
-        finally:
-            browser.close()
-    return True
 
 
 # ------------------------------------------------------------------------- main
