@@ -101,6 +101,8 @@ class HRCConfig:
     """Model the ECE rollouts of the ece/hybrid rules read: ``all-data`` (every EV, fitted on every row of D, hrc.ranking.data_model) or ``clean-rows`` (the discovery result's clean-row mechanisms, the earlier behaviour). Decision: all-data, see hrc.ranking.data_model."""
     tie_break: str = "lowest-g"
     """Ranking fallback when the rule's own score cannot decide: ``lowest-g`` (f = g + h, then g) or ``first-accepted`` (the published stable sort). Decision: lowest-g, see hrc.ranking.rules."""
+    pregoal_score: str = "fallback"
+    """While the goal has not appeared in D (ECE toward it undefined): ``fallback`` (the tie-break decides) or ``frontier`` (the effect on the observed, not yet controllable variables decides first; hrc.ranking.frontier). Decision: fallback, the frontier score did not win the benchmark (docs/pending/frontier.md)."""
     oracle_activation_prob: float = 0.05
     """oracle-* rules in crafting worlds: probability that a random action performs a due activation in the true model's ECE rollouts."""
     n_replay: int = 3
@@ -129,6 +131,9 @@ class HRCConfig:
         from hrc.ranking import TIE_BREAKS
         if self.tie_break not in TIE_BREAKS:
             raise ValueError(f"unknown tie_break {self.tie_break!r}; valid: {', '.join(TIE_BREAKS)}")
+        from hrc.ranking import PREGOAL_SCORES
+        if self.pregoal_score not in PREGOAL_SCORES:
+            raise ValueError(f"unknown pregoal_score {self.pregoal_score!r}; valid: {', '.join(PREGOAL_SCORES)}")
         methods = discovery_names()
         if self.discovery not in methods:
             raise ValueError(f"unknown discovery method {self.discovery!r}; valid: {', '.join(methods)}")

@@ -263,7 +263,7 @@ class HRCEngine:
         res = rank(rule, self.controllable, self.intervened, self._ranking_model(), self.goal,
                    {i: self.g_costs[i] for i in self.controllable}, rng, n_rollouts=cfg.rank_rollouts,
                    horizon=cfg.delta, max_enumerate=cfg.rank_max_enumerate, tie_break=cfg.tie_break,
-                   goal_in_data=self._goal_in_data())
+                   goal_in_data=self._goal_in_data(), pregoal_score=cfg.pregoal_score)
         return {"x": int(res.chosen), "result": res, "rule": res.rule,
                 "candidates": [c.to_dict(names) for c in res.candidates], "plan": [names[p] for p in res.plan],
                 "tie_break": res.tie_break, "ece_defined": res.ece_defined}

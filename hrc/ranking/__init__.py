@@ -1,5 +1,6 @@
 """Ranking rules of HRC.md §4: random (HRC_b), ece, shortest-path, hybrid (HRC_h), oracle-*."""
 
+from hrc.ranking.frontier import FRONTIER_DECIDED, PREGOAL_SCORES, frontier_effects, frontier_of
 from hrc.ranking.ece import DEFAULT_HORIZON, DEFAULT_N_ROLLOUTS, EffectEstimates, estimate_effects
 from hrc.ranking.models import CausalModel, LearnedModel, TrueModel
 from hrc.ranking.paths import PathCounter, weighted_distance_to_goal
@@ -13,4 +14,5 @@ __all__ = [
     "TIE_BREAKS", "UNDEFINED_ECE", "DEFAULT_MAX_ENUMERATE", "DEFAULT_N_ROLLOUTS", "DEFAULT_HORIZON",
     "TrueModel", "LearnedModel", "CausalModel", "estimate_effects", "EffectEstimates",
     "weighted_distance_to_goal", "PathCounter",
+    "PREGOAL_SCORES", "FRONTIER_DECIDED", "frontier_of", "frontier_effects",
 ]

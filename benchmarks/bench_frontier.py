@@ -1,0 +1,107 @@
+"""The frontier score (pregoal_score = frontier) against today's hybrid and random (issue 11, item 2).
+
+Arms: ``hybrid`` (pregoal_score fallback, the default), ``hybrid-frontier`` (hybrid with
+``--set pregoal_score=frontier``) and ``random``. One ``hrc run`` per (world, arm, seed),
+sequential, into benchmarks/results/frontier_runs/ (git-ignored); a run whose summary.json
+exists is skipped, so the same command resumes. Per run: training probes to success 0.5,
+interventions off the goal's true ancestry, choices made while ECE was undefined, and
+choices the frontier score decided. JSON to benchmarks/results/frontier.json (merged over
+calls), printed; load average before and after.
+
+Usage:
+  python benchmarks/bench_frontier.py --worlds d8 --seeds 0-2 --budget 300000
+  python benchmarks/bench_frontier.py --worlds all --seeds 0-2 --budget 300000   # the figures of docs/pending/frontier.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from hrc.ranking import FRONTIER_DECIDED  # noqa: E402
+from hrc.sweep.cli import parse_seeds  # noqa: E402
+
+WORLDS = {"d8": "recipes:hrc/data/hard/distractors8.json", "or_goal": "recipes:hrc/data/hard/or_goal.json",
+          "and3": "recipes:hrc/data/hard/and3_branches.json", "minicraft": "minicraft", "tree": "tree:b=3,d=3"}
+ARMS = {"hybrid": ("hybrid", []), "hybrid-frontier": ("hybrid", ["pregoal_score=frontier"]), "random": ("random", [])}
+RUNS = ROOT / "benchmarks" / "results" / "frontier_runs"
+RESULTS = ROOT / "benchmarks" / "results" / "frontier.json"
+
+
+def ancestry(env: str) -> tuple[set[str], str]:
+    from hrc.envs import make_batched
+    w = make_batched(env, 1, None, rng=np.random.default_rng(0))
+    g = w.subgoal_graph
+    return {g.names[i] for i in g.ancestors(g.goal)}, g.names[g.goal]
+
+
+def measure(run: Path, ancestors: set[str]) -> dict:
+    summary = json.loads((run / "summary.json").read_text())
+    chosen = [json.loads(line) for line in (run / "events.jsonl").read_text().splitlines()
+              if '"InterventionChosen"' in line]
+    chosen = [e for e in chosen if e["kind"] == "InterventionChosen"]
+    return {"probes_to_success": summary["training_probes_to_success"], "final_success": summary["final_success"],
+            "finish_reason": summary["finish_reason"], "wall_seconds": summary["wall_seconds"],
+            "choices": len(chosen), "order": [e["chosen"] for e in chosen],
+            "off_ancestry": sum(e["chosen"] not in ancestors for e in chosen),
+            "ece_undefined": sum(not e["ece_defined"] for e in chosen),
+            "frontier_decided": sum(FRONTIER_DECIDED in e["tie_break"] for e in chosen)}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--worlds", default="all", help=f"comma list of {', '.join(WORLDS)} or all")
+    ap.add_argument("--arms", default=",".join(ARMS))
+    ap.add_argument("--seeds", type=parse_seeds, default=(0, 1, 2))
+    ap.add_argument("--budget", type=int, default=300_000)
+    ap.add_argument("--timeout", type=int, default=300, help="seconds per run")
+    args = ap.parse_args()
+    worlds = list(WORLDS) if args.worlds == "all" else args.worlds.split(",")
+    out = json.loads(RESULTS.read_text()) if RESULTS.is_file() else {"runs": {}}
+    load_before = os.getloadavg()
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    for w in worlds:
+        ancestors, goal = ancestry(WORLDS[w])
+        for arm in args.arms.split(","):
+            rule, sets = ARMS[arm]
+            for seed in args.seeds:
+                run = RUNS / w / arm / f"seed{seed}_b{args.budget}"
+                if not (run / "summary.json").is_file():
+                    cmd = [sys.executable, "-m", "hrc.cli", "run", "--env", WORLDS[w], "--rule", rule, "--seed",
+                           str(seed), "--budget", str(args.budget), "--out", str(run), "--quiet"]
+                    for s in sets:
+                        cmd += ["--set", s]
+                    if (run / "checkpoint").is_dir():
+                        cmd = cmd[:4] + ["--resume", str(run), "--quiet"]
+                    t0 = time.time()
+                    try:
+                        subprocess.run(cmd, env=env, cwd=ROOT, timeout=args.timeout, check=True,
+                                       stdout=subprocess.DEVNULL)
+                    except (subprocess.TimeoutExpired, subprocess.CalledProcessError) as e:
+                        print(f"{w} {arm} seed {seed}: {type(e).__name__}", flush=True)
+                        continue
+                    print(f"{w} {arm} seed {seed}: {time.time() - t0:.0f} s", flush=True)
+                r = measure(run, ancestors)
+                r.update(world=WORLDS[w], goal=goal, arm=arm, seed=seed, budget=args.budget)
+                out["runs"][f"{w}/{arm}/{seed}/{args.budget}"] = r
+                print(json.dumps(r), flush=True)
+    out.setdefault("load_average", []).append({"before": load_before, "after": os.getloadavg(),
+                                               "at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
+    out["command"] = "python benchmarks/bench_frontier.py " + " ".join(sys.argv[1:])
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    RESULTS.write_text(json.dumps(out, indent=1, sort_keys=True))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
