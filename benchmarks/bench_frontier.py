@@ -32,7 +32,9 @@ from hrc.ranking import FRONTIER_DECIDED  # noqa: E402
 from hrc.sweep.cli import parse_seeds  # noqa: E402
 
 WORLDS = {"d8": "recipes:hrc/data/hard/distractors8.json", "or_goal": "recipes:hrc/data/hard/or_goal.json",
-          "and3": "recipes:hrc/data/hard/and3_branches.json", "minicraft": "minicraft", "tree": "tree:b=3,d=3"}
+          "and3": "recipes:hrc/data/hard/and3_branches.json", "minicraft": "minicraft", "tree": "tree:b=3,d=3",
+          "tree4": "tree:b=3,d=4", "tree24": "tree:b=2,d=4",
+          "iron": "minecraft:goal=iron"}
 ARMS = {"hybrid": ("hybrid", []), "hybrid-frontier": ("hybrid", ["pregoal_score=frontier"]), "random": ("random", [])}
 RUNS = ROOT / "benchmarks" / "results" / "frontier_runs"
 RESULTS = ROOT / "benchmarks" / "results" / "frontier.json"
@@ -99,8 +101,30 @@ def main() -> int:
                                                "at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
     out["command"] = "python benchmarks/bench_frontier.py " + " ".join(sys.argv[1:])
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    out["table"] = table(out["runs"])
     RESULTS.write_text(json.dumps(out, indent=1, sort_keys=True))
+    for row in out["table"]:
+        print(json.dumps(row))
     return 0
+
+
+def table(runs: dict) -> list[dict]:
+    """Per (world, arm, budget): probes to success 0.5 per seed (None: not reached), off-ancestry
+    interventions per seed, and the fraction of choices the frontier score decided / made with ECE undefined."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in runs.values():
+        groups.setdefault((r["world"], r["arm"], r["budget"]), []).append(r)
+    rows = []
+    for (world, arm, budget), rs in sorted(groups.items()):
+        rs.sort(key=lambda r: r["seed"])
+        choices = sum(r["choices"] for r in rs)
+        rows.append({"world": world, "arm": arm, "budget": budget, "seeds": [r["seed"] for r in rs],
+                     "probes_to_success": [r["probes_to_success"] for r in rs],
+                     "off_ancestry": [r["off_ancestry"] for r in rs], "choices": [r["choices"] for r in rs],
+                     "frontier_decided_fraction": round(sum(r["frontier_decided"] for r in rs) / max(choices, 1), 3),
+                     "ece_undefined_fraction": round(sum(r["ece_undefined"] for r in rs) / max(choices, 1), 3),
+                     "final_success": [r["final_success"] for r in rs]})
+    return rows
 
 
 if __name__ == "__main__":
