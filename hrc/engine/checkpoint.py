@@ -52,6 +52,12 @@ DATA_FILES = FILES[1:]
 ENGINE_PHASES = ("choose", "sample", "recover", "discover", "train", "evaluate", "finish", "done")
 
 
+LEGACY_CONFIG = {"rank_model": "clean-rows", "episode_memory": "off"}
+"""What a run recorded before these settings existed ran with (not today's defaults): runs
+checkpointed before rank_model ranked on the clean-row model, and before episode_memory had none.
+Every other setting added since defaults to the behaviour it had before it existed."""
+
+
 class CheckpointError(ValueError):
     """A checkpoint cannot be written or read; the message names the folder and the problem."""
 
@@ -417,7 +423,7 @@ def load_engine(cls, directory: Path):
         state = _verify(directory)
         # runs checkpointed before rank_model existed ranked on the clean-row model: resume them on it
         # and a checkpoint written before HRCConfig.episode_memory existed ran without it (its networks' inputs)
-        config = HRCConfig.from_dict({"rank_model": "clean-rows", "episode_memory": "off", **state["config"]})
+        config = HRCConfig.from_dict({**LEGACY_CONFIG, **state["config"]})
         check_zip_size(directory / "torch.pt", "torch.pt", MAX_TORCH_STATE_BYTES)  # before torch allocates
         tstate = torch.load(directory / "torch.pt", weights_only=True)
         arrays = _read_arrays(directory / "arrays.npz")

@@ -186,10 +186,22 @@ def _check_same_config(task: RunTask, saved: dict | None) -> None:
     if saved is None or not task.config:
         return
     want = json.loads(json.dumps(task.config))       # tuples → lists, as stored
+    saved = _with_missing_settings(saved)
     diff = sorted(k for k in set(want) | set(saved) if want.get(k) != saved.get(k))
     if diff:
         raise ValueError(f"sweep: {task.directory} holds a run with other settings ({', '.join(diff)}); "
                          f"use another --out folder or the same options as before")
+
+
+def _with_missing_settings(saved: dict) -> dict:
+    """A run recorded before a setting existed ran with that setting's legacy value
+    (hrc.engine.checkpoint.LEGACY_CONFIG) or, for every other setting, its default, which is
+    the behaviour it had before it existed: such a run is not "a run with other settings"."""
+    from hrc.engine.checkpoint import LEGACY_CONFIG
+    from hrc.engine.config import HRCConfig
+
+    defaults = json.loads(json.dumps(HRCConfig().to_dict()))
+    return {**defaults, **LEGACY_CONFIG, **saved}
 
 
 def _read_json(path: Path) -> dict | None:
