@@ -37,7 +37,7 @@ from typing import Any, MutableMapping
 import pandas as pd
 
 import hrc.limits as limits
-
+from hrc.engine.runs import RunError  # the project's one run error (no torch: hrc.engine loads lazily)
 from hrc.graphs import GraphError, SubgoalGraph, graph_from_json
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -64,10 +64,6 @@ than SESSION_MAX_AGE_S: a backstop for servers that were killed before their ses
 SESSION_MAX_AGE_S = 24 * 3600
 DEFAULT_RUN_PREFERENCE = ("minecraft-iron-hybrid", "tree-hybrid", "minicraft", "tree", "semi-er")
 """Which shipped run the Explore page opens on (first folder whose name starts with one of these)."""
-
-
-class RunError(ValueError):
-    """A run folder or upload is unusable; the message names the problem."""
 
 
 @dataclass
@@ -125,7 +121,10 @@ def load_run_dir(directory: str | Path, name: str | None = None, strict: bool = 
     try:
         if strict:
             from hrc.engine.runs import load_run
-            rec = load_run(d)
+            try:
+                rec = load_run(d)
+            except RunError as e:   # the engine reader's message, under the run's name
+                raise RunError(f"run {d.name!r} could not be read: {e}") from None
             events, curve, summary = list(rec.events), rec.curve, dict(rec.summary)
         else:
             events, curve, summary = _local_load(d)
@@ -304,8 +303,7 @@ def extract_run_zip(data: bytes, label: str = "upload", parent: str | Path | Non
     that summary.json's env spec names (``graph:PATH`` / ``recipes:PATH``), found by its file name
     next to events.jsonl. The folder is made inside ``parent`` (default: the system temp dir); on
     any error it is removed again. The caller removes it when done (:func:`remove_upload`)."""
-    if len(data) > MAX_ZIP_BYTES:
-        raise RunError(f"{label} is too large ({len(data):,} bytes; the limit is {MAX_ZIP_BYTES:,})")
+    limits.check_size(len(data), MAX_ZIP_BYTES, label, RunError)
     try:
         zf = zipfile.ZipFile(io.BytesIO(data))
     except zipfile.BadZipFile:
@@ -363,9 +361,7 @@ def _extract(zf: zipfile.ZipFile, label: str, root: Path) -> Path:
             raise RunError(f"{label}: summary.json is nested too deeply") from None
     world = _world_member(summary, others, PurePosixPath(wanted["events.jsonl"].filename).parent)
     if world is not None:
-        if world.file_size > MAX_WORLD_FILE_BYTES:
-            raise RunError(f"{label}: {world.filename} is too large ({world.file_size:,} bytes; "
-                           f"the limit is {MAX_WORLD_FILE_BYTES:,})")
+        limits.check_size(world.file_size, MAX_WORLD_FILE_BYTES, f"{label}: {world.filename}", RunError)
         (out / WORLD_DIR).mkdir()
         (out / WORLD_DIR / PurePosixPath(world.filename).name).write_bytes(_read_member(zf, world, label))
     return out

@@ -14,18 +14,20 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Sequence
 
+from hrc.engine.events import (PHASES, Evaluated, Finished, GraphUpdated, InterventionChosen,  # noqa: F401
+                               InterventionSampled, RecoveryStarted, SubgoalsTrained)
+from hrc.engine.metrics import SUCCESS_THRESHOLD as SUCCESS_TARGET, first_crossing  # the one definition
+
 ACTION = "A"
 
-KIND_CHOSEN = "InterventionChosen"
-KIND_SAMPLED = "InterventionSampled"
-KIND_GRAPH = "GraphUpdated"
-KIND_TRAINED = "SubgoalsTrained"
-KIND_EVALUATED = "Evaluated"
-KIND_FINISHED = "Finished"
-PHASES = ("sampling", "exploration", "training", "evaluation")
-
-SUCCESS_TARGET = 0.5
-"""Goal success ratio the project's comparisons use ("probes to success 0.5", HRC.md §8)."""
+# The event kinds and probe phases are the engine's (one home: hrc.engine.events, no torch).
+KIND_CHOSEN = InterventionChosen.kind
+KIND_SAMPLED = InterventionSampled.kind
+KIND_GRAPH = GraphUpdated.kind
+KIND_TRAINED = SubgoalsTrained.kind
+KIND_EVALUATED = Evaluated.kind
+KIND_FINISHED = Finished.kind
+KIND_RECOVERY = RecoveryStarted.kind
 
 
 @dataclass
@@ -168,10 +170,8 @@ def shd_points(events: Iterable[dict]) -> list[dict]:
 
 def probes_to_success(points: Sequence[tuple[int, float]], target: float = SUCCESS_TARGET) -> int | None:
     """First system-probe count at which the goal success ratio reaches ``target`` (None: never)."""
-    for probes, success in points:
-        if success >= target:
-            return int(probes)
-    return None
+    hit = first_crossing(points, target)
+    return None if hit is None else int(hit)
 
 
 # ------------------------------------------------------------------------- the timeline's words
@@ -212,11 +212,15 @@ def describe_event(ev: dict) -> str:
         return f"trained {len(res)} subgoal(s); now controllable: {_fmt_set(ok) if ok else 'none new'}"
     if kind == KIND_EVALUATED:
         return f"evaluated goal {ev.get('goal')}: success {float(ev.get('success', 0)):.2f}"
+    if kind == KIND_RECOVERY:
+        stuck = _names(ev.get("subgoals"))
+        return (f"recovery: {_fmt_set(stuck)} kept failing with their estimated parents; "
+                f"sampled {ev.get('trajectories', '?')} more trajectories to refit discovery")
     if kind == KIND_FINISHED:
         return f"finished: {ev.get('reason')}"
     return str(kind)
 
 
 KIND_ICONS = {KIND_CHOSEN: "➜", KIND_SAMPLED: "⚄", KIND_GRAPH: "⬡", KIND_TRAINED: "✚",
-              KIND_EVALUATED: "◆", KIND_FINISHED: "⚑"}
+              KIND_EVALUATED: "◆", KIND_FINISHED: "⚑", KIND_RECOVERY: "↻"}
 """Plain symbols that DejaVu Sans draws: Debian's Chromium has no emoji font (emoji are empty boxes)."""

@@ -22,12 +22,12 @@ import zipfile
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Iterable
 
 import numpy as np
 
 from hrc.graphs.model import check_names
-from hrc.limits import MAX_NPZ_FILE_BYTES, check_npz
+from hrc.limits import MAX_NPZ_FILE_BYTES, check_file_size, check_npz
 
 MAX_NPZ_BYTES = MAX_NPZ_FILE_BYTES
 """Largest transition file accepted, as stored; its decompressed size is bounded too (hrc.limits)."""
@@ -113,17 +113,6 @@ class TransitionData:
                               np.concatenate([self.action, other.action]), self.intervened | other.intervened,
                               self.names)
 
-    @classmethod
-    def concat_all(cls, parts: Sequence["TransitionData"]) -> "TransitionData":
-        if not parts:
-            raise ValueError("no transition data to concatenate")
-        names = parts[0].names
-        if any(p.names != names for p in parts):
-            raise ValueError("cannot concatenate transition data over different subgoal names")
-        iv: frozenset[int] = frozenset().union(*(p.intervened for p in parts))
-        return cls(np.concatenate([p.x_t for p in parts]), np.concatenate([p.x_next for p in parts]),
-                   np.concatenate([p.action for p in parts]), iv, names)
-
     def with_intervened(self, intervened: Iterable[int]) -> "TransitionData":
         return TransitionData(self.x_t, self.x_next, self.action, frozenset(intervened), self.names)
 
@@ -149,9 +138,7 @@ def load_npz(path: str | os.PathLike) -> TransitionData:
     p = Path(path)
     if not p.is_file():
         raise ValueError(f"transition file {str(p)!r} does not exist")
-    size = p.stat().st_size
-    if size > MAX_NPZ_BYTES:
-        raise ValueError(f"transition file {str(p)!r} is too large ({size:,} bytes; the limit is {MAX_NPZ_BYTES:,})")
+    check_file_size(p, MAX_NPZ_BYTES, f"transition file {str(p)!r}")
     label = f"transition file {p.name!r}"
     if not zipfile.is_zipfile(p):
         raise ValueError(f"{label} is not a valid .npz archive (np.savez output expected)")

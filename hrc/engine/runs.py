@@ -29,13 +29,14 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
 from hrc.engine.locks import LOCK_FILE, FolderLock, FolderLockedError  # noqa: F401 - re-exported
 import hrc.limits as limits
+from hrc.engine.metrics import SUCCESS_THRESHOLD, first_crossing  # noqa: F401 - SUCCESS_THRESHOLD re-exported
 
 EVENTS_FILE = "events.jsonl"
 CURVE_FILE = "curve.csv"
@@ -177,14 +178,6 @@ class RunWriter:
         self._csv.writerow(["" if row.get(c) is None else _num(row[c]) for c in self.columns])
         self._curve.flush()
 
-    def write_curve(self, rows: Iterable[Mapping[str, float]] | pd.DataFrame) -> None:
-        """Append many points at once (baselines that log the whole curve at the end)."""
-        if isinstance(rows, pd.DataFrame):
-            rows = rows.to_dict("records")
-        for row in rows:
-            row = dict(row)
-            self.curve_point(row.pop("probes"), row.pop("training_probes"), row.pop("success"), **row)
-
     # summary --------------------------------------------------------------
     def write_summary(self, summary: Mapping[str, Any]) -> None:
         """Write summary.json atomically (a reader never sees half a file)."""
@@ -302,9 +295,7 @@ def load_run(directory: str | os.PathLike, allow_partial: bool = False) -> Recor
 
 
 def _read_bytes(path: Path, limit: int) -> bytes:
-    size = path.stat().st_size
-    if size > limit:
-        raise RunError(f"{str(path)!r} is too large ({size:,} bytes; the limit is {limit:,})")
+    limits.check_file_size(path, limit, repr(str(path)), RunError)
     return path.read_bytes()
 
 
@@ -394,19 +385,15 @@ def _read_summary(path: Path) -> dict:
 
 
 # --------------------------------------------------------------------------- summary helpers
-SUCCESS_THRESHOLD = 0.5
-"""The success ratio whose first crossing every comparison reports (HRC.md §8)."""
-
-
 def probes_to_success(curve: pd.DataFrame, threshold: float = SUCCESS_THRESHOLD, x: str = "probes") -> float | int | None:
     """The first ``x`` (system probes by default) at which success ≥ threshold, else None."""
     for col in (x, "success"):
         if col not in curve.columns:
             raise RunError(f"the curve has no column {col!r} (has {', '.join(map(str, curve.columns))})")
-    hit = curve.index[curve["success"] >= threshold]
-    if len(hit) == 0:
+    hit = first_crossing(zip(curve[x], curve["success"]), threshold)
+    if hit is None:
         return None
-    v = float(curve.loc[hit[0], x])
+    v = float(hit)
     return int(v) if v.is_integer() else v
 
 
