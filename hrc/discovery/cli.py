@@ -25,6 +25,7 @@ import numpy as np
 from hrc.discovery.collect import DEFAULT_CHAIN, DEFAULT_DELTA
 from hrc.discovery.data import load_npz
 from hrc.discovery.methods import METHOD_NAMES, get_method
+from hrc.envs.hidden_world import world_twin_groups
 
 DEFAULT_SAMPLES = 128
 DEFAULT_NUM_ENVS = 64
@@ -48,6 +49,7 @@ def register(sub) -> None:
                         "(default: every member, a growing chain)")
     p.add_argument("--num-envs", type=int, default=DEFAULT_NUM_ENVS, help="worlds stepped in parallel")
     p.add_argument("--goal", help="final goal (default: the environment's)")
+    p.add_argument("--hidden", help="subgoals hidden from the agent: a fraction (0.2) or names (stick+coal)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--save-data", help="also write the collected transitions to this .npz")
     p.add_argument("--out", help="output JSON file (default: print to stdout)")
@@ -74,10 +76,14 @@ def run_env(args) -> dict:
     from hrc.envs import make_batched, oracle_controller
     from hrc.envs.reach import check_world_goal
 
+    from hrc.graphs.hidden import parse_hidden_arg
+
     options = {"goal": args.goal} if args.goal else {}
+    if getattr(args, "hidden", None) is not None:
+        options["hidden"] = parse_hidden_arg(args.hidden)
     world = make_batched(args.env, num_envs=args.num_envs, seed=args.seed, **options)
     check_world_goal(world, args.env)  # before any sampling, as hrc run does
-    truth = world.subgoal_graph
+    truth = world.subgoal_graph  # with hidden subgoals: the marginalised truth (world.full_graph: the full one)
     oracle = oracle_controller(world)
     rng = np.random.default_rng(args.seed)
     method = _method(args)
@@ -112,8 +118,9 @@ def run_env(args) -> dict:
                 data = data.concat(collect(iv, False, None))
                 result = method.fit(data, goal=truth.goal)
                 bar.update(1)
-    book = getattr(world, "book", None)
-    out = report(result, truth, book.twin_groups() if book is not None else ())
+    out = report(result, truth, world_twin_groups(world), getattr(world, "full_graph", None))
+    if hasattr(world, "marginalised"):
+        out["hidden"] = world.marginalised.to_dict()
     out["env"] = args.env
     out["probes"] = probes
     out["settings"] = {"interventions": args.interventions, "samples": args.samples, "delta": args.delta,
@@ -143,11 +150,12 @@ def run_data(args) -> dict:
     return out
 
 
-def report(result, truth, twins=()) -> dict:
-    """The result's dict; with a truth, its comparison (twins: the truth's indistinguishable groups, indices)."""
+def report(result, truth, twins=(), full=None) -> dict:
+    """The result's dict; with a truth, its comparison (twins: the truth's indistinguishable groups, indices;
+    full: the full truth of a world with hidden subgoals)."""
     out = result.to_dict()
     if truth is not None:
-        out["comparison"] = result.compare(truth, twins)
+        out["comparison"] = result.compare(truth, twins, full)
         out["truth_edges"] = [list(e) for e in truth.edge_names(include_action=True)]
     return out
 
@@ -169,6 +177,8 @@ def handler(args) -> int:
         if c:
             line += (f"; SHD vs true {c['true']['shd']} (missing {c['true']['missing']}, extra {c['true']['extra']}),"
                      f" vs discoverable {c['discoverable']['shd']}")
+            if "hidden" in out:
+                line += f", vs marginalised {c['marginalised']['shd']} ({len(out['hidden']['hidden'])} hidden)"
         print(line)
         print(f"wrote {args.out}")
     else:

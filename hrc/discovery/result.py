@@ -106,7 +106,8 @@ class DiscoveryResult:
         lv = self.graph.levels()
         return {self.names[i]: lv[i] for i in sorted(self.found)}
 
-    def compare(self, truth: SubgoalGraph, twins: Iterable[Iterable[int]] = ()) -> dict:
+    def compare(self, truth: SubgoalGraph, twins: Iterable[Iterable[int]] = (),
+                full: SubgoalGraph | None = None) -> dict:
         """SHD/missing/extra against the true graph and its discoverable-parent graph.
 
         ``subgoal_edges`` counts edges between subgoals (the published metric); the
@@ -116,11 +117,21 @@ class DiscoveryResult:
         :func:`hrc.graphs.discoverable_parents`). Against the discoverable graph, edges out of a twin are not
         scored one by one: they are left out of both sides and scored per group under ``"groups"`` (an edge
         from group G to i is correct when the estimate has an edge from some member of G to i).
+
+        With hidden subgoals (``full``: the full truth, ``truth``: its marginalisation over the
+        data's subgoals, :mod:`hrc.graphs.hidden`), "true" is scored by edge names against the
+        full truth, "marginalised" against ``truth`` and "discoverable" against ``truth``'s
+        discoverable parents (twins left out). Without, "marginalised" repeats "true".
         """
         if tuple(truth.names) != self.names:
             raise ValueError("the reference graph is over different subgoal names than the data")
         twins = [tuple(sorted(int(i) for i in g)) for g in twins]
         twins = [g for g in twins if len(g) > 1]
+        if full is not None and tuple(full.names) != self.names:
+            from hrc.graphs.hidden import hidden_comparison, marginalise
+
+            hidden = [nm for nm in full.names if nm not in set(self.names)]
+            return hidden_comparison(self.edges(), marginalise(full, hidden), twins)
         members = {i for g in twins for i in g}
         disc = discoverable_parents(truth, twins)
         est_all = set(self.edges())
@@ -135,6 +146,7 @@ class DiscoveryResult:
             act = compare_graphs(est_names, ref_all, include_action=True)
             sub["with_action"] = {"shd": act.shd, "missing": act.missing, "extra": act.extra}
             out[label] = sub
+        out["marginalised"] = out["true"]
         if twins:
             out["groups"] = [self._group_score(g, truth) for g in twins]
         return out

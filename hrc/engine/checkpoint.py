@@ -191,6 +191,16 @@ def _load_reason(v: Any, ctx: Ctx) -> str | None:
     return v
 
 
+def _load_empty_recoveries(v: Any, ctx: Ctx) -> dict[tuple[int, ...], int]:
+    """Recoveries before "controllable set empty", per held set: [[held indices], rounds], ..."""
+    out = {}
+    for item in _list(v, "empty_recoveries"):
+        if not isinstance(item, list) or len(item) != 2:
+            _fail("empty_recoveries", f"holds {item!r}, expected [held subgoal indices, rounds]")
+        out[tuple(_indices(item[0], ctx, "empty_recoveries"))] = _int(item[1], "empty_recoveries rounds")
+    return out
+
+
 _same = (lambda v: v)
 FIELDS: tuple[Field, ...] = (
     Field("phase", _same, _load_phase),
@@ -221,6 +231,7 @@ FIELDS: tuple[Field, ...] = (
           lambda v, c: {i: list(ps) for i, ps in _parents_map(v, c, "recovered_with").items()}, dict),
     Field("recovery_queue", list, lambda v, c: _indices(v, c, "recovery_queue"), list),
     Field("recovery_held", list, lambda v, c: _indices(v, c, "recovery_held"), list),
+    Field("empty_recoveries", lambda d: [[list(k), v] for k, v in d.items()], _load_empty_recoveries, dict),
 )
 """Every piece of the engine's loop state that state.json holds, in one place."""
 
@@ -405,7 +416,8 @@ def load_engine(cls, directory: Path):
     try:
         state = _verify(directory)
         # runs checkpointed before rank_model existed ranked on the clean-row model: resume them on it
-        config = HRCConfig.from_dict({"rank_model": "clean-rows", **state["config"]})
+        # and a checkpoint written before HRCConfig.episode_memory existed ran without it (its networks' inputs)
+        config = HRCConfig.from_dict({"rank_model": "clean-rows", "episode_memory": "off", **state["config"]})
         check_zip_size(directory / "torch.pt", "torch.pt", MAX_TORCH_STATE_BYTES)  # before torch allocates
         tstate = torch.load(directory / "torch.pt", weights_only=True)
         arrays = _read_arrays(directory / "arrays.npz")
