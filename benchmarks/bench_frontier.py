@@ -10,7 +10,7 @@ calls), printed; load average before and after.
 
 Usage:
   python benchmarks/bench_frontier.py --worlds d8 --seeds 0-2 --budget 300000
-  python benchmarks/bench_frontier.py --worlds all --seeds 0-2 --budget 300000   # the figures of docs/pending/frontier.md
+  python benchmarks/bench_frontier.py --worlds all --seeds 0-2 --budget 300000   # the figures of the README's measured figures
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ file may expand to gigabytes) and :func:`check_zip_size` (the same for any zip, 
 torch ``.pt`` file).
 
 Decision: each bound is generous for every published setting (2D-Minecraft, trees up to
-depth 7, semi-ER up to n = 500, 2 M probes) and stops the runaway inputs issue 13 found
+depth 7, semi-ER up to n = 500, 2 M probes) and stops the runaway inputs that were found to take minutes or gigabytes
 (one size that alone runs for minutes or exhausts memory). Several large-but-allowed
 settings together can still make a long run: how long a run may be is its budget's
 choice, not a bound's.

@@ -43,9 +43,9 @@ EXAMPLES = {
     "set": 140, "config": 80,
 }
 CASES = sum(EXAMPLES.values())
-"""Generated cases in all: 1,485; 1,460 of them must pass today (25, checkpoint_values, wait on issue 13
-item 5). Eight explicit @example cases (the inputs issue 13 reported) run besides."""
-assert CASES - EXAMPLES["checkpoint_values"] >= 1000
+"""Generated cases in all: 1,485, every one of which must give a clean error or a valid result.
+Eight explicit @example cases (inputs that once gave tracebacks) run besides."""
+assert CASES >= 1000
 RANDOM = os.environ.get("HRC_FUZZ_RANDOM", "") not in ("", "0")
 
 

@@ -49,7 +49,7 @@ TREE = "tree"
 SEMI_ER = "semi-er"
 FAMILIES = (TREE, SEMI_ER)
 
-# The default sweep of issue 5 / HRC.md §5.
+# The default sweep of HRC.md §5.
 DEFAULT_TREE_DEPTHS = (3, 4, 5, 6, 7, 8, 9)            # n = 13 … 9,841 at b = 3
 DEFAULT_SEMI_ER_SIZES = (10, 20, 30, 50, 70, 100, 150, 200, 300, 500)
 DEFAULT_TREE_GRAPHS = 10

@@ -24,7 +24,7 @@ new. The cost grows with |IS|² per discover call (|IS| members × |IS| segments
 ``chain`` caps it. The former default (2) held at most two members
 together, and an AND with 3 parents on separate branches was never discovered: on
 ``recipes:hrc/data/hard/and3_branches.json`` SSD missed all 3 of lantern's parents with
-chain 2 and finds all 3 with the full chain (docs/pending/loop.md has the figures).
+chain 2 and finds all 3 with the full chain (the README's measured figures has the figures).
 
 Decision (what is kept): only the random-step transitions, and in crafting worlds only
 those where the agent acted on an object (pickup/transform on an object cell, the

@@ -22,7 +22,7 @@ def register(sub) -> None:
                                    "and checkpoint/.")
     p.add_argument("--env", default=None, help="environment spec (default minicraft), e.g. minecraft, tree:b=3,d=3")
     p.add_argument("--goal", default=None, help="final goal name (default: the environment's)")
-    p.add_argument("--layout", default=None, help="crafting worlds: full (default) or task")
+    p.add_argument("--layout", default=None, help="2D-Minecraft: full (default), task or reference (the published map)")
     p.add_argument("--hidden", default=None, help="subgoals hidden from the agent: a fraction (0.2) or names (stick+coal)")
     p.add_argument("--rule", default=None, help="ranking rule: random, ece, shortest-path, hybrid, oracle-<rule>")
     p.add_argument("--discovery", default=None, help="ssd, ssd-l0, sdi or oracle (the true graph)")

@@ -114,7 +114,7 @@ class HRCConfig:
     tie_break: str = "lowest-g"
     """Ranking fallback when the rule's own score cannot decide: ``lowest-g`` (f = g + h, then g) or ``first-accepted`` (the published stable sort). Decision: lowest-g, see hrc.ranking.rules."""
     pregoal_score: str = "fallback"
-    """While the goal has not appeared in D (ECE toward it undefined): ``fallback`` (the tie-break decides) or ``frontier`` (the effect on the observed, not yet controllable variables decides first; hrc.ranking.frontier). Decision: fallback, the frontier score did not win the benchmark (docs/pending/frontier.md)."""
+    """While the goal has not appeared in D (ECE toward it undefined): ``fallback`` (the tie-break decides) or ``frontier`` (the effect on the observed, not yet controllable variables decides first; hrc.ranking.frontier). Decision: fallback, the frontier score did not win the benchmark (the README's measured figures)."""
     oracle_activation_prob: float = 0.05
     """oracle-* rules in crafting worlds: probability that a random action performs a due activation in the true model's ECE rollouts."""
     n_replay: int = 3

@@ -49,7 +49,7 @@ Per child i (rows where i is already on are dropped: persistence):
 
 Speed: D is first collapsed to its distinct (X_t, a) rows with counts; every fit runs on
 those, so a fit costs milliseconds for the few thousand distinct rows of a crafting world,
-whatever N is (measured in docs/pending/targeting.md).
+whatever N is (see the README's measured figures).
 """
 
 from __future__ import annotations

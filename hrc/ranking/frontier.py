@@ -23,7 +23,7 @@ effect reaches no frontier variable scores exactly 0 (common random numbers), an
 candidate scores 0 (or F is empty) the rule's stated fallback decides, exactly as without the
 score. Once the goal has appeared in D the score is never computed: the rule is today's.
 
-Known limit, measured (docs/pending/frontier.md): the prior is uniform over F, so a world
+Known limit, measured (the README's measured figures): the prior is uniform over F, so a world
 where many dead-end products are easy to see and the goal needs two roots together
 (hrc/data/hard/distractors8.json) draws the score toward the distractors.
 """

@@ -58,7 +58,7 @@ the expected number of observed, not yet controllable variables turned on within
 same model with the uniforms the fallback draws anyway, so the randomness consumed is the
 same; the highest score > ``min_effect`` wins, its ties and an all-zero frontier go to the
 stated fallback, and once the goal is in D nothing changes. Default ``fallback``: the
-frontier score did not win on the benchmark (docs/pending/frontier.md).
+frontier score did not win on the benchmark (the README's measured figures).
 
 Decision: "non-zero ECE" means an estimate strictly above ``min_effect`` (default 0). With the
 common random numbers of :mod:`hrc.ranking.ece`, a treatment that cannot reach the goal in the
