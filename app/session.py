@@ -192,14 +192,8 @@ class LiveRun:
                     if time.monotonic() - self.progress.heartbeat > ORPHAN_TIMEOUT_S:
                         self.progress.stopped = True
                         break
-                ev = self._as_dict(self.engine.step())
+                self._record(self._as_dict(self.engine.step()))
                 done += 1
-                with self.lock:
-                    self._events.append(ev)
-                with self.progress.lock:
-                    self.progress.steps += 1
-                    self.progress.probes = int(ev.get("probes", self.progress.probes) or 0)
-                    self.progress.last_event = str(ev.get("kind", ""))
             if self._stop.is_set():
                 with self.progress.lock:
                     self.progress.stopped = True
