@@ -102,11 +102,18 @@ def draw_uniforms(rng: np.random.Generator, horizon: int, n_rollouts: int, n: in
 
 
 def _roll(model: Any, clamp_on: np.ndarray, clamp_off: np.ndarray, uniforms: np.ndarray, goal: int) -> np.ndarray:
-    """Roll C branches × R rollouts for Δ steps; return whether the goal is on at t* + Δ, (C, R).
+    """Roll C branches × R rollouts for Δ steps; return whether the goal is on at t* + Δ, (C, R)."""
+    return roll_states(model, clamp_on, clamp_off, uniforms, stop_at=goal)[..., goal]
 
-    Rows are dropped as soon as their outcome is decided: the goal is on (persistence keeps
-    it on) or no unclamped off node can turn on any more (the state is then fixed forever).
-    Dropping decided rows changes nothing in the result, only the work.
+
+def roll_states(model: Any, clamp_on: np.ndarray, clamp_off: np.ndarray, uniforms: np.ndarray,
+                stop_at: int | None = None) -> np.ndarray:
+    """Roll C branches × R rollouts for Δ steps; return every final state, (C, R, n).
+
+    Rows are dropped as soon as their outcome is decided: node ``stop_at`` is on (persistence
+    keeps it on; the ECE rollouts stop at the goal) or no unclamped off node can turn on any
+    more (the state is then fixed forever). Dropping decided rows changes nothing in the
+    result for ``stop_at``, only the work.
     """
     horizon, n_rollouts, n = uniforms.shape
     c = clamp_on.shape[0]
@@ -114,7 +121,7 @@ def _roll(model: Any, clamp_on: np.ndarray, clamp_off: np.ndarray, uniforms: np.
     free_rows = ~np.repeat(clamp_off, n_rollouts, axis=0)
     rollout = np.tile(np.arange(n_rollouts), c)
     x = on_rows.copy()
-    active = np.flatnonzero(~x[:, goal])
+    active = np.arange(x.shape[0]) if stop_at is None else np.flatnonzero(~x[:, stop_at])
     for t in range(horizon):
         if active.size == 0:
             break
@@ -125,8 +132,8 @@ def _roll(model: Any, clamp_on: np.ndarray, clamp_off: np.ndarray, uniforms: np.
         xa |= on_rows[active]
         xa &= free
         x[active] = xa
-        active = active[movable & ~xa[:, goal]]
-    return x[:, goal].reshape(c, n_rollouts)
+        active = active[movable if stop_at is None else movable & ~xa[:, stop_at]]
+    return x.reshape(c, n_rollouts, n)
 
 
 def _checked_prob_on(model: Any, x: np.ndarray) -> np.ndarray:

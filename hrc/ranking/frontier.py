@@ -35,7 +35,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from hrc.ranking.ece import _checked_prob_on
+from hrc.ranking.ece import roll_states
 
 PREGOAL_SCORES = ("fallback", "frontier")
 """Values of the ``pregoal_score`` ranking option (HRCConfig.pregoal_score)."""
@@ -77,36 +77,8 @@ def frontier_effects(model: Any, frontier: Sequence[int], intervened: frozenset[
     for row, (on, off) in enumerate(branches):
         clamp_on[row, list(on)] = True
         clamp_off[row, list(off)] = True
-    final = _roll_states(model, clamp_on, clamp_off, uniforms)            # (2K, R, n)
+    final = roll_states(model, clamp_on, clamp_off, uniforms)   # (2K, R, n): the ECE update, no stop at the goal
     count = final[:, :, list(frontier)].sum(axis=2).astype(np.float64)     # frontier variables on per rollout
     diff = count[0::2] - count[1::2]                                       # (K, R) paired
     se = diff.std(axis=1, ddof=1) / np.sqrt(n_rollouts) if n_rollouts > 1 else np.zeros(k)
     return FrontierEstimates(diff.mean(axis=1), se)
-
-
-def _roll_states(model: Any, clamp_on: np.ndarray, clamp_off: np.ndarray, uniforms: np.ndarray) -> np.ndarray:
-    """Roll C branches × R rollouts Δ steps as hrc.ranking.ece does; return every final state (C, R, n).
-
-    The same update as the ECE rollouts (persistence, clamps, one uniform per step, rollout
-    and node), without stopping when one variable turns on: rows stop only once no unclamped
-    off node can turn on any more.
-    """
-    horizon, n_rollouts, n = uniforms.shape
-    c = clamp_on.shape[0]
-    on_rows = np.repeat(clamp_on, n_rollouts, axis=0)
-    free_rows = ~np.repeat(clamp_off, n_rollouts, axis=0)
-    rollout = np.tile(np.arange(n_rollouts), c)
-    x = on_rows.copy()
-    active = np.arange(x.shape[0])
-    for t in range(horizon):
-        if active.size == 0:
-            break
-        xa, free = x[active], free_rows[active]
-        p = _checked_prob_on(model, xa)
-        movable = ((p > 0) & ~xa & free).any(axis=1)
-        xa |= uniforms[t, rollout[active]] < p
-        xa |= on_rows[active]
-        xa &= free
-        x[active] = xa
-        active = active[movable]
-    return x.reshape(c, n_rollouts, n)
