@@ -157,6 +157,14 @@ def _pooled(part, column: str) -> float | None:
     return float((ok[column] * ok["choices"]).sum() / total) if total else None
 
 
+def _pooled_goal_seen(part) -> float | None:
+    """Fraction of the choices made once the goal had turned on in D (ECE defined) that had a candidate
+    with non-zero ECE, pooled over the runs (the issue's "where random play turns the goal on")."""
+    ok = part[part["nonzero_ece_fraction_goal_seen"].notna() & (part["goal_seen_choices"] > 0)]
+    total = ok["goal_seen_choices"].sum()
+    return float((ok["nonzero_ece_fraction_goal_seen"] * ok["goal_seen_choices"]).sum() / total) if total else None
+
+
 def _cpu(r) -> dict:
     """CPU seconds per run and per 1,000 training probes, over the runs whose CPU is known
     (ended in one call; see hrc.sweep.table)."""
@@ -190,6 +198,8 @@ def summarize_world(part, budget: int, rng: np.random.Generator) -> dict:
             "mean_final_success": float(r["final_success"].mean()),
             "min_final_success": float(r["final_success"].min()),
             "nonzero_ece_fraction": _pooled(r, "nonzero_ece_fraction"),
+            "nonzero_ece_fraction_goal_seen": _pooled_goal_seen(r),
+            "goal_seen_choices": int(r["goal_seen_choices"].fillna(0).sum()),
             "single_candidate_fraction": _pooled(r, "single_candidate_fraction"),
             "choices": int(r["choices"].sum()),
             "off_ancestry_interventions": int(r["off_ancestry"].sum()),
@@ -207,6 +217,7 @@ def summarize_world(part, budget: int, rng: np.random.Generator) -> dict:
     ece_rules = part[part["nonzero_ece_fraction"].notna()]
     return {"rules": rules, "hybrid_over_random": ratio,
             "nonzero_ece_fraction": _pooled(ece_rules, "nonzero_ece_fraction"),
+            "nonzero_ece_fraction_goal_seen": _pooled_goal_seen(ece_rules),
             "single_candidate_fraction": _pooled(part, "single_candidate_fraction")}
 
 
@@ -235,8 +246,12 @@ def targets(per_world: dict, suite: list[str], semi_er: str | None) -> dict:
         out[f"suite: hybrid final success >= {TARGET_SUITE_SUCCESS} on every seed"] = {
             "min_final_success_by_world": succ, "hit": all(v >= TARGET_SUITE_SUCCESS for v in succ.values())}
     fr = {w: d["nonzero_ece_fraction"] for w, d in per_world.items() if d["nonzero_ece_fraction"] is not None}
+    seen = {w: d["nonzero_ece_fraction_goal_seen"] for w, d in per_world.items()
+            if d.get("nonzero_ece_fraction_goal_seen") is not None}
     out["fraction of choices with a non-zero-ECE candidate (target >= 0.5 where random play "
-        "turns the goal on within delta)"] = {"by_world": fr}
+        "turns the goal on within delta)"] = {
+        "by_world_all_choices": fr, "by_world_goal_seen_choices": seen,
+        "hit": bool(seen) and all(v >= 0.5 for v in seen.values())}
     return out
 
 
@@ -391,7 +406,8 @@ def _print(result: dict) -> None:
         if r:
             ci = f"[{r['ci95'][0]:.2f}, {r['ci95'][1]:.2f}]" if r["ci95"] else ""
             print(f"  hybrid/random {r['ratio']:.2f} {ci} ({r['pairs']} pairs{', censored' if r['censored'] else ''})")
-        print(f"  choices with non-zero ECE: {d['nonzero_ece_fraction']}; single candidate: {d['single_candidate_fraction']}")
+        print(f"  choices with non-zero ECE: {d['nonzero_ece_fraction']} (once the goal was in D: "
+              f"{d.get('nonzero_ece_fraction_goal_seen')}); single candidate: {d['single_candidate_fraction']}")
     print(f"\nload average before {result['load_average_before']}, after {result['load_average_after']}; "
           f"engine seconds of all runs {result['engine_seconds_all_runs']:.1f}")
 

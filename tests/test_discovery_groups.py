@@ -55,3 +55,23 @@ def test_discovery_reports_the_group_and_scores_its_edges_per_group():
     named = set(r.graph.parents[bread]) & {flour, bran}
     assert len(named) == 1
     assert r.compare(g)["discoverable"]["shd"] == (0 if flour in named else 2)
+
+
+def test_a_twin_of_an_intervened_member_counts_as_held():
+    # IS = {grain, salt, flour}: bran was made with flour in every row, so whichever twin the fit
+    # names as bread's parent, bread is reachable, and its hierarchy parent is the twin in IS
+    w = make_batched(f"recipes:{TWINS}", num_envs=64, seed=0)
+    g = w.subgoal_graph
+    grain, salt, flour, bran, bread = (g.index(n) for n in ("grain", "salt", "flour", "bran", "bread"))
+    oracle, rng = oracle_controller(w), np.random.default_rng(0)
+    data = collect_interventions(w, oracle, [], 32, 50, rng).data
+    data = data.concat(collect_interventions(w, oracle, list(range(g.n)), 32, 50, rng).data)
+    r = get_method("ssd").fit(data)
+    assert bran in r.graph.parents[bread]        # on this seed the fit names the twin outside IS
+    held = {grain, salt, flour}
+    assert bread in r.reachable(held)
+    assert set(r.held_parents(bread, held)) == {flour, salt}
+    # without the group, bread would wait for an intervention on bran that only repeats flour's rows
+    from dataclasses import replace
+    assert bread not in replace(r, groups=()).reachable(held)
+    assert bread in r.reachable(held | {bran}) and r.held_parents(bread, held | {bran}) == tuple(sorted((bran, salt)))

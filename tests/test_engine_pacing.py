@@ -105,3 +105,40 @@ def test_resume_at_a_recovery_continues_exactly(tmp_path):
     for d in a + b:
         d.pop("wall"), d.pop("fit_seconds", None)
     assert a[0]["kind"] == "RecoveryStarted" and a == b
+
+
+DISTRACTORS = "recipes:hrc/data/hard/distractors8.json"
+
+
+def distractors(goal_first_rounds: int) -> HRCEngine:
+    # eight roots, the goal (ingot = ore AND coal at the smelter) needs two of them; 300 attempts a
+    # round let the roots learn but are too few for the goal, so its rounds end not controllable
+    return HRCEngine(HRCConfig(env=DISTRACTORS, discovery="oracle", rule="oracle-hybrid", seed=0, budget=400_000,
+                               num_envs=32, samples_per_iteration=32, delta=50, attempts_per_iteration=300,
+                               train_chunk_attempts=150, eval_episodes=16, rank_rollouts=32,
+                               goal_first_rounds=goal_first_rounds))
+
+
+def run_until_goal_rounds(eng: HRCEngine, rounds: int) -> list:
+    """Step until the goal has ended ``rounds`` training rounds not controllable (or the run ends)."""
+    events = []
+    while not eng.finished and eng.failed_rounds.get(eng.goal, 0) < rounds and eng.goal not in eng.controllable:
+        events.append(eng.step())
+    return events
+
+
+@pytest.mark.slow
+def test_the_reachable_goal_trains_before_any_further_choice():
+    # Without goal-first the rule chooses again as soon as the goal's round ends, and with the goal's
+    # parents all in IS, every candidate left is off the goal's ancestry (the oracle's 14 choices off
+    # the ancestry on this world). With it, no choice is made for goal_first_rounds rounds.
+    ancestry = {"ore", "coal"}
+    eager = distractors(0)
+    chosen = [e.chosen for e in run_until_goal_rounds(eager, 3) if isinstance(e, InterventionChosen)]
+    assert set(chosen[:2]) == ancestry and set(chosen[2:]) - ancestry, chosen
+    first = distractors(4)
+    chosen = [e.chosen for e in run_until_goal_rounds(first, 3) if isinstance(e, InterventionChosen)]
+    assert set(chosen) == ancestry and len(chosen) == 2
+    assert first.failed_rounds[first.goal] == 3 and not first.finished
+    with pytest.raises(ValueError, match="goal_first_rounds"):
+        distractors(-1).config.validate()

@@ -67,11 +67,14 @@ def test_choice_statistics_by_hand():
     events = [{"kind": "InterventionChosen", "candidates": [{"ece": 0.0}, {"ece": 0.25}]},
               {"kind": "InterventionChosen", "candidates": [{"ece": 0.0}]},
               {"kind": "Evaluated"},
-              {"kind": "InterventionChosen", "candidates": [{"ece": None}, {"ece": 0.0}]}]
+              {"kind": "InterventionChosen", "candidates": [{"ece": None}, {"ece": 0.0}]},
+              {"kind": "InterventionChosen", "ece_defined": False, "candidates": [{"ece": 0.0}, {"ece": 0.0}]}]
     st = choice_statistics(events)
-    # 1 of 3 choices had a non-zero ECE; 1 of 3 had a single candidate.
-    assert st == {"choices": 3, "nonzero_ece_fraction": pytest.approx(1 / 3),
-                  "single_candidate_fraction": pytest.approx(1 / 3)}
+    # 1 of 4 choices had a non-zero ECE; 1 of 4 had a single candidate; the last was made before
+    # the goal was in D, so of the 3 made once it was, 1 had a non-zero ECE.
+    assert st == {"choices": 4, "nonzero_ece_fraction": pytest.approx(1 / 4),
+                  "goal_seen_choices": 3, "nonzero_ece_fraction_goal_seen": pytest.approx(1 / 3),
+                  "single_candidate_fraction": pytest.approx(1 / 4)}
     assert choice_statistics([])["nonzero_ece_fraction"] is None
 
 

@@ -96,10 +96,33 @@ class DiscoveryResult:
         return sorted(out)
 
     def reachable(self, intervened: Iterable[int] | None = None, controllable: Iterable[int] = ()) -> frozenset[int]:
-        """HRC.md §3's R: found nodes outside IS ∪ CS whose estimated parents all lie in IS."""
+        """HRC.md §3's R: found nodes outside IS ∪ CS whose estimated parents all lie in IS.
+
+        Decision (indistinguishable groups): a parent outside IS counts as held when a member of its
+        group (:attr:`groups`, columns identical in every row of D) is in IS: holding one member held
+        the other in every row the estimate came from, and no data can say which of the two the child
+        needs, so intervening on the twin as well would only repeat the same rows.
+        """
         iv = set(self.intervened if intervened is None else intervened)
         skip = iv | set(controllable)
-        return frozenset(i for i in self.found if i not in skip and set(self.graph.parents[i]) <= iv)
+        return frozenset(i for i in self.found
+                         if i not in skip and all(self._held_twin(p, iv) is not None for p in self.graph.parents[i]))
+
+    def held_parents(self, i: int, intervened: Iterable[int] | None = None) -> tuple[int, ...]:
+        """i's estimated parents as the hierarchy uses them: each one outside IS replaced by its
+        indistinguishable twin in IS (see :meth:`reachable`); sorted, without repeats."""
+        iv = set(self.intervened if intervened is None else intervened)
+        held = (self._held_twin(p, iv) for p in self.graph.parents[i])
+        return tuple(sorted({p if p is not None else q for p, q in zip(held, self.graph.parents[i])}))
+
+    def _held_twin(self, p: int, intervened: set[int]) -> int | None:
+        """p itself when in IS, else the first member of p's group in IS, else None."""
+        if p in intervened:
+            return p
+        for group in self.groups:
+            if p in group:
+                return next((q for q in group if q in intervened), None)
+        return None
 
     def levels(self) -> dict[str, int]:
         """Hierarchy level of every found node (HRC.md §2); nodes not found are left out."""

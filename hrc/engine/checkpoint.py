@@ -52,9 +52,10 @@ DATA_FILES = FILES[1:]
 ENGINE_PHASES = ("choose", "sample", "recover", "discover", "train", "evaluate", "finish", "done")
 
 
-LEGACY_CONFIG = {"rank_model": "clean-rows", "episode_memory": "off"}
+LEGACY_CONFIG = {"rank_model": "clean-rows", "episode_memory": "off", "goal_first_rounds": 0}
 """What a run recorded before these settings existed ran with (not today's defaults): runs
-checkpointed before rank_model ranked on the clean-row model, and before episode_memory had none.
+checkpointed before rank_model ranked on the clean-row model, before episode_memory had none, and
+before goal_first_rounds ranked as soon as a round ended.
 Every other setting added since defaults to the behaviour it had before it existed."""
 
 

@@ -87,6 +87,8 @@ class HRCConfig:
     """Decision: a candidate at or below keep_threshold is still kept when its success ratio rose by at least this during the iteration (it is learning, not blocked by a wrong parent set)."""
     recovery_rounds: int = 2
     """Decision (recovery): a candidate that ends this many training rounds not controllable with the same estimated parents (or is set aside, judged blocked, sooner) triggers a recovery: one extra sampling of 3 × ``samples_per_iteration`` trajectories holding the members of IS ∪ CS (a third all together, a third one member alone, a third all but one member in turn, so a confounded AND parent is seen off while the rest is on), then a refit with those CS members counted as intervened, and the candidate is re-queued. At most one recovery per candidate per held set (IS ∪ CS); 0 disables."""
+    goal_first_rounds: int = 6
+    """Decision (the goal trains first): once the final goal is reachable (its estimated parents all in IS) and not yet controllable, the rule does not choose again until the goal has ended this many training rounds not controllable with the same estimated parents; each round gives it ``attempts_per_iteration`` attempts, and the recoveries of ``recovery_rounds`` run meanwhile. A further intervention cannot help a goal whose estimated parents are right (every one is held already), and the subgoals it makes reachable share the training budget with the goal; measured on the suite's distractors8 (4 seeds): the oracle rule intervened on 14 items off the goal's ancestry, all of them while the goal was reachable and training. 0: the rule chooses as soon as the round ends (the earlier behaviour)."""
     empty_recovery_rounds: int = 2
     """Decision (hidden EVs): when nothing is reachable and nothing is left to train, instead of ending "controllable set empty" at once, up to this many recovery samplings (the recovery's 3 × ``samples_per_iteration`` trajectories holding IS ∪ CS) are collected and discovery refitted, per held set. A child whose mechanism needs an unobserved step (a hidden parent) turns on in a few Δ-step explorations only, too few for SSD's BIC penalty (measured: Mini-Craft ``hidden=pickaxe``, gold ore 6 activations in D, rejected); more rows from the same states raise the evidence linearly while the penalty grows as log N. 0 disables them (also those of empty_recovery_min_positives)."""
     empty_recovery_min_positives: int = 20
@@ -161,7 +163,7 @@ class HRCConfig:
             if not isinstance(v, int) or isinstance(v, bool) or v <= 0:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
         for name in ("min_attempts", "goal_extra_attempts", "n_replay", "max_stall_rounds", "recovery_rounds",
-                     "empty_recovery_rounds", "empty_recovery_delta",
+                     "goal_first_rounds", "empty_recovery_rounds", "empty_recovery_delta",
                      "empty_recovery_min_positives", "empty_recovery_max_rounds"):
             v = getattr(self, name)
             if not isinstance(v, int) or v < 0:

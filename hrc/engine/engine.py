@@ -397,7 +397,7 @@ class HRCEngine:
         # update H: a reachable subgoal's hierarchy parents are its estimated parents (all in IS)
         self.candidates = []
         for i in reachable:
-            parents = tuple(res.graph.parents[i])
+            parents = res.held_parents(i, self.intervened)   # a twin outside IS stands for its member in IS
             if self.hierarchy.get(i) != parents:
                 self.failed_rounds.pop(i, None)  # a new estimate: its failures so far do not count against it
             if self.set_aside.get(i) == parents:
@@ -561,10 +561,11 @@ class HRCEngine:
         if pending and self._round_open(pending):
             return "train"
         # the iteration's training budget is spent (or every candidate is controllable)
+        goal_first = self._goal_trains_first(pending)
         for i in pending:
             st = self.stats.get(i, {})
             rising = self._ratio(i) >= st.get("round_start_ratio", 0.0) + cfg.min_improvement
-            if self._ratio(i) <= cfg.keep_threshold and not rising:
+            if self._ratio(i) <= cfg.keep_threshold and not rising and not (goal_first and i == self.goal):
                 self.set_aside[i] = self.hierarchy.get(i, ())
         self.candidates = [i for i in pending if i not in self.set_aside]
         self.round_attempts = 0
@@ -572,6 +573,8 @@ class HRCEngine:
             st["round_attempts"] = st["round_probes"] = 0
         if self._queue_recovery(pending):
             return "recover"
+        if goal_first:
+            return "train"   # HRCConfig.goal_first_rounds: no new choice while the reachable goal trains
         if self.controllable:
             self.iteration += 1
             return "choose"
@@ -590,6 +593,12 @@ class HRCEngine:
         if self._queue_blind_recovery():
             return "recover"
         return self._end("controllable set empty")
+
+    def _goal_trains_first(self, pending: list[int]) -> bool:
+        """HRCConfig.goal_first_rounds: the goal is reachable, not controllable, and has ended fewer than that
+        many rounds (this one included) not controllable with its current estimated parents."""
+        rounds = self.config.goal_first_rounds
+        return self.goal in pending and self.failed_rounds.get(self.goal, 0) + 1 < rounds
 
     def _undecided_children(self, held) -> list[int]:
         """Subgoals outside the held set that turned on in D, but fewer than

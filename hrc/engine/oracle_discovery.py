@@ -37,6 +37,9 @@ class OracleDiscovery:
         skip = iv | set(controllable)
         return frozenset(i for i in self.found if i not in skip)
 
+    def held_parents(self, i: int, intervened=None) -> tuple[int, ...]:
+        return tuple(self.graph.parents[i])
+
     def compare(self, truth: SubgoalGraph, twins=(), full: SubgoalGraph | None = None) -> dict:
         if full is not None and tuple(full.names) != self.names:  # hidden subgoals: see DiscoveryResult.compare
             from hrc.graphs.hidden import hidden_comparison, marginalise

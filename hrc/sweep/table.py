@@ -36,7 +36,8 @@ TABLE_CSV = "table.csv"
 TABLE_JSON = "table.json"
 NEVER = "never"
 COLUMNS = ("world", "rule", "discovery", "seed", "probes_to_success", "final_success",
-           "finish_reason", "nonzero_ece_fraction", "single_candidate_fraction", "choices",
+           "finish_reason", "nonzero_ece_fraction", "goal_seen_choices", "nonzero_ece_fraction_goal_seen",
+           "single_candidate_fraction", "choices",
            "interventions", "off_ancestry", "training_probes", "wall_seconds", "cpu_seconds", "run")
 
 
@@ -45,17 +46,24 @@ def choice_statistics(events: Sequence[dict]) -> dict:
     chosen = [e for e in events if e.get("kind") == "InterventionChosen"]
     with_ece = 0
     nonzero = 0
+    seen = seen_nonzero = 0
     single = 0
     for e in chosen:
         cands = e.get("candidates") or []
         eces = [c.get("ece") for c in cands if isinstance(c.get("ece"), (int, float))]
+        hit = any(abs(v) > 0 for v in eces)
         if eces:
             with_ece += 1
-            nonzero += any(abs(v) > 0 for v in eces)
+            nonzero += hit
+        if eces and e.get("ece_defined", True):   # the goal had turned on in D (random play reached it)
+            seen += 1
+            seen_nonzero += hit
         single += len(cands) == 1
     n = len(chosen)
     return {"choices": n,
             "nonzero_ece_fraction": nonzero / n if n and with_ece else None,
+            "goal_seen_choices": seen if with_ece else None,
+            "nonzero_ece_fraction_goal_seen": seen_nonzero / seen if seen else None,
             "single_candidate_fraction": single / n if n else None}
 
 
@@ -154,7 +162,8 @@ def read_sweep(directory: str | Path) -> pd.DataFrame:
                                for v, ok in zip(df["probes_to_success"], reached)]
     df["reached"] = reached.astype(bool)
     df["run_dir"] = [str(d / r) for r in df["run"]]
-    for col in ("final_success", "nonzero_ece_fraction", "single_candidate_fraction",
+    for col in ("final_success", "nonzero_ece_fraction", "goal_seen_choices", "nonzero_ece_fraction_goal_seen",
+                "single_candidate_fraction",
                 "training_probes", "wall_seconds", "cpu_seconds"):
-        df[col] = pd.to_numeric(df[col], errors="coerce")
+        df[col] = pd.to_numeric(df[col], errors="coerce").astype(float)   # one dtype whatever the rows hold
     return df
