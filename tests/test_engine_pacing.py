@@ -142,3 +142,36 @@ def test_the_reachable_goal_trains_before_any_further_choice():
     assert first.failed_rounds[first.goal] == 3 and not first.finished
     with pytest.raises(ValueError, match="goal_first_rounds"):
         distractors(-1).config.validate()
+
+
+@pytest.mark.slow
+def test_pregoal_sampling_holds_random_halves_of_cs_before_the_first_choice(tmp_path):
+    # the goal (ingot) has not turned on in D when the eight roots are controllable: with
+    # pregoal_samplings=1 a hybrid run first samples IS plus a random half of CS, once per held set
+    cfg = dict(env=DISTRACTORS, discovery="oracle", rule="hybrid", seed=0, budget=400_000, num_envs=32,
+               samples_per_iteration=32, delta=50, attempts_per_iteration=300, train_chunk_attempts=150,
+               eval_episodes=16, rank_rollouts=32)
+    eng = HRCEngine(HRCConfig(**cfg, pregoal_samplings=1))
+    while eng.phase != "recover":
+        eng.step()
+    assert not eng._goal_in_data() and len(eng.controllable) >= 2 and eng.pregoal_sampling_due
+    back = HRCEngine.load(eng.save(tmp_path / "ck"))            # the due sampling survives a checkpoint
+    assert back.pregoal_sampling_due and back.pregoal_samplings_used == eng.pregoal_samplings_used
+    plans = back._pregoal_plans()                                 # what the resumed run will hold
+    cs, k = set(back.controllable), len(back.controllable)
+    held = [set(p[0]) for p in plans]
+    assert all(len(p) == 1 for p in plans) and all(set(back.intervened) | cs >= h >= set(back.intervened)
+                                                   for h in held)
+    # every member of CS is held in about half of the 32 trajectories, not in all of them
+    for i in cs:
+        assert 6 <= sum(i in h for h in held) <= 26
+    assert len({frozenset(h) for h in held}) > 1 and k >= 2
+    events = eng.run(until="intervention")
+    rec = [e for e in events if e.kind == "RecoveryStarted"]
+    assert rec[0].purpose == "pregoal" and rec[0].subgoals == [] and rec[0].transitions > 0
+    # at most one per held set: a later one is held by a different IS ∪ CS
+    pre = [tuple(e.held) for e in rec if e.purpose == "pregoal"]
+    assert len(pre) == len(set(pre)) and all(e.subgoals for e in rec if e.purpose == "recovery")
+    assert events[-1].kind == "InterventionChosen"
+    plain = HRCEngine(HRCConfig(**cfg))
+    assert not [e for e in plain.run(until="intervention") if e.kind == "RecoveryStarted"]

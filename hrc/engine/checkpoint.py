@@ -198,14 +198,28 @@ def _load_reason(v: Any, ctx: Ctx) -> str | None:
     return v
 
 
-def _load_empty_recoveries(v: Any, ctx: Ctx) -> dict[tuple[int, ...], int]:
-    """Recoveries before "controllable set empty", per held set: [[held indices], rounds], ..."""
-    out = {}
-    for item in _list(v, "empty_recoveries"):
-        if not isinstance(item, list) or len(item) != 2:
-            _fail("empty_recoveries", f"holds {item!r}, expected [held subgoal indices, rounds]")
-        out[tuple(_indices(item[0], ctx, "empty_recoveries"))] = _int(item[1], "empty_recoveries rounds")
-    return out
+def _per_held_set(name: str):
+    """Loader of a count per held set, stored as [[held indices], rounds], ... (empty_recoveries, pregoal_samplings)."""
+    def load(v: Any, ctx: Ctx) -> dict[tuple[int, ...], int]:
+        out = {}
+        for item in _list(v, name):
+            if not isinstance(item, list) or len(item) != 2:
+                _fail(name, f"holds {item!r}, expected [held subgoal indices, rounds]")
+            out[tuple(_indices(item[0], ctx, name))] = _int(item[1], f"{name} rounds")
+        return out
+    return load
+
+
+def _dump_per_held_set(d: dict) -> list:
+    return [[list(k), v] for k, v in d.items()]
+
+
+def _load_bool(name: str):
+    def load(v: Any, ctx: Ctx) -> bool:
+        if not isinstance(v, bool):
+            _fail(name, f"must be true or false, got {v!r}")
+        return v
+    return load
 
 
 _same = (lambda v: v)
@@ -238,7 +252,10 @@ FIELDS: tuple[Field, ...] = (
           lambda v, c: {i: list(ps) for i, ps in _parents_map(v, c, "recovered_with").items()}, dict),
     Field("recovery_queue", list, lambda v, c: _indices(v, c, "recovery_queue"), list),
     Field("recovery_held", list, lambda v, c: _indices(v, c, "recovery_held"), list),
-    Field("empty_recoveries", lambda d: [[list(k), v] for k, v in d.items()], _load_empty_recoveries, dict),
+    Field("empty_recoveries", _dump_per_held_set, _per_held_set("empty_recoveries"), dict),
+    # pre-goal factorial samplings (HRCConfig.pregoal_samplings); absent before they existed
+    Field("pregoal_samplings_used", _dump_per_held_set, _per_held_set("pregoal_samplings_used"), dict),
+    Field("pregoal_sampling_due", _same, _load_bool("pregoal_sampling_due"), lambda: False),
 )
 """Every piece of the engine's loop state that state.json holds, in one place."""
 

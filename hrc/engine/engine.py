@@ -134,6 +134,8 @@ class HRCEngine:
         self.recovery_queue: list[int] = []              # candidates whose recovery sampling is next
         self.recovery_held: list[int] = []               # CS members held by recovery data (intervened in D)
         self.empty_recoveries: dict[tuple[int, ...], int] = {}  # recoveries with nothing reachable, per held set
+        self.pregoal_samplings_used: dict[tuple[int, ...], int] = {}  # factorial samplings before the goal, per held set
+        self.pregoal_sampling_due = False                # the next "recover" phase is a pre-goal factorial sampling
         self.goal_extra_used = 0
         self.success = 0.0
         self.finish_reason: str | None = None
@@ -575,6 +577,8 @@ class HRCEngine:
             return "recover"
         if goal_first:
             return "train"   # HRCConfig.goal_first_rounds: no new choice while the reachable goal trains
+        if self._queue_pregoal_sampling():
+            return "recover"
         if self.controllable:
             self.iteration += 1
             return "choose"
@@ -599,6 +603,28 @@ class HRCEngine:
         many rounds (this one included) not controllable with its current estimated parents."""
         rounds = self.config.goal_first_rounds
         return self.goal in pending and self.failed_rounds.get(self.goal, 0) + 1 < rounds
+
+    def _queue_pregoal_sampling(self) -> bool:
+        """HRCConfig.pregoal_samplings: before an ece/hybrid choice while the goal is not in D, a factorial
+        sampling of IS and a random half of CS is due (at most that many per held set, ≥ 2 candidates)."""
+        cfg = self.config
+        if not cfg.pregoal_samplings or cfg.rule not in ("ece", "hybrid") or len(self.controllable) < 2 \
+                or self._goal_in_data():
+            return False
+        held = tuple(self._held_set())
+        used = self.pregoal_samplings_used.get(held, 0)
+        if used >= cfg.pregoal_samplings:
+            return False
+        self.pregoal_samplings_used[held] = used + 1
+        self.pregoal_sampling_due = True
+        self.recovery_queue = []
+        return True
+
+    def _pregoal_plans(self) -> list[list[tuple[int, ...]]]:
+        """One segment per trajectory: IS, then each CS member with probability 1/2, in level order."""
+        held, cs = self._held_set(), set(self.controllable)
+        keep = self.rng.random((self.config.samples_per_iteration, len(held))) < 0.5
+        return [[tuple(i for i, k in zip(held, row) if i not in cs or k)] for row in keep]
 
     def _undecided_children(self, held) -> list[int]:
         """Subgoals outside the held set that turned on in D, but fewer than
@@ -673,10 +699,15 @@ class HRCEngine:
         # a third holds all of IS ∪ CS; a third one member alone (with what its policy makes on the way); a third
         # all but one member: an AND parent confounded with the others is then seen off while they are on
         n = cfg.samples_per_iteration
-        plans = [[tuple(held)]] * n
-        plans += [[(held[k % len(held)],)] for k in range(n)]
-        plans += [[tuple(i for i in held if i != held[k % len(held)])] for k in range(n)]
-        delta = cfg.delta if self.recovery_queue else self._empty_recovery_delta()   # nothing reachable: explore on
+        if self.pregoal_sampling_due:     # HRCConfig.pregoal_samplings: IS and a random half of CS
+            plans, delta = self._pregoal_plans(), cfg.delta
+        else:
+            plans = [[tuple(held)]] * n
+            plans += [[(held[k % len(held)],)] for k in range(n)]
+            plans += [[tuple(i for i in held if i != held[k % len(held)])] for k in range(n)]
+            delta = cfg.delta if self.recovery_queue else self._empty_recovery_delta()   # nothing reachable: explore on
+        purpose = "pregoal" if self.pregoal_sampling_due else "recovery"
+        self.pregoal_sampling_due = False
         out = self.runner.sample(held, len(plans), delta, learn=True, plans=plans)
         self.data_x = np.concatenate([self.data_x, out.x_t])
         self.data_xn = np.concatenate([self.data_xn, out.x_next])
@@ -688,7 +719,7 @@ class HRCEngine:
         for i in queue:
             self.recovered_with[i] = list(held)
         self.phase = "discover"
-        return RecoveryStarted(**self._common(), subgoals=[names[i] for i in queue],
+        return RecoveryStarted(**self._common(), purpose=purpose, subgoals=[names[i] for i in queue],
                                failed_rounds={names[i]: int(self.failed_rounds.get(i, 0)) for i in queue},
                                parents={names[i]: [names[p] for p in self.hierarchy.get(i, ())] for i in queue},
                                held=[names[i] for i in held], trajectories=out.trajectories,

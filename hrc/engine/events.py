@@ -104,7 +104,11 @@ class Evaluated(Event):
 @dataclass
 class RecoveryStarted(Event):
     """Subgoals that kept failing training with their estimated parents: more data was collected
-    holding ``held`` (IS ∪ CS) and discovery is refitted next (a GraphUpdated follows); they are re-queued."""
+    holding ``held`` (IS ∪ CS) and discovery is refitted next (a GraphUpdated follows); they are re-queued.
+
+    ``purpose`` "pregoal": a factorial sampling before a choice while the goal is not in D
+    (HRCConfig.pregoal_samplings: IS and a random half of CS per trajectory, no subgoal re-queued)."""
+    purpose: str = "recovery"
     subgoals: list[str] = field(default_factory=list)
     failed_rounds: dict[str, int] = field(default_factory=dict)     # rounds each ended not controllable
     parents: dict[str, list[str]] = field(default_factory=dict)     # the estimated parents they failed with
