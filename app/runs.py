@@ -188,16 +188,21 @@ def load_shipped(name: str) -> LoadedRun:
     return load_run_dir(RUNS_DIR / name, name, strict=False)
 
 
+def no_shipped_run_message() -> str:
+    """The one line the app shows when ``assets/runs/`` holds no recorded run."""
+    return (f"No recorded demo run in {RUNS_DIR}: record one with `python -m app.record_demo --env minicraft "
+            f"--rule hybrid --seed 0 --out assets/runs/minicraft-hybrid`, or press Step for a live run.")
+
+
 def load_default_run() -> LoadedRun:
-    """The run the Explore page opens on: the first shipped run, else the hand-made sample."""
+    """The run the Explore page opens on: the first shipped run; RunError when none ships.
+
+    Decision: the app never fabricates a run to fill the page; without a recorded one it says
+    what is missing and how to record it (``no_shipped_run_message``)."""
     names = shipped_runs()
-    if names:
-        return load_shipped(names[0])
-    from app.sample_run import sample_events, sample_summary
-    events = sample_events()
-    curve = pd.DataFrame([{"probes": e["probes"], "training_probes": e["training_probes"], "success": e["success"]}
-                          for e in events if e["kind"] == "Evaluated"])
-    return LoadedRun("sample (hand-made)", events, curve, sample_summary())
+    if not names:
+        raise RunError(no_shipped_run_message())
+    return load_shipped(names[0])
 
 
 # ------------------------------------------------------------------------- the run's worlds

@@ -80,6 +80,26 @@ def test_explore_opens_on_the_recorded_run():
     assert len(at.dataframe) >= 2            # ranking table and timeline
 
 
+def test_explore_without_a_shipped_run_says_how_to_record_one(tmp_path, monkeypatch):
+    # No run ships: the page must not fabricate one; it says what is missing and how to record it,
+    # and a live run still starts from the sidebar.
+    from app import runs as R
+    monkeypatch.setattr(R, "RUNS_DIR", tmp_path)
+    with pytest.raises(R.RunError, match="app.record_demo"):
+        R.load_default_run()
+    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    assert not at.exception, at.exception
+    assert [i.value for i in at.info] == [R.no_shipped_run_message()]
+    assert str(tmp_path) in R.no_shipped_run_message()
+    assert "Why this intervention?" not in _markdown(at)  # no panels drawn from invented events
+    for k, v in SMALL_TREE.items():
+        at.session_state[k] = v
+    at.run()
+    at.button(key="btn_step").click().run()
+    assert not at.exception, at.exception
+    assert "event 1 of 1" in _status(at)
+
+
 def test_step_changes_the_shown_state():
     at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
     # Through the widget, as a user would: the 2D-Minecraft goal widget disappears, and its value

@@ -63,16 +63,23 @@ def _shipped(name: str) -> R.LoadedRun:
 
 
 @st.cache_data(show_spinner=False, max_entries=4)
-def _default_run() -> R.LoadedRun:
+def _cached_default_run() -> R.LoadedRun:
     return R.load_default_run()
+
+
+def _default_run() -> R.LoadedRun | None:
+    """The first shipped run, or None when none ships (the page then says how to record one)."""
+    try:
+        return _cached_default_run()
+    except R.RunError:
+        return None
 
 
 @st.cache_resource(show_spinner=False, max_entries=16)
 def _truth_for_shipped(name: str):
     """Ground truth of a shipped run; SubgoalGraph is immutable, so sharing it is safe."""
     from hrc.graphs import discoverable_parents
-    run = _shipped(name) if name in R.shipped_runs() else _default_run()
-    true = R.true_graph_of(run)
+    true = R.true_graph_of(_shipped(name))
     return true, discoverable_parents(true)
 
 
@@ -89,7 +96,8 @@ def _init_state() -> None:
     defaults = {"world": "Mini-Craft", "goal": ES.DEFAULT_GOAL_MINECRAFT, "rule": "hybrid", "discovery": "ssd",
                 "seed": 0, "budget": ES.DEFAULT_BUDGET, "tree_b": 2, "tree_d": 4, "er_n": 20, "er_c": 0.5,
                 "noise": 0.1}
-    defaults.update(ES.settings_from_run_config(ss[K_RECORDED].config))
+    if ss[K_RECORDED] is not None:
+        defaults.update(ES.settings_from_run_config(ss[K_RECORDED].config))
     for k, v in defaults.items():
         key = f"ex_{k}"
         # Re-assigning keeps a value alive while its widget is not drawn (Streamlit drops the state
@@ -100,7 +108,7 @@ def _init_state() -> None:
 def _truth(run: R.LoadedRun):
     ss = st.session_state
     if ss.get(K_TRUTH) is None:
-        if run.name in R.shipped_runs() or run.summary.get("hand_made"):
+        if run.name in R.shipped_runs():
             ss[K_TRUTH] = _truth_for_shipped(run.name)
         else:
             from hrc.graphs import discoverable_parents
@@ -137,7 +145,9 @@ def _current_view() -> RunView:
             disc = discoverable_parents(true)
         return RunView("live run", live.events, None, str(live.settings.get("rule")), true, disc,
                        str(live.settings.get("env")), live, key=f"live-{id(live)}")
-    run: R.LoadedRun = ss[K_RECORDED]
+    run: R.LoadedRun | None = ss[K_RECORDED]
+    if run is None:  # no shipped run and none loaded: an empty view, the page says how to record one
+        return RunView("no recorded run", [], None, str(ss.get("ex_rule") or ""), None, None, "", key="none")
     true, disc = _truth(run)
     return RunView(run.name, run.events, run.curve, run.rule, true, disc, str(run.config.get("env") or ""),
                    key=f"recorded-{id(run)}-{run.name}")
@@ -652,7 +662,9 @@ def render() -> None:
     if ss[K_NOTICE]:
         st.toast(ss[K_NOTICE])
         ss[K_NOTICE] = None
-    if view.live is None:
+    if view.live is None and ss[K_RECORDED] is None:
+        st.info(R.no_shipped_run_message())
+    elif view.live is None:
         st.caption("A recorded run is loaded: scrub the moment slider or the timeline to replay it. "
                    "Step starts a live run with the sidebar settings.")
     if view.live is not None and view.live.running:
@@ -671,8 +683,9 @@ def _panels(view: RunView) -> None:
     ss = st.session_state
     n = len(view.events)
     if n == 0:
-        st.info("The run is starting in its worker process: the panels appear with its first event."
-                if view.live is not None and view.live.running else "The live run has no events yet: press Step.")
+        if view.live is not None:
+            st.info("The run is starting in its worker process: the panels appear with its first event."
+                    if view.live.running else "The live run has no events yet: press Step.")
         return
     if ss[K_FOLLOW] or not 1 <= ss.get(K_MOMENT, 0) <= n:
         ss[K_MOMENT] = n
