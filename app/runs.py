@@ -24,6 +24,7 @@ import io
 import json
 import logging
 import os
+import re
 import shutil
 import tempfile
 import time
@@ -345,7 +346,7 @@ def _extract(zf: zipfile.ZipFile, label: str, root: Path) -> Path:
             others[p] = info
     if "events.jsonl" not in wanted:
         raise RunError(f"{label} is not a run folder: events.jsonl is missing")
-    out = root / _slug(PurePosixPath(label).stem)
+    out = root / slug(PurePosixPath(label).stem)
     out.mkdir()
     texts: dict[str, bytes] = {}
     for fname, info in wanted.items():
@@ -523,7 +524,7 @@ def zip_directory(directory: str | Path, include_checkpoint: bool = True) -> byt
 def run_to_zip(run: LoadedRun) -> bytes:
     """Zip a loaded run's three files (events, curve, summary) for download."""
     buf = io.BytesIO()
-    base = PurePosixPath(_slug(run.name))
+    base = PurePosixPath(slug(run.name))
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
         zf.writestr(str(base / "events.jsonl"), events_jsonl(run.events))
         zf.writestr(str(base / "curve.csv"), run.curve.to_csv(index=False) if not run.curve.empty
@@ -536,8 +537,11 @@ def events_jsonl(events: list[dict]) -> str:
     return "".join(json.dumps(e, default=str) + "\n" for e in events)
 
 
-def _slug(name: str) -> str:
-    keep = "".join(ch if ch.isalnum() or ch in "-_." else "-" for ch in str(name)).strip("-.")
+def slug(text: str, max_len: int = 60) -> str:
+    """A file-name-safe form of a run or choice name (run zips, upload folders, branch folders):
+    letters, digits and ``-_.`` kept, every other run of characters one ``-``, at most ``max_len``
+    characters, never empty and never a dot-file."""
+    keep = re.sub(r"[^\w.-]+", "-", str(text))[:max_len].strip("-.")
     return keep or "run"
 
 

@@ -306,7 +306,7 @@ def test_frame_counters_never_pass_their_limit():
     # Reason: a replay trajectory ran past the episode limit and the frame said "146/100".
     assert step_counter(7, 100) == "7/100" and step_counter(100, 100) == "100/100"
     assert step_counter(146, 100) == "146"
-    src = (Path(__file__).resolve().parent.parent / "app" / "screens" / "explore.py").read_text(encoding="utf-8")
+    src = (Path(__file__).resolve().parent.parent / "app" / "screens" / "explore_panels" / "world.py").read_text(encoding="utf-8")
     assert '{**layout, "max_steps": len(steps)}' in src  # the replay counts against its trajectory length
 
 

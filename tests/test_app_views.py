@@ -146,6 +146,19 @@ def test_run_zip_round_trip(tmp_path):
     assert R.true_graph_of(back).edge_names() == R.true_graph_of(run).edge_names()
 
 
+@pytest.mark.parametrize("text, expected", [
+    ("tree-hybrid", "tree-hybrid"),            # a shipped run name is kept as it is
+    ("stone pickaxe", "stone-pickaxe"),        # a branch folder's choice: one dash per gap
+    ("../../etc/passwd", "etc-passwd"),        # never a path, never a dot-file
+    ("a / b : c", "a-b-c"),
+    ("", "run"), ("...", "run"),               # never empty
+    ("x" * 80, "x" * 60),                      # folder names stay short
+])
+def test_slug_is_one_safe_file_name(text, expected):
+    # One slug for run zips, upload folders and branch folders (it was written twice).
+    assert R.slug(text) == expected
+
+
 @pytest.mark.parametrize("files, message", [
     ({"../evil/events.jsonl": b"{}"}, "unsafe path"),
     ({"run/curve.csv": b"probes\n"}, "events.jsonl is missing"),

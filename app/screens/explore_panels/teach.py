@@ -8,13 +8,13 @@ to ``HRCEngine.step(choice=...)``). A branch is made in a background job by :mod
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import pandas as pd
 import streamlit as st
 
 from app import branching as B
+from app.runs import slug
 from app.screens.explore_panels.ranking import INFINITY, _cost, _num
 
 K_BE_RULE = "ex_be_rule"
@@ -138,10 +138,6 @@ def render_be_the_rule(live, latest: bool) -> None:
 
 
 # ------------------------------------------------------------------ branches
-def _slug(text: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "-", text).strip("-")[:60] or "run"
-
-
 def write_recorded(run, out: Path) -> Path:
     """A recorded run (events, curve, summary) as a run directory Compare can read."""
     from hrc.engine.runs import RunWriter
@@ -169,11 +165,11 @@ def _start_branch(source: dict, point: B.ChoicePoint, choice: str, folder_fn) ->
     original_dir = source["folder"]
     finish_original = original_dir is None and not source.get("finished", True) and ss.get(K_FINISH_ORIGINAL, True)
     if original_dir is None and not finish_original:  # a live or uploaded run: write it as a run folder
-        original_dir = base / f"{n:02d}-{_slug(source['name'])}"
+        original_dir = base / f"{n:02d}-{slug(source['name'])}"
         source["write"](original_dir)
     elif finish_original:
-        original_dir = base / f"{n:02d}-{_slug(source['name'])}-to-the-end"
-    out = base / f"{n:02d}-{_slug(source['name'])}-branch-it{point.iteration}-{_slug(choice)}"
+        original_dir = base / f"{n:02d}-{slug(source['name'])}-to-the-end"
+    out = base / f"{n:02d}-{slug(source['name'])}-branch-it{point.iteration}-{slug(choice)}"
     config, events, name = source["config"], source["events"], Path(original_dir).name
 
     def work(report):

@@ -1,0 +1,76 @@
+"""The progress block of a run going on in its worker: the progress bar and the Stop watcher."""
+
+from __future__ import annotations
+
+import time
+
+import streamlit as st
+
+from app.screens.explore_panels.state import K_DRAWN, K_ERROR, K_LIVE
+from app.session import LiveRun
+from app.views.style import fmt_int
+
+POLL_SECONDS = 1.0
+"""How often the invisible Run-to-end watcher fragment looks for new events. Measured: every
+fragment run costs the Streamlit server about 50 ms of CPU however little it draws (a run_every
+0.5 s fragment that draws nothing took 10 % of a core at load 7), time taken from the engine's
+worker on 2 cores; once a second keeps that at 5 % and a shown state under 2 s old."""
+PANEL_REFRESH_SECONDS = 1.0
+"""While a run goes on in its worker process, the page redraws its panels when new events have
+arrived, at most this often (so a shown state is never more than this plus one poll old).
+
+Decision: redraw on new events, rate-limited, rather than on a fixed timer: a redraw costs the
+server and the browser a few tenths of a CPU second, and on a 2-core machine that time is taken
+from the engine's worker; redrawing unchanged panels would only slow the run."""
+
+
+def progress_bar(live: LiveRun) -> None:
+    """The run's progress (drawn by each page redraw while the run goes on; Stop is in the watcher)."""
+    p = live.progress.read()
+    frac = min(1.0, p["probes"] / max(1, p["budget"]))
+    state = "Stopping: handing the engine back…" if live.stop_requested else "Running…"
+    st.progress(frac, text=f"{state} {p['steps']} events · {fmt_int(p['probes'])} of {fmt_int(p['budget'])} "
+                           f"probes · last: {p['last_event'] or 'starting'}")
+
+
+def _do_stop() -> None:
+    live: LiveRun | None = st.session_state[K_LIVE]
+    if live is not None:
+        live.stop()
+
+
+@st.fragment(run_every=POLL_SECONDS)
+def run_watcher() -> None:
+    """Draws only the Stop button: reruns the page when the worker has sent new events (at most
+    every PANEL_REFRESH_SECONDS) and once when the run has ended. Decision: a watcher that draws
+    (almost) nothing, so the frequent poll costs the server and the browser little, and the progress
+    changes only with events anyway. Stop lives here so that pressing it reruns only this fragment,
+    not the whole page: the worker is told at once."""
+    ss = st.session_state
+    live: LiveRun | None = ss.get(K_LIVE)
+    if live is None:
+        return
+    p = live.progress.read()  # also the heartbeat that keeps an open tab's worker alive
+    drawn, at = ss.get(K_DRAWN) or (0, 0.0)
+    if p["running"]:
+        st.button("Stop", icon=":material/stop:", key="btn_stop", on_click=_do_stop, type="primary",
+                  disabled=live.stop_requested)
+        ss["explore_was_running"] = True
+        if (live.n_events != drawn or live.stop_requested) and time.monotonic() - at >= PANEL_REFRESH_SECONDS:
+            st.rerun()
+    elif ss.get("explore_was_running"):
+        ss["explore_was_running"] = False
+        if p["error"]:
+            ss[K_ERROR] = f"The run stopped with an error: {p['error']}"
+        st.rerun()  # redraw the whole page with the finished run
+
+
+def draw_running(live: LiveRun, n_events: int) -> None:
+    """The block under the header while a run goes on: when it was drawn, the bar, the watcher."""
+    ss = st.session_state
+    ss[K_DRAWN] = (n_events, time.monotonic())
+    st.caption(f"Live: the panels redraw as events arrive from the run's worker process (at most every "
+               f"{PANEL_REFRESH_SECONDS:g} s) · {n_events} events · redrawn at {time.strftime('%H:%M:%S')}")
+    progress_bar(live)
+    ss["explore_was_running"] = True
+    run_watcher()

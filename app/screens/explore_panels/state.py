@@ -1,0 +1,40 @@
+"""The Explore page's session_state keys and the run view every panel draws from.
+
+All keys are prefixed and initialised only when missing (``app.screens.explore._init_state``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import pandas as pd
+
+from app.session import LiveRun
+
+K_RECORDED = "explore_recorded"        # LoadedRun shown when no live run (None: no run ships)
+K_TRUTH = "explore_truth"              # (true graph, discoverable graph) of the recorded run
+K_LIVE = "explore_live"                # LiveRun or None
+K_SOURCE = "explore_source"            # "recorded" | "live"
+K_FOLLOW = "explore_follow"            # show the latest event
+K_MOMENT = "explore_moment"            # slider value (event index)
+K_ERROR = "explore_error"              # message from the last action
+K_NOTICE = "explore_notice"
+K_UPLOAD = "explore_upload"            # (file name, env spec, description) of a valid upload
+K_UPLOAD_ERR = "explore_upload_error"
+K_DRAWN = "explore_drawn"              # (events drawn, monotonic time) of the last live redraw
+
+
+@dataclass
+class RunView:
+    """What the panels draw: events and the two reference graphs, live or recorded alike."""
+
+    name: str
+    events: list[dict]
+    curve: pd.DataFrame | None
+    rule: str
+    true_graph: object
+    disc_graph: object
+    env_spec: str
+    live: LiveRun | None = None
+    key: str = ""
+    """Identifies the run for caches: the recorded run's name, or the live run's object id."""

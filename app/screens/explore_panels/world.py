@@ -1,0 +1,53 @@
+"""The world panel of Explore: the live frame, or the replay of the last intervention sampling."""
+
+from __future__ import annotations
+
+import streamlit as st
+
+from app.screens.explore_panels.state import RunView
+from app.views.snapshot import Snapshot
+from app.views.world import action_name, backpack_html, frame_from_replay, replay_svg
+
+
+def render(view: RunView, snap: Snapshot) -> None:
+    st.markdown("##### The world")
+    goal = view.true_graph.goal_name if view.true_graph is not None else None
+    names = list(view.true_graph.names) if view.true_graph is not None else []
+    sampling = snap.last_sampling
+    replay = list((sampling or {}).get("replay") or [])
+    trajs = [t for t in replay if t.get("steps")]
+    if view.live is not None and snap.index == len(view.events) - 1 and not view.live.running:
+        frame = view.live.render_frame()
+        if frame is not None:
+            st.image(frame, caption="now", width="stretch")
+    if not trajs:
+        held = snap.intervened + snap.controllable
+        st.markdown(backpack_html(names, held, goal), unsafe_allow_html=True)
+        st.caption("No trajectory replay at this moment. Chips show what HRC controls "
+                   "(filled: intervened on or controllable).")
+        return
+    iset = (sampling or {}).get("intervention_set") or []
+    st.caption(f"Replay of the last intervention sampling, do({', '.join(iset) or 'nothing: random actions'}): "
+               f"{len(trajs)} of {sampling.get('trajectories', len(trajs))} trajectories kept for replay.")
+    c1, c2 = st.columns([1, 3])
+    k = c1.number_input("trajectory", 1, len(trajs), 1, key=f"ex_traj_{snap.index}") - 1
+    steps = trajs[k]["steps"]
+    t = c2.slider("step", 0, len(steps) - 1, len(steps) - 1, key=f"ex_step_{snap.index}_{k}")
+    step = steps[t]
+    layout = trajs[k].get("layout")
+    if layout is None and "agent" not in step:
+        # A synthetic (A-SCM) world has no grid: its state is the subgoal bits, shown as chips.
+        st.caption(f"step {t + 1}/{len(steps)} · action a = {step.get('action')} · "
+                   "a synthetic world's state is its subgoal bits:")
+        st.markdown(backpack_html(names, step.get("items", []), goal), unsafe_allow_html=True)
+        return
+    # The frame's own counter: the world's step after this replay step's action.
+    # The frame's counter is the replay's own step of this trajectory ("t/length"): a sampling
+    # trajectory is not an episode and may run past the world's episode step limit.
+    frame = frame_from_replay({**layout, "max_steps": len(steps)}, step, t + 1) if layout else None
+    if frame is not None:
+        st.image(frame, width="stretch")
+    else:
+        st.markdown(f'<div style="text-align:center">{replay_svg(layout, step)}</div>', unsafe_allow_html=True)
+    st.caption(f"step {t + 1}/{len(steps)} · action: {action_name(step.get('action'))}")
+    st.markdown(backpack_html(names, step.get("items", []), goal), unsafe_allow_html=True)
