@@ -19,6 +19,7 @@ beside the numbers.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
@@ -390,11 +391,12 @@ def _app_run(page, world: str, cap_s: float, stop_after_s: float | None, server_
             "browser_cpu_s": (all1 - all0) - (cpu1[0] + cpu1[1] - cpu0[0] - cpu0[1])}
 
 
-def live_runs(worlds: list[str], port: int, minecraft_cap_s: float, stop_world: str | None) -> dict:
-    """Per world: the plain-Python engine run and the app's Run to end, side by side in this run."""
+@contextlib.contextmanager
+def _warm_app_page(port: int):
+    """A Chromium page on a fresh app server with Explore drawn and the engine warm-up done, as a
+    class would find it; yields (page, server process) and closes both."""
     from playwright.sync_api import sync_playwright
 
-    out: dict = {}
     proc, _ = _start_server(port)
     try:
         with sync_playwright() as p:
@@ -403,74 +405,67 @@ def live_runs(worlds: list[str], port: int, minecraft_cap_s: float, stop_world: 
                 page = browser.new_page(viewport={"width": 1500, "height": 1200})
                 page.goto(f"http://127.0.0.1:{port}/")
                 page.wait_for_selector(IDLE, timeout=120_000)
-                time.sleep(8)  # let the warm-up (engine import, fork server) finish, as a class would
-                for world in worlds:
-                    cap = minecraft_cap_s if world == "minecraft" else 600.0
-                    load = os.getloadavg()
-                    plain = _plain_run(world, cap)
-                    app = _app_run(page, world, cap, None, proc.pid)
-                    page.get_by_role("button", name="Reset").click()
-                    page.wait_for_selector(IDLE, timeout=120_000)
-                    key = "to_success_0.5_s" if world == "minecraft" else "wall_s"
-                    ratio = (app[key] / plain[key]) if app.get(key) and plain.get(key) else None
-                    out[world] = {"config": _preset_config(world), "plain": plain, "app": app,
-                                  "ratio_app_to_plain": ratio, "ratio_of": key, "ratio_target": LIVE_TARGET_RATIO,
-                                  "ratio_met": ratio is not None and ratio <= LIVE_TARGET_RATIO,
-                                  "classroom_target_s": CLASSROOM_TARGET_S[world],
-                                  "classroom_met": app.get(key) is not None and app[key] <= CLASSROOM_TARGET_S[world],
-                                  # The page redraws only when events arrived: a gap over 2 s means no event came.
-                                  "panel_redraw_gap_under_target": (app["max_panel_redraw_gap_s"] or 0)
-                                  <= PANEL_REFRESH_TARGET_S,
-                                  "loadavg": [load, os.getloadavg()]}
-                    print(f"live {world}: app {app[key] or float('nan'):.1f} s vs plain "
-                          f"{plain[key] or float('nan'):.1f} s ({key}; ratio {ratio or float('nan'):.2f}), "
-                          f"redraw gap max {app['max_panel_redraw_gap_s']}, redraws {app['panel_redraws']}, server CPU {app['server_cpu_s']:.1f} s, "
-                          f"worker CPU {app['worker_and_children_cpu_s']:.1f} s, browser CPU {app['browser_cpu_s']:.1f} s, load {load[0]:.1f}", flush=True)
-                if stop_world:
-                    _pick_world(page, LIVE_WORLDS[stop_world])
-                    stop = _app_run(page, stop_world, 600.0, 6.0, proc.pid)
-                    out["stop"] = {"world": stop_world, "after_s": 6.0, "latency_s": stop["stop_latency_s"],
-                                   "acknowledged_s": stop["stop_acknowledged_s"],
-                                   "target_s": STOP_TARGET_S, "met": (stop["stop_latency_s"] or 99) <= STOP_TARGET_S,
-                                   "loadavg": os.getloadavg()}
-                    print(f"stop on {stop_world} after 6 s: worker told after {stop['stop_acknowledged_s']} s, run controls "
-                          f"back after {stop['stop_latency_s']} s", flush=True)
+                time.sleep(8)  # the warm-up imports the engine 3 s after the first render (and starts the fork server)
+                yield page, proc
             finally:
                 browser.close()
     finally:
         _stop(proc)
+
+
+def live_runs(worlds: list[str], port: int, minecraft_cap_s: float, stop_world: str | None) -> dict:
+    """Per world: the plain-Python engine run and the app's Run to end, side by side in this run."""
+    out: dict = {}
+    with _warm_app_page(port) as (page, proc):
+        for world in worlds:
+            cap = minecraft_cap_s if world == "minecraft" else 600.0
+            load = os.getloadavg()
+            plain = _plain_run(world, cap)
+            app = _app_run(page, world, cap, None, proc.pid)
+            page.get_by_role("button", name="Reset").click()
+            page.wait_for_selector(IDLE, timeout=120_000)
+            key = "to_success_0.5_s" if world == "minecraft" else "wall_s"
+            ratio = (app[key] / plain[key]) if app.get(key) and plain.get(key) else None
+            out[world] = {"config": _preset_config(world), "plain": plain, "app": app,
+                          "ratio_app_to_plain": ratio, "ratio_of": key, "ratio_target": LIVE_TARGET_RATIO,
+                          "ratio_met": ratio is not None and ratio <= LIVE_TARGET_RATIO,
+                          "classroom_target_s": CLASSROOM_TARGET_S[world],
+                          "classroom_met": app.get(key) is not None and app[key] <= CLASSROOM_TARGET_S[world],
+                          # The page redraws only when events arrived: a gap over 2 s means no event came.
+                          "panel_redraw_gap_under_target": (app["max_panel_redraw_gap_s"] or 0)
+                          <= PANEL_REFRESH_TARGET_S,
+                          "loadavg": [load, os.getloadavg()]}
+            print(f"live {world}: app {app[key] or float('nan'):.1f} s vs plain "
+                  f"{plain[key] or float('nan'):.1f} s ({key}; ratio {ratio or float('nan'):.2f}), "
+                  f"redraw gap max {app['max_panel_redraw_gap_s']}, redraws {app['panel_redraws']}, server CPU {app['server_cpu_s']:.1f} s, "
+                  f"worker CPU {app['worker_and_children_cpu_s']:.1f} s, browser CPU {app['browser_cpu_s']:.1f} s, load {load[0]:.1f}", flush=True)
+        if stop_world:
+            _pick_world(page, LIVE_WORLDS[stop_world])
+            stop = _app_run(page, stop_world, 600.0, 6.0, proc.pid)
+            out["stop"] = {"world": stop_world, "after_s": 6.0, "latency_s": stop["stop_latency_s"],
+                           "acknowledged_s": stop["stop_acknowledged_s"],
+                           "target_s": STOP_TARGET_S, "met": (stop["stop_latency_s"] or 99) <= STOP_TARGET_S,
+                           "loadavg": os.getloadavg()}
+            print(f"stop on {stop_world} after 6 s: worker told after {stop['stop_acknowledged_s']} s, run controls "
+                  f"back after {stop['stop_latency_s']} s", flush=True)
     return out
 
 
 def browser_steps(port: int, steps: int) -> dict:
     """In the real browser: the first Step (engine build) and later Steps on the 20-node semi-ER world."""
-    from playwright.sync_api import sync_playwright
-
-    proc, _ = _start_server(port)
-    try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-            try:
-                page = browser.new_page(viewport={"width": 1500, "height": 1200})
-                page.goto(f"http://127.0.0.1:{port}/")
-                page.wait_for_selector(IDLE, timeout=120_000)
-                time.sleep(8)  # the warm-up imports the engine 3 s after the first render
-                _pick_world(page, "Synthetic semi-ER")
-                times = []
-                for k in range(steps + 1):
-                    prev = page.evaluate("() => { const t = document.body.innerText.match(/event (\\d+) of/);"
-                                         " return t ? t[0] : ''; }")
-                    t0 = time.perf_counter()
-                    page.get_by_role("button", name="Step", exact=True).click()
-                    page.wait_for_function("(prev) => { const a = document.querySelector(\"[data-testid='stApp']\");"
-                                           " const t = document.body.innerText.match(/event (\\d+) of/);"
-                                           " return a && a.dataset.testScriptState === 'notRunning' && t && t[0] !== prev; }",
-                                           arg=prev, timeout=120_000)
-                    times.append(time.perf_counter() - t0)
-            finally:
-                browser.close()
-    finally:
-        _stop(proc)
+    with _warm_app_page(port) as (page, _):
+        _pick_world(page, "Synthetic semi-ER")
+        times = []
+        for k in range(steps + 1):
+            prev = page.evaluate("() => { const t = document.body.innerText.match(/event (\\d+) of/);"
+                                 " return t ? t[0] : ''; }")
+            t0 = time.perf_counter()
+            page.get_by_role("button", name="Step", exact=True).click()
+            page.wait_for_function("(prev) => { const a = document.querySelector(\"[data-testid='stApp']\");"
+                                   " const t = document.body.innerText.match(/event (\\d+) of/);"
+                                   " return a && a.dataset.testScriptState === 'notRunning' && t && t[0] !== prev; }",
+                                   arg=prev, timeout=120_000)
+            times.append(time.perf_counter() - t0)
     later = times[1:]
     return {"world": "semi-er:n=20,c=0.5", "first_step_s": times[0], "step_s": later,
             "median_s": statistics.median(later) if later else None,

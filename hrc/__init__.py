@@ -6,13 +6,16 @@ points: nothing of the worlds is imported until an env is made, so the import st
 (gymnasium itself, which every ``hrc`` command imports anyway).
 """
 
-GYM_ENTRY_POINTS = {
-    "hrc/Minecraft2D-v0": "hrc.envs.gym_envs:Minecraft2DEnv",
-    "hrc/MiniCraft-v0": "hrc.envs.gym_envs:MiniCraftEnv",
-    "hrc/CraftingWorld-v0": "hrc.envs.gym_envs:CraftingEnv",
-    "hrc/SubgoalGraph-v0": "hrc.envs.gym_envs:SubgoalGraphEnv",
+GYM_ENVS = {
+    "minecraft": ("hrc/Minecraft2D-v0", "hrc.envs.gym_envs:Minecraft2DEnv"),
+    "minicraft": ("hrc/MiniCraft-v0", "hrc.envs.gym_envs:MiniCraftEnv"),
+    "recipes": ("hrc/CraftingWorld-v0", "hrc.envs.gym_envs:CraftingEnv"),
+    "synthetic": ("hrc/SubgoalGraph-v0", "hrc.envs.gym_envs:SubgoalGraphEnv"),
 }
-"""Every Gymnasium id of the package and its entry point (the one table; hrc.envs.register_envs uses it)."""
+"""Every Gymnasium env of the package, the one table: the world kind it serves, its id, its entry
+point (``hrc.envs.ENV_IDS`` and :data:`GYM_ENTRY_POINTS` are read from it)."""
+GYM_ENTRY_POINTS = {env_id: entry for env_id, entry in GYM_ENVS.values()}
+"""Every Gymnasium id of the package and its entry point (hrc.envs.register_envs registers them)."""
 
 
 def register_gym_ids() -> None:

@@ -8,7 +8,8 @@ import pytest
 from hrc.engine import HRCConfig, HRCEngine, InterventionChosen
 from hrc.ranking import LearnedModel
 from hrc.ranking.data_model import AllDataModel
-from tests.test_engine_loop import small, stream
+from tests.engine_fixtures import assert_resume_is_exact
+from tests.test_engine_loop import small
 
 
 def test_defaults_and_bad_values():
@@ -47,17 +48,7 @@ def test_the_engine_ranks_on_the_model_the_option_names():
 
 @pytest.mark.parametrize("options", [dict(rank_model="clean-rows", tie_break="first-accepted"), dict()])
 def test_checkpoint_keeps_the_options_and_resume_is_exact(tmp_path, options):
-    cfg = small(discovery="ssd", **options)
-    whole = HRCEngine(cfg)
-    whole.run("end")
-    part = HRCEngine(cfg)
-    part.run("intervention")
-    part.run("intervention")
-    part.save(tmp_path / "ck")
-    resumed = HRCEngine.load(tmp_path / "ck")
-    assert resumed.config == cfg and resumed.state == part.state
-    resumed.run("end")
-    assert stream(resumed.events) == stream(whole.events)
+    assert_resume_is_exact(small(discovery="ssd", **options), tmp_path)
 
 
 def test_all_data_model_gives_the_tree_non_zero_ece_where_clean_rows_gives_none():

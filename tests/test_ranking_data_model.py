@@ -6,6 +6,7 @@ import pytest
 from hrc.discovery import TransitionData, get_method
 from hrc.ranking import LearnedModel, estimate_effects, rank
 from hrc.ranking.data_model import AllDataModel
+from tests.engine_fixtures import transitions_from_rows
 
 NAMES = ("a", "b", "e", "c", "d", "goal")
 # (X_t items, X_{t+1} items, rows): random play from the empty state (IS = {}). The true story:
@@ -20,14 +21,7 @@ ROWS = [
 
 
 def hand_made(rows=ROWS, actions=None):
-    x, xn = [], []
-    for before, after, count in rows:
-        for _ in range(count):
-            x.append([n in before for n in NAMES])
-            xn.append([n in after for n in NAMES])
-    x, xn = np.array(x, dtype=np.uint8), np.array(xn, dtype=np.uint8)
-    a = np.zeros(len(x), dtype=np.int64) if actions is None else actions
-    return x, xn, a
+    return transitions_from_rows(rows, NAMES, actions)
 
 
 def idx(*names):

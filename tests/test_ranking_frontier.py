@@ -5,11 +5,12 @@ import json
 import numpy as np
 import pytest
 
-from hrc.engine import HRCConfig, HRCEngine, InterventionChosen
+from hrc.engine import HRCConfig, InterventionChosen
 from hrc.ranking import FRONTIER_DECIDED, UNDEFINED_ECE, frontier_effects, frontier_of, rank
 from hrc.ranking.data_model import AllDataModel
 from hrc.ranking.ece import draw_uniforms
-from tests.test_engine_loop import small, stream
+from tests.engine_fixtures import assert_resume_is_exact, transitions_from_rows
+from tests.test_engine_loop import small
 
 NAMES = ("a", "b", "c", "goal")
 # random play from the empty state: a and b turn on; with a on, c turns on (a → c); b leads
@@ -19,13 +20,7 @@ ROWS = [((), (), 40), ((), ("a",), 10), ((), ("b",), 10),
 
 
 def model():
-    x, xn = [], []
-    for before, after, count in ROWS:
-        for _ in range(count):
-            x.append([n in before for n in NAMES])
-            xn.append([n in after for n in NAMES])
-    x, xn = np.array(x, dtype=np.uint8), np.array(xn, dtype=np.uint8)
-    return AllDataModel.fit(x, xn, np.zeros(len(x), dtype=np.int64), NAMES, "goal")
+    return AllDataModel.fit(*transitions_from_rows(ROWS, NAMES), NAMES, "goal")
 
 
 def i(*names):
@@ -108,15 +103,5 @@ def test_option_round_trips_through_json_and_the_cli_set():
 
 def test_checkpoint_keeps_the_option_and_resume_is_exact(tmp_path):
     # tree b=2, d=4 (seed 3): the goal stays unseen for the first choices, so the score decides some of them
-    cfg = small(env="tree:b=2,d=4", discovery="ssd", pregoal_score="frontier")
-    whole = HRCEngine(cfg)
-    whole.run("end")
-    part = HRCEngine(cfg)
-    part.run("intervention")
-    part.run("intervention")
-    part.save(tmp_path / "ck")
-    resumed = HRCEngine.load(tmp_path / "ck")
-    assert resumed.config == cfg and resumed.state == part.state
-    resumed.run("end")
-    assert stream(resumed.events) == stream(whole.events)
+    whole = assert_resume_is_exact(small(env="tree:b=2,d=4", discovery="ssd", pregoal_score="frontier"), tmp_path)
     assert any(isinstance(e, InterventionChosen) and FRONTIER_DECIDED in e.tie_break for e in whole.events)

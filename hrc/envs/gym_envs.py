@@ -30,6 +30,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from hrc import GYM_ENVS
 from hrc.graphs import SubgoalGraph
 from hrc.envs.crafting import BatchedCraftingWorld
 from hrc.envs.recipes import RecipeBook, builtin_book, load_recipe_book
@@ -73,6 +74,16 @@ class _WorldEnv(gym.Env):
         self.action_space = spaces.Discrete(self.n_actions)
         self.observation_space = spaces.Box(0.0, 1.0, (world.obs_dim,), np.float32)
         self._finished = True
+
+    def _reset_world(self, seed: int | None, options: dict | None) -> None:
+        """The reset every view shares: seed ``np_random`` (Gymnasium's rule), let the world draw
+        from it, then start from ``options["state"]`` when given."""
+        super().reset(seed=seed)
+        state = _reset_options(options)
+        self.world._rng = self.np_random
+        self.world.reset()
+        if state is not None:
+            self.world.set_state(state)
 
     def render(self):
         if self.render_mode == "rgb_array":
@@ -144,12 +155,7 @@ class CraftingEnv(_WorldEnv):
         return {"ev": ev, "items": self._items.copy(), "under": self._under_names[under + 1]}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        state = _reset_options(options)
-        self.world._rng = self.np_random
-        self.world.reset()
-        if state is not None:
-            self.world.set_state(state)
+        self._reset_world(seed, options)
         self._finished = bool(self.world._bits[0] >> self.goal & 1) or int(self.world._t[0]) >= self.max_steps
         self._refresh_item_cache(int(self.world._bits[0]))
         under = int(self.world.under()[0])
@@ -235,12 +241,7 @@ class SubgoalGraphEnv(_WorldEnv):
         return {"ev": ev, "items": items}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        state = _reset_options(options)
-        self.world._rng = self.np_random
-        self.world.reset()
-        if state is not None:
-            self.world.set_state(state)
+        self._reset_world(seed, options)
         self._finished = bool(self.world._state[0, self.goal]) or int(self.world._t[0]) >= self.max_steps
         return self.world.obs()[0], self._info()
 
@@ -257,12 +258,8 @@ class SubgoalGraphEnv(_WorldEnv):
         return obs, (1.0 if terminated else 0.0), terminated, truncated, self._info()
 
 
-ENV_IDS = {
-    "minecraft": "hrc/Minecraft2D-v0",
-    "minicraft": "hrc/MiniCraft-v0",
-    "recipes": "hrc/CraftingWorld-v0",
-    "synthetic": "hrc/SubgoalGraph-v0",
-}
+ENV_IDS = {kind: env_id for kind, (env_id, _) in GYM_ENVS.items()}
+"""The Gymnasium id of each world kind (from :data:`hrc.GYM_ENVS`)."""
 
 
 def register_envs() -> None:
