@@ -165,10 +165,8 @@ class LiveRun:
 
     def _in_process_worker(self) -> bool:
         """A real engine runs in a worker process; stand-ins (no checkpoints) in a thread."""
-        try:
-            from hrc.engine import HRCEngine
-        except ImportError:
-            return False
+        from hrc.engine import HRCEngine  # a required part of the package: no fallback
+
         return isinstance(self.engine, HRCEngine)
 
     def stop(self) -> None:

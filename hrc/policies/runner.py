@@ -316,14 +316,6 @@ class HierarchicalRunner:
             learner.store(int(L), int(m.sum()), obs=self.fobs[envs[m], p[m]], next_obs=self.obs[envs[m]], goal=g[m],
                           action=choice[m], reward=reward[m], discount=discount[m], next_items=items[envs[m]])
 
-    # ================================================================== checkpoints
-    def state_arrays(self) -> dict[str, np.ndarray]:
-        return {"runner_obs": self.obs, "runner_items": self.items}
-
-    def load_state_arrays(self, arrays) -> None:
-        self.obs = np.array(arrays["runner_obs"], dtype=np.float32)
-        self.items = np.array(arrays["runner_items"], dtype=bool)
-
 
 class _PolicyReacher:
     """The runner as a :class:`hrc.discovery.collect.Reacher`: reaching follows the hierarchical policies."""
