@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 from hrc.graphs import AND, SubgoalGraph
+from hrc.graphs.activation import parents_needed
 
 INF = math.inf
 
@@ -52,7 +53,7 @@ class CostGraph:
     @classmethod
     def from_subgoal_graph(cls, g: SubgoalGraph) -> "CostGraph":
         is_and = tuple(t == AND for t in g.types)
-        need = tuple(0 if not ps else (len(ps) if a else 1) for ps, a in zip(g.parents, is_and))
+        need = tuple(int(k) for k in parents_needed([len(ps) for ps in g.parents], is_and))
         return cls(g.n, int(g.goal), tuple(g.parents), tuple(g.children), is_and, need,
                    tuple(g.topological_order))
 

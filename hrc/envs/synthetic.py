@@ -27,6 +27,7 @@ from typing import Mapping
 import numpy as np
 
 from hrc.graphs import SubgoalGraph
+from hrc.graphs.activation import can_turn_on
 
 DEFAULT_NOISE = 0.1
 DEFAULT_FALSE_RATE = 0.0
@@ -155,7 +156,7 @@ class BatchedSyntheticWorld:
         offset = np.arange(total) - np.repeat(np.cumsum(deg) - deg, deg)
         parents = self._flat_parents[np.repeat(self._ptr[nodes], deg) + offset]
         on = np.bincount(which, weights=self._state[rows[which], parents], minlength=len(nodes))
-        return np.where(deg == 0, True, np.where(self._is_and[nodes], on == deg, on > 0))
+        return can_turn_on(on, deg, self._is_and[nodes])
 
     def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         a = np.asarray(actions, dtype=np.int64)

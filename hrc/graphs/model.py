@@ -27,6 +27,8 @@ from typing import Iterable, Mapping, Sequence
 import networkx as nx
 import numpy as np
 
+from hrc.graphs.activation import can_turn_on
+
 ACTION = "A"
 AND = "and"
 OR = "or"
@@ -214,10 +216,8 @@ class SubgoalGraph:
     def can_activate(self, node: int, on: np.ndarray) -> bool:
         """Whether ``node``'s AND/OR condition holds given the boolean on-vector ``on``."""
         ps = self.parents[node]
-        if not ps:
-            return True
-        vals = on[list(ps)]
-        return bool(vals.all() if self.types[node] == AND else vals.any())
+        on_parents = int(np.count_nonzero(on[list(ps)])) if ps else 0
+        return bool(can_turn_on(on_parents, len(ps), self.types[node] == AND))
 
     def achievable(self, start: np.ndarray | None = None) -> np.ndarray:
         """Boolean vector of nodes that can be turned on (closure under the AND/OR rules)."""

@@ -21,6 +21,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from hrc.graphs.activation import can_turn_on
 from hrc.policies.config import PolicyConfig
 from hrc.policies.networks import GoalQNet
 from hrc.policies.replay import ReplayBuffer
@@ -78,10 +79,8 @@ class HierarchicalDQN:
         valid = np.zeros((len(goals), self.n + 1), dtype=bool)
         valid[:, : self.n] = par & ~items
         if self.cfg.mask_self_by_type:
-            held = par & items
-            all_held = (held == par).all(axis=1)
-            any_held = held.any(axis=1) | ~par.any(axis=1)
-            valid[:, self.n] = np.where(self.is_and[goals], all_held, any_held)
+            held = (par & items).sum(axis=1)
+            valid[:, self.n] = can_turn_on(held, par.sum(axis=1), self.is_and[goals])
         else:
             valid[:, self.n] = True
         valid[~valid.any(axis=1), self.n] = True  # never leave a chooser without a choice
