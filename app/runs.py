@@ -24,6 +24,7 @@ import io
 import json
 import logging
 import os
+import re
 import shutil
 import tempfile
 import time
@@ -188,16 +189,21 @@ def load_shipped(name: str) -> LoadedRun:
     return load_run_dir(RUNS_DIR / name, name, strict=False)
 
 
+def no_shipped_run_message() -> str:
+    """The one line the app shows when ``assets/runs/`` holds no recorded run."""
+    return (f"No recorded demo run in {RUNS_DIR}: record one with `python -m app.record_demo --env minicraft "
+            f"--rule hybrid --seed 0 --out assets/runs/minicraft-hybrid`, or press Step for a live run.")
+
+
 def load_default_run() -> LoadedRun:
-    """The run the Explore page opens on: the first shipped run, else the hand-made sample."""
+    """The run the Explore page opens on: the first shipped run; RunError when none ships.
+
+    Decision: the app never fabricates a run to fill the page; without a recorded one it says
+    what is missing and how to record it (``no_shipped_run_message``)."""
     names = shipped_runs()
-    if names:
-        return load_shipped(names[0])
-    from app.sample_run import sample_events, sample_summary
-    events = sample_events()
-    curve = pd.DataFrame([{"probes": e["probes"], "training_probes": e["training_probes"], "success": e["success"]}
-                          for e in events if e["kind"] == "Evaluated"])
-    return LoadedRun("sample (hand-made)", events, curve, sample_summary())
+    if not names:
+        raise RunError(no_shipped_run_message())
+    return load_shipped(names[0])
 
 
 # ------------------------------------------------------------------------- the run's worlds
@@ -340,7 +346,7 @@ def _extract(zf: zipfile.ZipFile, label: str, root: Path) -> Path:
             others[p] = info
     if "events.jsonl" not in wanted:
         raise RunError(f"{label} is not a run folder: events.jsonl is missing")
-    out = root / _slug(PurePosixPath(label).stem)
+    out = root / slug(PurePosixPath(label).stem)
     out.mkdir()
     texts: dict[str, bytes] = {}
     for fname, info in wanted.items():
@@ -518,7 +524,7 @@ def zip_directory(directory: str | Path, include_checkpoint: bool = True) -> byt
 def run_to_zip(run: LoadedRun) -> bytes:
     """Zip a loaded run's three files (events, curve, summary) for download."""
     buf = io.BytesIO()
-    base = PurePosixPath(_slug(run.name))
+    base = PurePosixPath(slug(run.name))
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
         zf.writestr(str(base / "events.jsonl"), events_jsonl(run.events))
         zf.writestr(str(base / "curve.csv"), run.curve.to_csv(index=False) if not run.curve.empty
@@ -531,8 +537,11 @@ def events_jsonl(events: list[dict]) -> str:
     return "".join(json.dumps(e, default=str) + "\n" for e in events)
 
 
-def _slug(name: str) -> str:
-    keep = "".join(ch if ch.isalnum() or ch in "-_." else "-" for ch in str(name)).strip("-.")
+def slug(text: str, max_len: int = 60) -> str:
+    """A file-name-safe form of a run or choice name (run zips, upload folders, branch folders):
+    letters, digits and ``-_.`` kept, every other run of characters one ``-``, at most ``max_len``
+    characters, never empty and never a dot-file."""
+    keep = re.sub(r"[^\w.-]+", "-", str(text))[:max_len].strip("-.")
     return keep or "run"
 
 
