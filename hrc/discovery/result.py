@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Iterable
 
 import numpy as np
 
 from hrc.graphs import ACTION, AND, OR, SubgoalGraph, compare_graphs, discoverable_parents
+from hrc.graphs.activation import can_turn_on
 
 
 @dataclass(frozen=True)
@@ -31,11 +33,17 @@ class Mechanisms:
     def n(self) -> int:
         return len(self.parents)
 
+    @cached_property
     def _matrix(self) -> np.ndarray:
+        """(n, n) parent matrix, built once per instance (the rollouts call prob_on many times)."""
         m = np.zeros((self.n, self.n), dtype=np.float32)
         for i, ps in enumerate(self.parents):
             m[list(ps), i] = 1.0
         return m
+
+    @cached_property
+    def _n_parents(self) -> np.ndarray:
+        return np.array([len(p) for p in self.parents])
 
     def prob_on(self, x: np.ndarray) -> np.ndarray:
         """(B, n) probabilities that each subgoal is on after one random step from states x (B, n)."""
@@ -43,10 +51,8 @@ class Mechanisms:
         if x.ndim != 2 or x.shape[1] != self.n:
             raise ValueError(f"prob_on expects states of shape (B, {self.n}), got {x.shape}")
         xb = x.astype(bool)
-        m = self._matrix()
-        k = np.array([len(p) for p in self.parents])
-        cnt = xb.astype(np.float32) @ m                      # on-parents per node
-        cond = np.where(self.is_and, cnt >= k, cnt > 0) | (k == 0)
+        cnt = xb.astype(np.float32) @ self._matrix            # on-parents per node
+        cond = can_turn_on(cnt, self._n_parents, self.is_and)
         p = np.where(cond, self.q_true, self.q_false) * self.found
         return np.where(xb, 1.0, p)
 

@@ -26,12 +26,8 @@ RANK_MODELS = ("all-data", "clean-rows")
 
 def discovery_names() -> tuple[str, ...]:
     """Valid ``discovery`` values: the discovery package's methods plus ``oracle``."""
-    try:
-        from hrc.discovery import METHOD_NAMES
-        names = tuple(METHOD_NAMES)
-    except ImportError:
-        names = ("ssd", "ssd-l0", "sdi")
-    return names + (ORACLE_DISCOVERY,)
+    from hrc.discovery import METHOD_NAMES   # imported here: hrc.discovery imports the engine's neighbours
+    return tuple(METHOD_NAMES) + (ORACLE_DISCOVERY,)
 
 
 PACING_MODES = ("per-candidate", "shared")

@@ -21,6 +21,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from hrc.graphs import SubgoalGraph
+from hrc.graphs.activation import can_turn_on
 
 DEFAULT_NOISE = 0.1
 """ρ of the A-SCM (HRC.md §2): an activation that is due fails with probability ρ."""
@@ -77,8 +78,7 @@ class TrueModel:
     def prob_on(self, x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=bool)
         on_parents = (self._child_parent @ x.T.astype(np.int32)).T     # (B, n): parents that are on
-        condition = np.where(self.graph.is_and, on_parents >= self._parent_counts, on_parents >= 1)
-        condition |= self._parent_counts == 0                          # roots: children of A
+        condition = can_turn_on(on_parents, self._parent_counts, self.graph.is_and)
         return np.where(x, 1.0, np.where(condition, self._p_due, 0.0))
 
     def __repr__(self) -> str:
