@@ -33,6 +33,7 @@ import math
 import os
 import shutil
 from dataclasses import dataclass
+from dataclasses import fields as dataclass_fields
 from pathlib import Path
 from typing import Any, Callable
 
@@ -41,6 +42,7 @@ import torch
 
 from hrc.limits import MAX_TORCH_STATE_BYTES, check_npz, check_zip_size
 
+from hrc.engine.candidate_stats import CandidateStats
 from hrc.engine.config import HRCConfig
 from hrc.engine.events import PHASES as PROBE_PHASES, Evaluated, event_from_dict
 
@@ -151,19 +153,23 @@ def _load_phase(v: Any, ctx: Ctx) -> str:
     return v
 
 
-def _load_stats(v: Any, ctx: Ctx) -> dict[int, dict]:
+def _load_stats(v: Any, ctx: Ctx) -> dict[int, CandidateStats]:
+    """Per subgoal its CandidateStats; the round fields may be absent (checkpoints before rounds)."""
     out = {}
     for k, st in _dict(v, "stats").items():
         i = _key(k, ctx, "stats")
-        st = dict(_dict(st, f"stats[{k}]"))
-        st["window"] = [bool(_int(int(w) if isinstance(w, bool) else w, f"stats[{k}].window", 0, 2))
-                        for w in _list(st.get("window"), f"stats[{k}].window")]
+        st = _dict(st, f"stats[{k}]")
+        unknown = sorted(set(st) - {f.name for f in dataclass_fields(CandidateStats)})
+        if unknown:
+            _fail(f"stats[{k}]", f"has unknown fields {', '.join(unknown)}")
+        rec = CandidateStats(window=[bool(_int(int(w) if isinstance(w, bool) else w, f"stats[{k}].window", 0, 2))
+                                     for w in _list(st.get("window"), f"stats[{k}].window")])
         for c in ("attempts", "probes", "round_attempts", "round_probes"):
             if c in st or c in ("attempts", "probes"):
-                st[c] = _int(st.get(c), f"stats[{k}].{c}")
+                setattr(rec, c, _int(st.get(c), f"stats[{k}].{c}"))
         if "round_start_ratio" in st:
-            st["round_start_ratio"] = _float(st["round_start_ratio"], f"stats[{k}].round_start_ratio", 0, 1)
-        out[i] = st
+            rec.round_start_ratio = _float(st["round_start_ratio"], f"stats[{k}].round_start_ratio", 0, 1)
+        out[i] = rec
     return out
 
 
@@ -231,7 +237,7 @@ FIELDS: tuple[Field, ...] = (
     Field("hierarchy", _dump_parents, lambda v, c: _parents_map(v, c, "hierarchy")),
     Field("candidates", list, lambda v, c: _indices(v, c, "candidates")),
     Field("set_aside", _dump_parents, lambda v, c: _parents_map(v, c, "set_aside")),
-    Field("stats", lambda d: {str(k): v for k, v in d.items()}, _load_stats),
+    Field("stats", lambda d: {str(k): v.to_dict() for k, v in d.items()}, _load_stats),
     Field("g_costs", lambda d: {str(k): v for k, v in d.items()},
           lambda v, c: {_key(k, c, "g_costs"): _float(x, f"g_costs[{k}]") for k, x in _dict(v, "g_costs").items()}),
     Field("cum_cost", _same, lambda v, c: _float(v, "cum_cost", 0)),

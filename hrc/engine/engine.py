@@ -65,6 +65,7 @@ from typing import Callable
 import numpy as np
 import torch
 
+from hrc.engine.candidate_stats import CandidateStats
 from hrc.engine.config import ORACLE_DISCOVERY, HRCConfig
 from hrc.engine.events import (Evaluated, Event, Finished, GraphUpdated, InterventionChosen, InterventionSampled,
                                RecoveryStarted, SubgoalsTrained)
@@ -122,7 +123,7 @@ class HRCEngine:
         self.hierarchy: dict[int, tuple[int, ...]] = {}  # H: subgoal -> hierarchy parents (levels derive)
         self.candidates: list[int] = []  # reachable subgoals being trained
         self.set_aside: dict[int, tuple[int, ...]] = {}  # failed candidates and the parents they failed with
-        self.stats: dict[int, dict] = {}  # per subgoal: window, attempts, probes, round_attempts, round_probes
+        self.stats: dict[int, CandidateStats] = {}  # per subgoal: its training record
         self.g_costs: dict[int, float] = {}
         self.cum_cost = 0.0
         self.plan: list[int] = []        # hybrid: remaining members of the chosen subset
@@ -454,44 +455,42 @@ class HRCEngine:
         if self.goal in self.controllable:  # improving the goal policy is not bound to an iteration's budget
             chunk = min(cfg.train_chunk_attempts, cfg.goal_extra_attempts - self.goal_extra_used)
         active = list(goals)
-        assigned = {"n": 0, "rr": 0}
+        assigned = 0          # attempts handed out in this chunk
+        turn = 0              # round-robin position over ``active``
         for i in goals:
-            st = self.stats.setdefault(i, {"window": [], "attempts": 0, "probes": 0})
-            st.setdefault("round_attempts", 0)
-            st.setdefault("round_probes", 0)
-            if st["round_attempts"] == 0:
-                st["round_start_ratio"] = self._ratio(i)
+            st = self.stats.setdefault(i, CandidateStats())
+            if st.round_attempts == 0:
+                st.round_start_ratio = st.ratio
 
         # per-candidate pacing: attempts each candidate may still start in this round
-        left = {i: cfg.attempts_per_iteration - self.stats[i]["round_attempts"] for i in goals}
+        left = {i: cfg.attempts_per_iteration - self.stats[i].round_attempts for i in goals}
 
         def pick(k: int) -> np.ndarray:
+            nonlocal assigned, turn
             out = []
-            while len(out) < k and assigned["n"] < chunk and active:
-                i = active[assigned["rr"] % len(active)]
+            while len(out) < k and assigned < chunk and active:
+                i = active[turn % len(active)]
                 if per_candidate and i not in self.controllable and left[i] <= 0:
                     active.remove(i)  # its round budget is spent; the others go on
                     continue
                 left[i] -= 1
                 out.append(i)
-                assigned["rr"] += 1
-                assigned["n"] += 1
+                turn += 1
+                assigned += 1
             return np.array(out, dtype=np.int64)
 
         def report(g: np.ndarray, ok: np.ndarray, steps: np.ndarray) -> None:
             for gi, oi, si in zip(g.tolist(), ok.tolist(), steps.tolist()):
                 st = self.stats[gi]
-                st["probes"] += int(si)
-                st["round_probes"] += int(si)
+                st.probes += int(si)
+                st.round_probes += int(si)
                 if gi in self.controllable and gi != self.goal:
                     continue  # accepted while this attempt was in flight: its ratio is settled
-                st["window"] = (st["window"] + [bool(oi)])[-cfg.success_window:]
-                st["attempts"] += 1
-                st["round_attempts"] += 1
+                st.record(bool(oi), cfg.success_window)
                 if gi == self.goal and gi in self.controllable:
                     self.goal_extra_used += 1
-                if gi not in self.controllable and self._ratio(gi) >= cfg.controllable_threshold \
-                        and len(st["window"]) >= cfg.min_attempts:
+                if gi not in self.controllable and st.ratio >= cfg.controllable_threshold \
+                        and len(st.window) >= cfg.min_attempts:
                     self._accept(gi)
                     if gi in active and gi != self.goal:
                         active.remove(gi)
@@ -503,17 +502,16 @@ class HRCEngine:
             cap = cfg.budget - self.training_probes
             spent = self.runner.run_attempts(pick, report, learn=True, explore_goals=explore, probe_cap=cap)
         self.probes["training"] += spent
-        self.round_attempts += max(assigned["n"], chunk if not goals else 0)
+        self.round_attempts += max(assigned, chunk if not goals else 0)
         self.phase = "evaluate"
-        results = [{"subgoal": self.names[i], "attempts": self.stats[i]["round_attempts"],
-                    "success": self._ratio(i), "probes": self.stats[i]["round_probes"],
+        results = [{"subgoal": self.names[i], "attempts": self.stats[i].round_attempts,
+                    "success": self._ratio(i), "probes": self.stats[i].round_probes,
                     "accepted": i in self.controllable or i in self.intervened} for i in goals]
         return SubgoalsTrained(**self._common(), results=results, controllable=[self.names[i] for i in self.controllable],
                                round_attempts=self.round_attempts)
 
     def _ratio(self, i: int) -> float:
-        w = self.stats.get(i, {}).get("window", [])
-        return float(np.mean(w)) if w else 0.0
+        return self.stats[i].ratio if i in self.stats else 0.0
 
     def _accept(self, i: int) -> None:
         """Candidate i joins CS; g(i) = the HRC.md §5 cost accumulated so far (|IS| + 1 per subgoal)."""
@@ -565,14 +563,14 @@ class HRCEngine:
         # the iteration's training budget is spent (or every candidate is controllable)
         goal_first = self._goal_trains_first(pending)
         for i in pending:
-            st = self.stats.get(i, {})
-            rising = self._ratio(i) >= st.get("round_start_ratio", 0.0) + cfg.min_improvement
+            start = self.stats[i].round_start_ratio if i in self.stats else 0.0
+            rising = self._ratio(i) >= start + cfg.min_improvement
             if self._ratio(i) <= cfg.keep_threshold and not rising and not (goal_first and i == self.goal):
                 self.set_aside[i] = self.hierarchy.get(i, ())
         self.candidates = [i for i in pending if i not in self.set_aside]
         self.round_attempts = 0
         for st in self.stats.values():
-            st["round_attempts"] = st["round_probes"] = 0
+            st.new_round()
         if self._queue_recovery(pending):
             return "recover"
         if goal_first:
@@ -667,7 +665,8 @@ class HRCEngine:
         cfg = self.config
         if cfg.pacing == "shared":
             return self.round_attempts < cfg.attempts_per_iteration
-        return any(self.stats.get(i, {}).get("round_attempts", 0) < cfg.attempts_per_iteration for i in pending)
+        return any((self.stats[i].round_attempts if i in self.stats else 0) < cfg.attempts_per_iteration
+                   for i in pending)
 
     # ------------------------------------------------------------------ recover
     def _held_set(self) -> list[int]:
