@@ -33,7 +33,9 @@ def marginalised_of(view):
     live = getattr(view, "live", None)
     world = getattr(getattr(live, "engine", None), "world", None)
     if world is not None:
-        return getattr(world, "marginalised", None)
+        from hrc.envs.hidden_world import HiddenEVWorld
+
+        return world.marginalised if isinstance(world, HiddenEVWorld) else None
     hidden = next((e.get("hidden") for e in reversed(getattr(view, "events", None) or [])
                    if e.get("kind") == "GraphUpdated" and e.get("hidden")), None)
     if not hidden or not getattr(view, "env_spec", "") or view.true_graph is None:

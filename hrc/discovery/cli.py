@@ -25,7 +25,7 @@ import numpy as np
 from hrc.discovery.collect import DEFAULT_CHAIN, DEFAULT_DELTA
 from hrc.discovery.data import load_npz
 from hrc.discovery.methods import METHOD_NAMES, get_method
-from hrc.envs.hidden_world import world_twin_groups
+from hrc.envs.hidden_world import HiddenEVWorld, world_twin_groups
 
 DEFAULT_SAMPLES = 128
 DEFAULT_NUM_ENVS = 64
@@ -118,8 +118,8 @@ def run_env(args) -> dict:
                 data = data.concat(collect(iv, False, None))
                 result = method.fit(data, goal=truth.goal)
                 bar.update(1)
-    out = report(result, truth, world_twin_groups(world), getattr(world, "full_graph", None))
-    if hasattr(world, "marginalised"):
+    out = report(result, truth, world_twin_groups(world), world.full_graph)
+    if isinstance(world, HiddenEVWorld):
         out["hidden"] = world.marginalised.to_dict()
     out["env"] = args.env
     out["probes"] = probes

@@ -195,7 +195,7 @@ def sample_plans(world, reacher: Reacher, plans: Sequence[Plan], delta: int, *, 
         for b, r in rec.items():
             step = {"items": [int(i) for i in np.flatnonzero(items[b])], "action": int(actions[b]),
                     "phase": "explore" if exploring[b] else "reach"}
-            if hasattr(world, "agent_pos"):
+            if world.agent_pos is not None:  # a world with a map (crafting)
                 step["agent"] = [int(v) for v in world.agent_pos[b]]
             r["steps"].append(step)
         reach_steps[reaching] += 1
@@ -330,7 +330,7 @@ def collect_interventions(world, controllers: Controller | Mapping[int, Controll
         random_play = not iv
     plans = chain_plans(iv, int(n_samples), rng, random_play=random_play, chain=chain)
     world.reset(seed=int(rng.integers(2**31 - 1)))
-    describe = getattr(world, "describe_layout", None)
+    describe = world.describe_layout
     out = sample_plans(world, ControllerReacher(world, controllers, rng), plans, int(delta),
                        n_replay=int(record), describe=describe, progress=progress)
     if len(out.action) == 0:

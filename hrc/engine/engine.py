@@ -104,7 +104,7 @@ class HRCEngine:
         self.goal = int(self.true_graph.goal)
         self._check_goal_reachable()
         # the world as the agent's policies step it: with its episode memory (HRCConfig.episode_memory)
-        hides = bool(getattr(self.world, "hidden_names", ()))
+        hides = bool(self.world.hidden_names)
         use_memory = cfg.episode_memory == "on" or (cfg.episode_memory == "auto" and hides)
         agent_world = EpisodeMemory(self.world) if use_memory else self.world
         self.learner = HierarchicalDQN(agent_world.obs_dim, self.n, self.world.n_actions, cfg.policy,
@@ -159,7 +159,7 @@ class HRCEngine:
 
     def _achievable(self) -> np.ndarray:
         """Subgoals some action sequence can achieve; in a crafting world only objects on the map count."""
-        book, counts = getattr(self.world, "book", None), getattr(self.world, "counts", None)
+        book, counts = self.world.book, self.world.counts
         if book is None or counts is None:
             return self.true_graph.achievable()
         ok = np.zeros(len(book.items), dtype=bool)
@@ -170,7 +170,7 @@ class HRCEngine:
                 i = book.item_index(r.item)
                 if not ok[i] and counts.get(r.at, 0) > 0 and all(ok[book.item_index(q)] for q in r.requires):
                     ok[i] = changed = True
-        return ok[getattr(self.world, "visible", slice(None))]  # a HiddenEVWorld: the agent's subgoals
+        return ok[self.world.visible]  # the agent's subgoals (a HiddenEVWorld sees only some)
 
     # ================================================================== the loop
     def step(self, choice: int | str | None = None) -> Event:
@@ -341,7 +341,7 @@ class HRCEngine:
     def _true_model(self):
         from hrc.ranking import TrueModel
 
-        if hasattr(self.world, "noise"):  # synthetic A-SCM: every due node activates each step w.p. 1 - ρ
+        if self.world.noise is not None:  # synthetic A-SCM: every due node activates each step w.p. 1 - ρ
             return TrueModel(self.true_graph, 1.0, noise=float(self.world.noise))
         return TrueModel(self.true_graph, self.config.oracle_activation_prob, noise=0.0)
 
@@ -349,7 +349,7 @@ class HRCEngine:
     def _sample(self) -> Event:
         cfg = self.config
         targets = sorted(self.intervened, key=lambda i: (self.level(i), i))
-        describe = getattr(self.world, "describe_layout", None)
+        describe = self.world.describe_layout
         n_new_only = int(round(cfg.new_only_fraction * cfg.samples_per_iteration)) if len(targets) > 1 else 0
         # every IS member in turn, and x alone for a share (HRCConfig.new_only_fraction): one sampler call;
         # the full plans come first so the replayed trajectories show the whole intervention set
@@ -408,7 +408,7 @@ class HRCEngine:
             self.hierarchy[i] = parents
             self.candidates.append(i)
         self._install_hierarchy(res)
-        cmp = res.compare(self.true_graph, self.twins, getattr(self.world, "full_graph", None)) if res is not None else None
+        cmp = res.compare(self.true_graph, self.twins, self.world.full_graph) if res is not None else None
         pick = (lambda d: {"shd": int(d["shd"]), "missing": int(d["missing"]), "extra": int(d["extra"])})
         self.phase = "train"
         return GraphUpdated(**self._common(), method=self.config.discovery, edges=[list(e) for e in edges],
@@ -417,9 +417,8 @@ class HRCEngine:
                             if res is not None else {},
                             shd_true=pick(cmp["true"]) if cmp else {}, shd_discoverable=pick(cmp["discoverable"])
                             if cmp else {}, shd_marginalised=pick(cmp["marginalised"]) if cmp else {},
-                            hidden=list(getattr(self.world, "hidden_names", ())),
-                            hidden_notes=self.world.notes_for([names[i] for i in reachable])
-                            if hasattr(self.world, "notes_for") else [], reachable=[names[i] for i in reachable],
+                            hidden=list(self.world.hidden_names),
+                            hidden_notes=self.world.notes_for([names[i] for i in reachable]), reachable=[names[i] for i in reachable],
                             levels={names[i]: self.level(i) for i in sorted(self.hierarchy)},
                             groups=[[names[i] for i in g] for g in getattr(res, "groups", ())],
                             fit_seconds=float(getattr(res, "fit_seconds", 0.0)) if res is not None else 0.0)

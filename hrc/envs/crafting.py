@@ -58,6 +58,7 @@ from typing import Mapping
 import numpy as np
 
 from hrc.graphs import GraphError, SubgoalGraph
+from hrc.envs.protocol import FullyObservedDefaults
 from hrc.envs.recipes import PICKUP, TRANSFORM, RecipeBook
 
 UP, DOWN, LEFT, RIGHT, PICKUP_ACTION, TRANSFORM_ACTION = range(6)
@@ -81,8 +82,9 @@ _KEY_MASK = np.int32((1 << _KEY_SHIFT) - 1)
 _ABSENT = 255  # stored distance when the layout has no object of a type (grids are ≤ 32×32: distances ≤ 60)
 
 
-class BatchedCraftingWorld:
-    """B crafting worlds over one recipe book (see the module docstring for the rules).
+class BatchedCraftingWorld(FullyObservedDefaults):
+    """B crafting worlds over one recipe book (see the module docstring for the rules); a
+    :class:`~hrc.envs.protocol.BatchedWorld`.
 
     Args:
         book: the validated recipe book.
@@ -410,6 +412,21 @@ class BatchedCraftingWorld:
     def agent_pos(self) -> np.ndarray:
         """(B, 2) agent (row, column)."""
         return np.stack(np.divmod(self._pos, self.width), axis=1)
+
+    @property
+    def agent_cells(self) -> np.ndarray:
+        """(B,) agent cell, row-major (row · width + column)."""
+        return self._pos.copy()
+
+    def item_bits(self, idx=None) -> np.ndarray:
+        """Packed backpacks of all worlds (or those in ``idx``): int64, bit i set when item i is held."""
+        return self._bits.copy() if idx is None else self._bits[idx]
+
+    def direction_flags(self, idx: np.ndarray, types: np.ndarray) -> np.ndarray:
+        """(R, 4) uint8 right, left, below, above flags of the nearest object of type ``types[r]``
+        as agent ``idx[r]`` sees it (the observation's first four flags of that type)."""
+        flat = self._base[idx] + self._pos[idx]
+        return self._feat_flat[flat[:, None], 5 * types[:, None] + np.arange(4)[None, :]]
 
     def under(self) -> np.ndarray:
         """(B,) object type index under each agent, -1 for none."""

@@ -80,7 +80,7 @@ class _WorldEnv(gym.Env):
         from it, then start from ``options["state"]`` when given."""
         super().reset(seed=seed)
         state = _reset_options(options)
-        self.world._rng = self.np_random
+        self.world.use_generator(self.np_random)
         self.world.reset()
         if state is not None:
             self.world.set_state(state)
@@ -156,8 +156,8 @@ class CraftingEnv(_WorldEnv):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         self._reset_world(seed, options)
-        self._finished = bool(self.world._bits[0] >> self.goal & 1) or int(self.world._t[0]) >= self.max_steps
-        self._refresh_item_cache(int(self.world._bits[0]))
+        self._finished = bool(self.world.items[0, self.goal]) or int(self.world.t[0]) >= self.max_steps
+        self._refresh_item_cache(int(self.world.item_bits(0)))
         under = int(self.world.under()[0])
         return self.world.obs()[0], self._info(under, -1)
 
@@ -233,17 +233,18 @@ class SubgoalGraphEnv(_WorldEnv):
         self._attach_world(BatchedSyntheticWorld(graph, 1, goal=goal, noise=noise, false_rate=false_rate,
                                                  max_steps=max_steps, rng=np.random.default_rng(0)))
 
-    def _info(self) -> dict[str, Any]:
-        items = np.array(self.world._py_on, dtype=bool)
+    def _info(self, obs: np.ndarray, action: int) -> dict[str, Any]:
+        items = obs.astype(bool)  # the observation is the node bits
         ev = np.empty(items.size + 1, dtype=np.int64)
         ev[:-1] = items
-        ev[-1] = self.world._last_action[0]
+        ev[-1] = action
         return {"ev": ev, "items": items}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         self._reset_world(seed, options)
-        self._finished = bool(self.world._state[0, self.goal]) or int(self.world._t[0]) >= self.max_steps
-        return self.world.obs()[0], self._info()
+        obs = self.world.obs()[0]
+        self._finished = bool(obs[self.goal]) or int(self.world.t[0]) >= self.max_steps
+        return obs, self._info(obs, int(self.world.last_action[0]))
 
     def step(self, action):
         if self._finished:
@@ -252,10 +253,10 @@ class SubgoalGraphEnv(_WorldEnv):
         if not 0 <= a < self.n_actions:
             raise ValueError(f"action {action!r} is outside Discrete({self.n_actions})")
         obs, _, t = self.world.step_one(a)
-        terminated = bool(self.world._py_on[self.goal])
+        terminated = bool(obs[self.goal])  # the observation is the node bits
         truncated = not terminated and t >= self.max_steps
         self._finished = terminated or truncated
-        return obs, (1.0 if terminated else 0.0), terminated, truncated, self._info()
+        return obs, (1.0 if terminated else 0.0), terminated, truncated, self._info(obs, a)
 
 
 ENV_IDS = {kind: env_id for kind, (env_id, _) in GYM_ENVS.items()}

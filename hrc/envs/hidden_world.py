@@ -22,14 +22,16 @@ import numpy as np
 from hrc.graphs.hidden import Marginalised, marginalise
 
 _PASS_THROUGH = frozenset({
-    "book", "counts", "layout", "noise", "false_rate", "height", "width", "object_names", "n_objects",
-    "n_cells", "n_features", "agent_pos", "under", "object_grid", "nearest_distance", "describe_layout",
+    "layout", "false_rate", "height", "width", "object_names", "n_objects",
+    "n_cells", "n_features", "under", "object_grid", "nearest_distance",
 })
-"""Inner-world attributes that do not depend on the subgoal indexing (read through unchanged)."""
+"""Inner-world attributes outside :class:`~hrc.envs.protocol.BatchedWorld` that do not depend on the
+subgoal indexing (read through unchanged); the protocol's own members are set explicitly."""
 
 
 class HiddenEVWorld:
-    """The inner world seen without the ``hidden`` subgoals (full-graph indices)."""
+    """The inner world seen without the ``hidden`` subgoals (full-graph indices); a
+    :class:`~hrc.envs.protocol.BatchedWorld`."""
 
     def __init__(self, world, hidden) -> None:
         self.inner = world
@@ -46,6 +48,9 @@ class HiddenEVWorld:
         self.n_actions = world.n_actions
         self.action_names = world.action_names
         self.max_steps = world.max_steps
+        # capabilities that do not depend on the subgoal indexing: the inner world's
+        self.noise, self.book, self.counts = world.noise, world.book, world.counts
+        self.describe_layout = world.describe_layout
         base = world.obs_dim - world.n_subgoals  # the backpack bits are the observation's last n columns
         self._obs_cols = np.concatenate([np.arange(base), base + self.visible]).astype(np.int64)
         self.obs_dim = len(self._obs_cols)
@@ -80,6 +85,10 @@ class HiddenEVWorld:
         return self.inner.acted_on_object
 
     @property
+    def agent_pos(self) -> np.ndarray | None:
+        return self.inner.agent_pos
+
+    @property
     def last_action(self) -> np.ndarray:
         return self.inner.last_action
 
@@ -90,6 +99,9 @@ class HiddenEVWorld:
     # ------------------------------------------------------------- the world itself
     def seed(self, seed: int | None) -> None:
         self.inner.seed(seed)
+
+    def use_generator(self, rng: np.random.Generator) -> None:
+        self.inner.use_generator(rng)
 
     def get_state(self) -> dict[str, np.ndarray]:
         """The inner world's full state (hidden items included: the world still holds them)."""
@@ -117,7 +129,7 @@ class HiddenEVWorld:
     def twin_groups(self) -> tuple[tuple[int, ...], ...]:
         """The inner book's twin groups (items one action always makes together) over the visible subgoals:
         a hidden twin drops out, and a group left with one visible member is no longer a group."""
-        book = getattr(self.inner, "book", None)
+        book = self.inner.book
         if book is None:
             return ()
         pos = {int(f): k for k, f in enumerate(self.visible)}
@@ -142,5 +154,4 @@ def world_twin_groups(world) -> tuple[tuple[int, ...], ...]:
     a :class:`HiddenEVWorld`'s over its visible subgoals, none for a world without recipes."""
     if isinstance(world, HiddenEVWorld):
         return world.twin_groups()
-    book = getattr(world, "book", None)
-    return book.twin_groups() if book is not None else ()
+    return world.book.twin_groups() if world.book is not None else ()

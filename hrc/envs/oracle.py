@@ -35,6 +35,7 @@ from hrc.envs.crafting import (DOWN, LEFT, PICKUP_ACTION, RIGHT, TRANSFORM_ACTIO
                                BatchedCraftingWorld)
 from hrc.envs.recipes import PICKUP
 from hrc.envs.synthetic import BatchedSyntheticWorld
+from hrc.envs.hidden_world import HiddenEVWorld
 
 _NOT_IN_PLAN = np.iinfo(np.int64).max // 2
 
@@ -84,7 +85,7 @@ class SyntheticOracle:
     def act(self, idx, targets) -> np.ndarray:
         idx = np.asarray(idx, dtype=np.int64).reshape(-1)
         tg = _targets(targets, idx.size)
-        held = self.world._state[idx, : self.world.n_subgoals]
+        held = self.world.items_of(idx)
         cost = np.where(held, _NOT_IN_PLAN, self._rank[tg])
         nxt = np.argmin(cost, axis=1)
         done = cost[np.arange(idx.size), nxt] >= _NOT_IN_PLAN
@@ -127,10 +128,9 @@ class CraftingOracle:
         idx = np.asarray(idx, dtype=np.int64).reshape(-1)
         tg = _targets(targets, idx.size)
         rows = np.arange(idx.size)
-        bits = w._bits[idx]
+        bits = w.item_bits(idx)
         held = ((bits[:, None] >> np.arange(self._n)) & 1).astype(bool)
         ready = ~held & ((bits[:, None] & self._req[None, :]) == self._req[None, :])
-        flat = w._base[idx] + w._pos[idx]
         dist = w.nearest_distance(idx)[:, self._obj].astype(np.int64)  # (R, n) distance to each item's object
         rank = self._rank[tg]
         cost = np.where(ready & (rank < _NOT_IN_PLAN), dist * (self._n + 1) + rank, _NOT_IN_PLAN)
@@ -138,7 +138,7 @@ class CraftingOracle:
         done = cost[rows, item] >= _NOT_IN_PLAN
         item = np.where(done, tg, item)
         k = self._obj[item]
-        f = w._feat_flat[flat[:, None], 5 * k[:, None] + np.arange(4)[None, :]]  # right, left, below, above
+        f = w.direction_flags(idx, k)  # right, left, below, above
         action = np.where(f[:, 3] == 1, UP,
                  np.where(f[:, 2] == 1, DOWN,
                  np.where(f[:, 1] == 1, LEFT,
@@ -148,7 +148,7 @@ class CraftingOracle:
 
 def oracle_controller(world) -> SyntheticOracle | CraftingOracle:
     """The scripted planner for a batched world (crafting or synthetic)."""
-    if hasattr(world, "inner") and hasattr(world, "oracle"):  # a HiddenEVWorld: the inner world's planner
+    if isinstance(world, HiddenEVWorld):  # the inner world's planner, addressed by visible subgoal
         return world.oracle()
     if isinstance(world, BatchedCraftingWorld):
         return CraftingOracle(world)

@@ -42,4 +42,4 @@ def check_goal_reachable(graph: SubgoalGraph, env: str, book: RecipeBook | None 
 
 def check_world_goal(world, env: str) -> None:
     """The same for a built batched world (crafting worlds carry their book and counts)."""
-    check_goal_reachable(world.subgoal_graph, env, getattr(world, "book", None), getattr(world, "counts", None))
+    check_goal_reachable(world.subgoal_graph, env, world.book, world.counts)

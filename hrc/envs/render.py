@@ -141,7 +141,7 @@ def render_crafting_arrays(object_names: tuple[str, ...], item_names: tuple[str,
 def render_crafting(world, i: int = 0) -> np.ndarray:
     """Frame of world ``i`` of a :class:`~hrc.envs.crafting.BatchedCraftingWorld`."""
     return render_crafting_arrays(world.object_names, world.ev_names, world.goal, world.height, world.width,
-                                  world._obj[i], int(world._pos[i]), world.items[i], int(world._t[i]),
+                                  world.object_grid(i), int(world.agent_cells[i]), world.items[i], int(world.t[i]),
                                   world.max_steps)
 
 
@@ -193,5 +193,5 @@ def render_synthetic_arrays(items: np.ndarray, goal: int, last_action: int, t: i
 
 
 def render_synthetic(world, i: int = 0) -> np.ndarray:
-    return render_synthetic_arrays(world.items[i], world.goal, int(world._last_action[i]), int(world._t[i]),
+    return render_synthetic_arrays(world.items[i], world.goal, int(world.last_action[i]), int(world.t[i]),
                                    world.max_steps)

@@ -28,6 +28,7 @@ import numpy as np
 
 from hrc.graphs import SubgoalGraph
 from hrc.graphs.activation import can_turn_on
+from hrc.envs.protocol import FullyObservedDefaults
 
 DEFAULT_NOISE = 0.1
 DEFAULT_FALSE_RATE = 0.0
@@ -41,8 +42,9 @@ def default_max_steps(n: int) -> int:
     return max(MIN_MAX_STEPS, STEPS_PER_NODE * n)
 
 
-class BatchedSyntheticWorld:
-    """B synthetic A-SCM worlds over ``graph`` (see the module docstring)."""
+class BatchedSyntheticWorld(FullyObservedDefaults):
+    """B synthetic A-SCM worlds over ``graph`` (see the module docstring); a
+    :class:`~hrc.envs.protocol.BatchedWorld`."""
 
     def __init__(self, graph: SubgoalGraph, num_envs: int = 1, seed: int | None = None, *,
                  goal: str | int | None = None, noise: float = DEFAULT_NOISE,
@@ -181,6 +183,10 @@ class BatchedSyntheticWorld:
     @property
     def items(self) -> np.ndarray:
         return self._state[:, : self.n_subgoals].copy()
+
+    def items_of(self, idx: np.ndarray) -> np.ndarray:
+        """(R, n) bool node values of the worlds in ``idx`` (no copy of the others)."""
+        return self._state[idx, : self.n_subgoals]
 
     @property
     def t(self) -> np.ndarray:

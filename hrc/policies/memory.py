@@ -33,13 +33,12 @@ class EpisodeMemory:
 
     def __init__(self, world) -> None:
         self.inner = world
-        k = getattr(world, "n_objects", None)
-        self._crafting = k is not None and hasattr(world, "n_features")
-        self.n_memory = 2 * int(k) if self._crafting else int(world.n_actions)
+        self._crafting = world.book is not None  # a crafting world: map objects to stand on
+        self.n_memory = 2 * int(world.n_objects) if self._crafting else int(world.n_actions)
         self.obs_dim = int(world.obs_dim) + self.n_memory
         self._mem = np.zeros((world.num_envs, self.n_memory), dtype=np.float32)
 
-    def __getattr__(self, name: str):
+    def __getattr__(self, name: str):  # world-specific members (e.g. a crafting world's ``under``)
         return getattr(self.inner, name)
 
     def _with_memory(self, obs: np.ndarray) -> np.ndarray:
@@ -78,3 +77,17 @@ class EpisodeMemory:
         mem = state.pop("episode_memory", None)
         self.inner.set_state(state)
         self._mem = np.zeros_like(self._mem) if mem is None else np.array(mem, dtype=np.float32)
+
+
+def _read_through(name: str) -> property:
+    return property(lambda self: getattr(self.inner, name), doc=f"The inner world's ``{name}``.")
+
+
+# The BatchedWorld members the memory does not change, spelled out (not only via __getattr__) so that the
+# protocol check (hrc.envs.protocol.BatchedWorld, which may look attributes up statically) sees them.
+for _name in ("num_envs", "n_subgoals", "n_actions", "action_names", "ev_names", "max_steps", "subgoal_graph",
+              "goal", "hidden_names", "visible", "full_graph", "noise", "book", "counts", "describe_layout",
+              "agent_pos", "items", "t", "last_action", "acted_on_object", "ev", "seed", "use_generator",
+              "render", "notes_for"):
+    setattr(EpisodeMemory, _name, _read_through(_name))
+del _name

@@ -51,7 +51,9 @@ class SampleOutcome:
 
 
 class HierarchicalRunner:
-    """Drives ``world`` (a BatchedWorld) with the policies of ``learner``."""
+    """Drives ``world`` (a :class:`~hrc.envs.protocol.BatchedWorld`; it reads ``num_envs``, ``n_subgoals``,
+    ``n_actions``, ``obs_dim``, ``max_steps``, ``items``, ``reset`` and ``step``, and the sampler what
+    :func:`hrc.discovery.collect.sample_plans` names) with the policies of ``learner``."""
 
     def __init__(self, world, learner: HierarchicalDQN, cfg: PolicyConfig, rng: np.random.Generator):
         self.world, self.learner, self.cfg, self.rng = world, learner, cfg, rng
