@@ -61,13 +61,14 @@ class HierarchicalRunner:
         self.B, self.n, self.SELF = B, n, n
         self.D = n + 1  # deepest stack: one higher frame per level plus a primitive frame
         self.arange = np.arange(B)
-        self.depth = np.zeros(B, dtype=np.int64)
-        self.fg = np.zeros((B, self.D), dtype=np.int64)       # subgoal of each frame
-        self.fhigh = np.zeros((B, self.D), dtype=bool)        # higher (option-choosing) frame
-        self.fcount = np.zeros((B, self.D), dtype=np.int64)   # steps (primitive) or choices (higher) used
-        self.fchoice = np.zeros((B, self.D), dtype=np.int64)  # current option of a higher frame
-        self.fobs = np.zeros((B, self.D, world.obs_dim), dtype=np.float32)  # obs when that option began
-        self.ftest = np.zeros((B, self.D), dtype=bool)        # HAC subgoal testing: run greedily
+        # the call stack of every env: frames 0 .. depth-1 are live, frame depth-1 is the top
+        self.depth = np.zeros(B, dtype=np.int64)                      # live frames per env
+        self.frame_goal = np.zeros((B, self.D), dtype=np.int64)       # the subgoal each frame pursues
+        self.frame_is_higher = np.zeros((B, self.D), dtype=bool)      # True: chooses options; False: primitive steps
+        self.frame_used = np.zeros((B, self.D), dtype=np.int64)       # primitive steps (or option choices) spent
+        self.frame_option = np.zeros((B, self.D), dtype=np.int64)     # a higher frame's current option (SELF = n)
+        self.frame_option_obs = np.zeros((B, self.D, world.obs_dim), dtype=np.float32)  # obs when that option began
+        self.frame_testing = np.zeros((B, self.D), dtype=bool)        # HAC subgoal testing: act greedily
         self.job = np.zeros(B, dtype=np.int64)
         self._last_actions = np.zeros(B, dtype=np.int64)
         self.obs = world.reset()
@@ -161,10 +162,10 @@ class HierarchicalRunner:
     # ================================================================== the stack machine
     def _push(self, envs: np.ndarray, goals: np.ndarray, test: np.ndarray) -> None:
         d = self.depth[envs]
-        self.fg[envs, d] = goals
-        self.fhigh[envs, d] = self.learner.level_of[goals] > 0
-        self.fcount[envs, d] = 0
-        self.ftest[envs, d] = test
+        self.frame_goal[envs, d] = goals
+        self.frame_is_higher[envs, d] = self.learner.level_of[goals] > 0
+        self.frame_used[envs, d] = 0
+        self.frame_testing[envs, d] = test
         self.depth[envs] = d + 1
 
     def _eps(self, goals: np.ndarray, test: np.ndarray, explore_goals: np.ndarray, evaluation: bool) -> np.ndarray:
@@ -179,11 +180,11 @@ class HierarchicalRunner:
         learner, rng = self.learner, self.rng
         for _ in range(self.D):
             top = self.depth - 1
-            need = np.flatnonzero(sel & (self.depth > 0) & self.fhigh[self.arange, np.maximum(top, 0)])
+            need = np.flatnonzero(sel & (self.depth > 0) & self.frame_is_higher[self.arange, np.maximum(top, 0)])
             if need.size == 0:
                 return
             d = top[need]
-            g = self.fg[need, d]
+            g = self.frame_goal[need, d]
             lv = learner.level_of[g]
             choice = np.empty(need.size, dtype=np.int64)
             for L in np.unique(lv):
@@ -192,17 +193,17 @@ class HierarchicalRunner:
                 valid = learner.valid_options(g[m], self.items[need[m]])
                 greedy = np.where(valid, q, -np.inf).argmax(1)
                 rand = np.where(valid, rng.random(valid.shape), -1.0).argmax(1)
-                eps = self._eps(g[m], self.ftest[need[m], d[m]], explore_goals, evaluation)
+                eps = self._eps(g[m], self.frame_testing[need[m], d[m]], explore_goals, evaluation)
                 choice[m] = np.where(rng.random(m.sum()) < eps, rand, greedy)
-            self.fchoice[need, d] = choice
-            self.fobs[need, d] = self.obs[need]
+            self.frame_option[need, d] = choice
+            self.frame_option_obs[need, d] = self.obs[need]
             child = np.where(choice == self.SELF, g, choice)
-            test = self.ftest[need, d]
+            test = self.frame_testing[need, d]
             if not evaluation:
                 test = test | (rng.random(need.size) < self.cfg.subgoal_test_prob)
             self._push(need, child, test)
             is_self = choice == self.SELF
-            self.fhigh[need[is_self], d[is_self] + 1] = False  # SELF runs the level-0 policy of g
+            self.frame_is_higher[need[is_self], d[is_self] + 1] = False  # SELF runs the level-0 policy of g
 
     def _tick(self, policy: np.ndarray, random: np.ndarray, explore_goals: np.ndarray, learn: bool,
               evaluation: bool) -> np.ndarray:
@@ -215,9 +216,9 @@ class HierarchicalRunner:
         pol = np.flatnonzero(policy)
         top = self.depth - 1
         if pol.size:
-            g = self.fg[pol, top[pol]]
+            g = self.frame_goal[pol, top[pol]]
             q = learner.q_values(0, self.obs[pol], g)
-            eps = self._eps(g, self.ftest[pol, top[pol]], explore_goals, evaluation)
+            eps = self._eps(g, self.frame_testing[pol, top[pol]], explore_goals, evaluation)
             actions[pol] = np.where(rng.random(pol.size) < eps, actions[pol], q.argmax(1))
         prev_obs, prev_items = self.obs, self.items
         obs, items, t = self.world.step(actions)
@@ -225,7 +226,7 @@ class HierarchicalRunner:
         if learn:
             self._store_level0(pol, g if pol.size else None, prev_obs, prev_items, actions, policy | random)
         if pol.size:
-            self.fcount[pol, top[pol]] += 1
+            self.frame_used[pol, top[pol]] += 1
         if learn:
             learner.train_pending(rng)
         return t
@@ -269,18 +270,18 @@ class HierarchicalRunner:
     def _ascend(self, sel: np.ndarray, over: np.ndarray, learn: bool):
         """Pop ended frames (cascading); store option transitions; return finished roots."""
         cfg, learner, items = self.cfg, self.learner, self.items
-        fin_env, fin_goal, fin_ok = [], [], []
+        done_envs, done_goals, done_success = [], [], []  # finished attempts (root frames popped)
         for _ in range(self.D + 1):
             live = sel & (self.depth > 0)
             if not live.any():
                 break
             depth_idx = np.arange(self.D)[None, :]
             in_stack = depth_idx < self.depth[:, None]
-            ach = items[self.arange[:, None], self.fg] & in_stack
+            ach = items[self.arange[:, None], self.frame_goal] & in_stack
             ach_below = np.logical_or.accumulate(ach, axis=1)  # some frame at or below this depth is achieved
             top = np.maximum(self.depth - 1, 0)
-            limit = np.where(self.fhigh[self.arange, top], cfg.horizon_high, cfg.horizon)
-            end = live & (ach_below[self.arange, top] | (self.fcount[self.arange, top] >= limit) | over)
+            limit = np.where(self.frame_is_higher[self.arange, top], cfg.horizon_high, cfg.horizon)
+            end = live & (ach_below[self.arange, top] | (self.frame_used[self.arange, top] >= limit) | over)
             e = np.flatnonzero(end)
             if e.size == 0:
                 break
@@ -289,13 +290,14 @@ class HierarchicalRunner:
             root = d == 0
             if root.any():
                 r = e[root]
-                fin_env.append(r); fin_goal.append(self.fg[r, 0]); fin_ok.append(items[r, self.fg[r, 0]])
+                goal = self.frame_goal[r, 0]
+                done_envs.append(r); done_goals.append(goal); done_success.append(items[r, goal])
             p_env, p = e[~root], d[~root] - 1
             if p_env.size:
                 self._store_option(p_env, p, d[~root], learn)
-                self.fcount[p_env, p] += 1
-        if fin_env:
-            return np.concatenate(fin_env), np.concatenate(fin_goal), np.concatenate(fin_ok)
+                self.frame_used[p_env, p] += 1
+        if done_envs:
+            return np.concatenate(done_envs), np.concatenate(done_goals), np.concatenate(done_success)
         z = np.zeros(0, dtype=np.int64)
         return z, z, np.zeros(0, dtype=bool)
 
@@ -304,19 +306,20 @@ class HierarchicalRunner:
         if not learn:
             return
         cfg, learner, items = self.cfg, self.learner, self.items
-        g = self.fg[envs, p]
-        choice = self.fchoice[envs, p]
+        g = self.frame_goal[envs, p]
+        choice = self.frame_option[envs, p]
         option_goal = np.where(choice == self.SELF, g, choice)
         success = items[envs, g]
         option_ok = items[envs, option_goal]
-        failed_test = self.ftest[envs, child_d] & ~self.ftest[envs, p] & ~option_ok
+        failed_test = self.frame_testing[envs, child_d] & ~self.frame_testing[envs, p] & ~option_ok
         reward = np.where(success, 0.0, np.where(failed_test, -float(cfg.horizon_high), -1.0)).astype(np.float32)
         discount = np.where(success | failed_test, 0.0, cfg.gamma_high).astype(np.float32)
         lv = learner.level_of[g]
         for L in np.unique(lv):
             m = lv == L
-            learner.store(int(L), int(m.sum()), obs=self.fobs[envs[m], p[m]], next_obs=self.obs[envs[m]], goal=g[m],
-                          action=choice[m], reward=reward[m], discount=discount[m], next_items=items[envs[m]])
+            learner.store(int(L), int(m.sum()), obs=self.frame_option_obs[envs[m], p[m]], next_obs=self.obs[envs[m]],
+                          goal=g[m], action=choice[m], reward=reward[m], discount=discount[m],
+                          next_items=items[envs[m]])
 
 
 class _PolicyReacher:
