@@ -19,12 +19,11 @@ run directory (events.jsonl, curve.csv, summary.json) whose summary names what i
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Callable
 
-from hrc.engine.events import Evaluated, InterventionChosen
+from hrc.engine.events import InterventionChosen
 
 CHOSEN = InterventionChosen.kind
 
@@ -136,22 +135,18 @@ def make_branch(config: dict, events: list[dict], point: ChoicePoint | None, cho
     ``report(done, total)``: events replayed / to replay, then (total = 0) events of the branch.
     Returns the summary written."""
     from hrc.engine import HRCEngine
-    from hrc.engine.runs import RunWriter, curve_summary
+    from hrc.engine.recording import HRCRunWriter
 
-    t0 = time.perf_counter()
     if point is None:
         engine, first = HRCEngine(engine_config(config)), None
     else:
         engine = replay_to_choice(config, events, point, choice, should_stop, report)
         first = engine.step(choice=choice)
-    out = Path(out)
     stopped = None
     n_branch = 0
-    with RunWriter(out) as writer:
+    with HRCRunWriter(out) as writer:
         for ev in list(engine.events):
-            d = writer.event(ev)
-            if d["kind"] == Evaluated.kind:
-                writer.curve_point(d["probes"], d["training_probes"], d["success"])
+            writer.event(ev)
         while not engine.finished:
             if should_stop():
                 stopped = "stopped by the user"
@@ -159,22 +154,13 @@ def make_branch(config: dict, events: list[dict], point: ChoicePoint | None, cho
             if max_events is not None and n_branch >= max_events:
                 stopped = f"stopped after {max_events} events of the branch"
                 break
-            d = writer.event(engine.step())
+            writer.event(engine.step())
             n_branch += 1
-            if d["kind"] == Evaluated.kind:
-                writer.curve_point(d["probes"], d["training_probes"], d["success"])
             report(n_branch, 0)
-        import pandas as pd
-        curve = pd.read_csv(out / "curve.csv")
-        summary = {"name": out.name, "config": engine.config.to_dict(),
-                   "finish_reason": engine.finish_reason or stopped, "events": len(engine.events),
-                   "wall_seconds": round(time.perf_counter() - t0, 1),
-                   "true_graph": engine.true_graph.to_dict(), **curve_summary(curve)}
         if point is not None and choice != point.chosen:
-            summary["branch"] = {"of": original, "iteration": point.iteration, "event": point.index + 1,
-                                 "choice": choice, "original_choice": point.chosen,
-                                 "rule_pick": first.to_dict().get("rule_pick")}
+            where = {"branch": {"of": original, "iteration": point.iteration, "event": point.index + 1,
+                                "choice": choice, "original_choice": point.chosen,
+                                "rule_pick": first.to_dict().get("rule_pick")}}
         else:
-            summary["continued_from"] = original
-        writer.write_summary(summary)
-    return summary
+            where = {"continued_from": original}
+        return writer.summary(engine, stopped, **where)

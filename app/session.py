@@ -270,22 +270,11 @@ class LiveRun:
 
     # ------------------------------------------------------------------ save
     def save(self, directory) -> Path:
-        """Write the engine's run directory: events.jsonl, curve.csv, summary.json and checkpoint/."""
-        from hrc.engine.runs import RunWriter, curve_summary
+        """Write the engine's run directory: events.jsonl, curve.csv, summary.json (through
+        :func:`hrc.engine.recording.write_run`, the layout of every HRC run) and checkpoint/."""
+        from hrc.engine.recording import write_run
 
         out = Path(directory)
-        events = self.events
-        with RunWriter(out) as writer:
-            for ev in events:
-                writer.event(ev)
-                if ev.get("kind") == "Evaluated":
-                    writer.curve_point(ev["probes"], ev.get("training_probes", ev["probes"]), ev["success"])
-            import pandas as pd
-            curve = pd.read_csv(out / "curve.csv")
-            true = getattr(self.engine, "true_graph", None)
-            writer.write_summary({"name": out.name, "config": dict(self.settings), "events": len(events),
-                                  **({"true_graph": true.to_dict()} if true is not None else {}),
-                                  **curve_summary(curve)})
-        if hasattr(self.engine, "save"):
-            self.engine.save(out / "checkpoint")
+        write_run(self.engine, out)  # the engine's own log: it equals the events streamed to this page
+        self.engine.save(out / "checkpoint")
         return out

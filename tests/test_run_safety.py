@@ -308,7 +308,9 @@ def reference(tmp_path_factory):
         engine.step()
         after_step.append((engine.total_probes, [len(lv.buffer) for lv in engine.learner.levels]))
     events = [to_jsonable(e.to_dict()) for e in engine.events]
-    return {"events": strip_events(events), "summary": to_jsonable(run_summary(engine)), "after_step": after_step}
+    # the summary names its folder: the interrupted runs below write tmp_path / "run"
+    return {"events": strip_events(events), "summary": to_jsonable(run_summary(engine, "run")),
+            "after_step": after_step}
 
 
 def _interrupted_then_resumed(tmp_path, capsys, sig, wait_lines: int, meanwhile=None) -> tuple[Path, int, str]:

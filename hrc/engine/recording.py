@@ -1,7 +1,7 @@
 """Drive an engine while recording its run directory (``hrc run``, the benchmarks).
 
-DIR/events.jsonl and DIR/curve.csv grow as the run happens (hrc.engine.runs.RunWriter);
-DIR/summary.json is rewritten after every evaluation. The folder is locked for the whole run
+DIR/events.jsonl and DIR/curve.csv grow as the run happens (:class:`HRCRunWriter`, the one writer of
+HRC run directories); DIR/summary.json (:func:`run_summary`) is rewritten after every evaluation. The folder is locked for the whole run
 (hrc.engine.locks): a second writer is refused with one line.
 
 When checkpoints are written: DIR/checkpoint/ is saved only between two engine steps (a
@@ -61,8 +61,10 @@ def curve_row(ev: Evaluated) -> dict:
             "reference_probes": ev.reference_probes, "eval_probes": ev.eval_probes, "iteration": ev.iteration}
 
 
-def run_summary(engine: HRCEngine) -> dict:
-    """summary.json: probes to first success ≥ 0.5, final success, totals, SHD, config."""
+def run_summary(engine: HRCEngine, name: str | None = None, stopped: str | None = None) -> dict:
+    """summary.json of an HRC run, in the one layout every writer of :class:`HRCRunWriter` uses: probes to
+    first success ≥ 0.5, final success, totals, SHD, config, the run's ``name``, its number of events and
+    the true graph. ``finish_reason`` is the engine's, else ``stopped`` (why a recording ended early)."""
     rows = [curve_row(e) for e in engine.events if isinstance(e, Evaluated)]
     curve = pd.DataFrame(rows, columns=["probes", "training_probes", "success", *CURVE_EXTRA])
     out = curve_summary(curve)
@@ -71,7 +73,7 @@ def run_summary(engine: HRCEngine) -> dict:
     out.update({
         "env": engine.config.env, "goal": engine.names[engine.goal], "rule": engine.config.rule,
         "discovery": engine.config.discovery, "seed": engine.config.seed,
-        "finished": engine.finished, "finish_reason": engine.finish_reason,
+        "finished": engine.finished, "finish_reason": engine.finish_reason or stopped,
         "iterations": engine.iteration, "probes_by_phase": dict(engine.probes),
         "training_probes": engine.training_probes, "reference_probes": engine.reference_probes,
         "wall_seconds": round(engine.wall, 2),
@@ -80,8 +82,51 @@ def run_summary(engine: HRCEngine) -> dict:
         "shd_true": last_graph.shd_true if last_graph else None,
         "shd_discoverable": last_graph.shd_discoverable if last_graph else None,
         "config": engine.config.to_dict(),
+        "name": name, "events": len(engine.events), "true_graph": engine.true_graph.to_dict(),
     })
     return out
+
+
+class HRCRunWriter:
+    """The one writer of an HRC run directory (``hrc run``, :mod:`app.record_demo`, the app's Save and its
+    branches): events.jsonl, curve.csv with the columns of :func:`curve_row`, summary.json in the layout of
+    :func:`run_summary`. The files themselves go through :class:`~hrc.engine.runs.RunWriter` (the baselines'
+    writer too), so :func:`~hrc.engine.runs.load_run` reads every run the same way."""
+
+    def __init__(self, directory: str | Path, *, resume: bool = False) -> None:
+        self.directory = Path(directory)
+        self.files = RunWriter(self.directory, extra_columns=CURVE_EXTRA, resume=resume)
+
+    def event(self, ev: Event) -> dict:
+        """Append one engine event (and its curve row when it is an evaluation); returns the dict written."""
+        written = self.files.event(ev)
+        if isinstance(ev, Evaluated):
+            row = curve_row(ev)
+            self.files.curve_point(row.pop("probes"), row.pop("training_probes"), row.pop("success"), **row)
+        return written
+
+    def summary(self, engine: HRCEngine, stopped: str | None = None, **extra) -> dict:
+        """Write summary.json (:func:`run_summary` of ``engine``, named after the folder, plus ``extra``)."""
+        summary = {**run_summary(engine, self.directory.name, stopped), **extra}
+        self.files.write_summary(summary)
+        return summary
+
+    def close(self) -> None:
+        self.files.close()
+
+    def __enter__(self) -> "HRCRunWriter":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def write_run(engine: HRCEngine, directory: str | Path) -> dict:
+    """Write the whole run so far of ``engine`` (its event log) into a new run directory; returns the summary."""
+    with HRCRunWriter(directory) as writer:
+        for ev in engine.events:
+            writer.event(ev)
+        return writer.summary(engine)
 
 
 def _rewrite_from_checkpoint(directory: Path, engine: HRCEngine) -> None:
@@ -143,7 +188,7 @@ def _record(engine: HRCEngine, directory: Path, resume: bool, max_probes: int | 
     checkpoint = directory / CHECKPOINT_DIR
     if resume:
         _rewrite_from_checkpoint(directory, engine)
-    writer = RunWriter(directory, extra_columns=CURVE_EXTRA, resume=resume)
+    writer = HRCRunWriter(directory, resume=resume)
     if not resume:
         try:
             engine.save(checkpoint)  # the starting point: any run can be resumed, however early it stops
@@ -173,9 +218,7 @@ def _record(engine: HRCEngine, directory: Path, resume: bool, max_probes: int | 
                 ev = engine.step()
                 writer.event(ev)
                 if isinstance(ev, Evaluated):
-                    row = curve_row(ev)
-                    writer.curve_point(row.pop("probes"), row.pop("training_probes"), row.pop("success"), **row)
-                    writer.write_summary(run_summary(engine))
+                    writer.summary(engine)
                 if bar is not None:
                     bar.n = min(engine.training_probes, engine.config.budget)
                     bar.set_postfix_str(f"it {ev.iteration} {ev.kind} success {engine.success:.2f}", refresh=True)
@@ -187,8 +230,7 @@ def _record(engine: HRCEngine, directory: Path, resume: bool, max_probes: int | 
             # a phase boundary: the run finished, paused at max_probes, or a signal asked it to stop
             if saved_at["events"] != len(engine.events):
                 save()
-            summary = run_summary(engine)
-            writer.write_summary(summary)
+            summary = writer.summary(engine)
     finally:
         # Stopped inside a step (a second signal, an error): the engine is half a phase ahead of its
         # counters, so nothing more is saved; the last checkpoint is where a resume continues.
