@@ -3,7 +3,8 @@
 Targets on the project's 2-core machine: one Minecraft2D Gymnasium env ≥ 50,000 steps/s;
 the batched world with 1,024 worlds ≥ 1,000,000 env-steps/s. Actions are drawn before
 timing so the figures measure the environment, not the random generator. Each figure is
-the best of REPEATS runs (the least disturbed by other processes on the machine). Because
+the best of REPEATS runs (the least disturbed by other processes on the machine); every
+repeat is kept beside it (``*_repeats``: [per wall second, per CPU second] of each repeat). Because
 the machine is shared, every rate is given twice: per wall-clock second and per second of
 this process's CPU time (``*_cpu``), and the load average is recorded.
 
@@ -42,14 +43,17 @@ class Clock:
         self.cpu = time.process_time() - self.cpu0
 
 
-def best(fn) -> tuple[float, float]:
-    runs = [fn() for _ in range(REPEATS)]
-    return min(r[0] for r in runs), min(r[1] for r in runs)
+def best(fn) -> tuple[float, float, list[list[float]]]:
+    """The least wall and CPU seconds over REPEATS runs of ``fn``, and every run's [wall, cpu]."""
+    runs = [list(fn()) for _ in range(REPEATS)]
+    return min(r[0] for r in runs), min(r[1] for r in runs), runs
 
 
-def record(results: dict, key: str, work: float, seconds: tuple[float, float]) -> None:
+def record(results: dict, key: str, work: float, seconds: tuple) -> None:
     results[key] = work / seconds[0]
     results[key + "_cpu"] = work / seconds[1]
+    if len(seconds) > 2:   # every repeat, as rates, so the spread can be checked
+        results[key + "_repeats"] = [[work / w, work / c] for w, c in seconds[2]]
 
 
 def single_env_seconds(env, actions: np.ndarray) -> tuple[float, float]:
@@ -92,7 +96,7 @@ def main() -> dict:
             for k in range(RESET_REPEATS):
                 env.reset(seed=k)
         return c.wall, c.cpu
-    wall, cpu = best(resets)
+    wall, cpu, _ = best(resets)
     results["minecraft_gym_env_reset_us"] = wall / RESET_REPEATS * 1e6
     results["minecraft_gym_env_reset_us_cpu"] = cpu / RESET_REPEATS * 1e6
 
@@ -109,7 +113,7 @@ def main() -> dict:
             for _ in range(20):
                 world.reset()
         return c.wall / 20, c.cpu / 20
-    wall, cpu = best(full_resets)
+    wall, cpu, _ = best(full_resets)
     results["minecraft_batched_1024_full_reset_ms"] = wall * 1e3
     results["minecraft_batched_1024_full_reset_ms_cpu"] = cpu * 1e3
     results["minecraft_batched_reset_us_per_world"] = wall / BATCH_WORLDS * 1e6
