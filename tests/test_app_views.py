@@ -301,3 +301,14 @@ def test_replay_frame_counts_the_replay_step_not_the_world_behind_it():
     # A layout the renderer cannot draw (no item names) gives None: the page draws the SVG instead.
     broken = {k: v for k, v in layout.items() if k != "item_names"}
     assert W.frame_from_replay(broken, step, 7) is None
+
+
+def test_recovery_lines_say_why_they_sampled():
+    from app.views.snapshot import describe_event
+    base = {"kind": "RecoveryStarted", "trajectories": 128}
+    stuck = describe_event({**base, "subgoals": ["bread"], "held": ["grain", "salt"]})
+    assert stuck.startswith("recovery: {bread} kept failing")
+    blind = describe_event({**base, "subgoals": [], "held": ["grain", "salt"]})
+    assert blind.startswith("nothing reachable") and "grain" in blind and "{}" not in blind
+    pre = describe_event({**base, "purpose": "pregoal", "subgoals": [], "held": ["ore"]})
+    assert "the goal has not appeared in the data yet" in pre and "random half of CS" in pre

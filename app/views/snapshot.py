@@ -213,9 +213,15 @@ def describe_event(ev: dict) -> str:
     if kind == KIND_EVALUATED:
         return f"evaluated goal {ev.get('goal')}: success {float(ev.get('success', 0)):.2f}"
     if kind == KIND_RECOVERY:
-        stuck = _names(ev.get("subgoals"))
+        stuck, n = _names(ev.get("subgoals")), ev.get("trajectories", "?")
+        if ev.get("purpose") == "pregoal":
+            return (f"before choosing: the goal has not appeared in the data yet; sampled {n} trajectories "
+                    f"holding IS and a random half of CS, to look for it")
+        if not stuck:
+            return (f"nothing reachable: sampled {n} more trajectories holding {_fmt_set(_names(ev.get('held')))}, "
+                    f"to refit discovery")
         return (f"recovery: {_fmt_set(stuck)} kept failing with their estimated parents; "
-                f"sampled {ev.get('trajectories', '?')} more trajectories to refit discovery")
+                f"sampled {n} more trajectories to refit discovery")
     if kind == KIND_FINISHED:
         return f"finished: {ev.get('reason')}"
     return str(kind)
