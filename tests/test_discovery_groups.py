@@ -75,3 +75,21 @@ def test_a_twin_of_an_intervened_member_counts_as_held():
     from dataclasses import replace
     assert bread not in replace(r, groups=()).reachable(held)
     assert bread in r.reachable(held | {bran}) and r.held_parents(bread, held | {bran}) == tuple(sorted((bran, salt)))
+
+
+def test_a_twin_of_a_source_is_a_source():
+    from hrc.discovery.groups import with_held_twins
+    assert with_held_twins({0, 3}, ((1, 2), (3, 4))) == {0, 3, 4}
+    assert with_held_twins({0}, ((1, 2),)) == {0}              # a group with no source stays out
+    assert with_held_twins(set(), ((1, 2),)) == frozenset()
+
+
+def test_the_loop_finds_bread_without_intervening_on_the_twin():
+    # IS = {grain, salt, flour}: bran is on in every row flour is, so it is a source too and the
+    # rows stay clean; bread is found in flour's own sampling and the loop never intervenes on bran
+    from hrc.engine import HRCConfig, HRCEngine
+    eng = HRCEngine(HRCConfig(env=f"recipes:{TWINS}", discovery="ssd", rule="oracle-hybrid", seed=0,
+                              budget=200_000))
+    while not eng.finished and eng.names.index("bread") not in eng.hierarchy:
+        eng.step()
+    assert [eng.names[i] for i in eng.intervened] == ["grain", "salt", "flour"]

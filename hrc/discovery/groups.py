@@ -29,3 +29,20 @@ def indistinguishable_groups(x_t: np.ndarray, x_next: np.ndarray) -> tuple[tuple
     for i in np.flatnonzero(seen):
         by_column.setdefault(np.packbits(cols[:, i]).tobytes(), []).append(int(i))
     return tuple(sorted(tuple(g) for g in by_column.values() if len(g) > 1))
+
+
+def with_held_twins(sources, groups) -> frozenset[int]:
+    """The intervention sources plus every member of a group that holds one of them.
+
+    Decision: a subgoal whose column equals an intervened one's in every row of D was held by the same
+    interventions, as far as any data can tell. Counted as a source, its rows stay clean (the discovery
+    methods read only rows where nothing outside the sources is on, see :mod:`hrc.discovery.stats`), so a
+    child of the pair is found in the same sampling: without it, every row with flour held has bran on
+    outside the sources, and bread, which needs flour and salt, stayed unseen until bran was intervened on
+    as well (measured: twin_products, every seed of the suite).
+    """
+    out = set(sources)
+    for g in groups:
+        if out & set(g):
+            out |= set(g)
+    return frozenset(out)

@@ -262,6 +262,7 @@ FIELDS: tuple[Field, ...] = (
     # pre-goal factorial samplings (HRCConfig.pregoal_samplings); absent before they existed
     Field("pregoal_samplings_used", _dump_per_held_set, _per_held_set("pregoal_samplings_used"), dict),
     Field("pregoal_sampling_due", _same, _load_bool("pregoal_sampling_due"), lambda: False),
+    Field("zero_effect_resamples_used", _dump_per_held_set, _per_held_set("zero_effect_resamples_used"), dict),
 )
 """Every piece of the engine's loop state that state.json holds, in one place."""
 

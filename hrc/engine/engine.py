@@ -137,6 +137,7 @@ class HRCEngine:
         self.empty_recoveries: dict[tuple[int, ...], int] = {}  # recoveries with nothing reachable, per held set
         self.pregoal_samplings_used: dict[tuple[int, ...], int] = {}  # factorial samplings before the goal, per held set
         self.pregoal_sampling_due = False                # the next "recover" phase is a pre-goal factorial sampling
+        self.zero_effect_resamples_used: dict[tuple[int, ...], int] = {}  # IS re-sampled instead of a 0-effect choice
         self.goal_extra_used = 0
         self.success = 0.0
         self.finish_reason: str | None = None
@@ -242,6 +243,11 @@ class HRCEngine:
         names = self.names
         pick = self._rule_pick(self.rng)
         x_rule, res = pick["x"], pick["result"]
+        if choice is None and self._resample_before_zero_effect_choice(res):
+            ev = self._sample()
+            ev.reason = ("every candidate's ECE toward the goal is 0: IS was sampled again before choosing "
+                         f"(HRCConfig.zero_effect_resamples); the rule would have chosen {names[x_rule]}")
+            return ev
         if res is None:                  # following the hybrid plan
             self.plan.pop(0)
         else:
@@ -256,6 +262,22 @@ class HRCEngine:
                                   tie_break=pick["tie_break"], chosen=names[x], plan=pick["plan"],
                                   chosen_by="rule" if choice is None else "user", rule_pick=names[x_rule],
                                   ece_defined=pick["ece_defined"])
+
+    def _resample_before_zero_effect_choice(self, res) -> bool:
+        """HRCConfig.zero_effect_resamples: ECE is defined, the rule scored candidates, none has a non-zero
+        ECE, IS is not empty, and this held set has re-samplings left."""
+        cfg = self.config
+        if not cfg.zero_effect_resamples or res is None or not res.ece_defined or not self.intervened:
+            return False
+        eces = [c.ece for c in res.candidates if c.ece is not None]
+        if not eces or any(abs(v) > 0 for v in eces):
+            return False
+        held = tuple(self._held_set())
+        used = self.zero_effect_resamples_used.get(held, 0)
+        if used >= cfg.zero_effect_resamples:
+            return False
+        self.zero_effect_resamples_used[held] = used + 1
+        return True
 
     def _rule_pick(self, rng: np.random.Generator, rule: str | None = None, follow_plan: bool = True) -> dict:
         """What ``rule`` (default: the configured one) picks now, consuming ``rng`` like the step does.
@@ -386,7 +408,10 @@ class HRCEngine:
 
         if len(self.data_a) == 0:
             return None
+        from hrc.discovery.groups import indistinguishable_groups, with_held_twins
+
         sources = frozenset(self.intervened) | frozenset(self.recovery_held)  # recovery data held CS members too
+        sources = with_held_twins(sources, indistinguishable_groups(self.data_x, self.data_xn))
         data = TransitionData(self.data_x, self.data_xn, self.data_a, sources, self.names)
         return self.method.fit(data, goal=self.goal)
 

@@ -60,6 +60,7 @@ class InterventionSampled(Event):
     explore_probes: int = 0
     reached_all: int = 0            # trajectories that held every one of their targets before exploring
     replay: list[dict] = field(default_factory=list)
+    reason: str = ""                # why IS was sampled again without a new member (else empty)
     kind: ClassVar[str] = "InterventionSampled"
 
 
