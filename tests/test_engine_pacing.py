@@ -1,6 +1,8 @@
 """Pacing (HRCConfig.pacing) and recovery (HRCConfig.recovery_rounds) of the engine loop."""
 
 import json
+import tempfile
+from pathlib import Path
 
 import pytest
 
@@ -175,3 +177,35 @@ def test_pregoal_sampling_holds_random_halves_of_cs_before_the_first_choice(tmp_
     assert events[-1].kind == "InterventionChosen"
     plain = HRCEngine(HRCConfig(**cfg))
     assert not [e for e in plain.run(until="intervention") if e.kind == "RecoveryStarted"]
+
+
+def test_zero_effect_resample_only_when_every_defined_ece_is_zero():
+    from types import SimpleNamespace as NS
+    eng = HRCEngine(small(zero_effect_resamples=1))
+    eng.intervened, eng.controllable = [0], [1, 2]
+    cand = (lambda *eces: [NS(ece=e) for e in eces])
+    assert not eng._resample_before_zero_effect_choice(NS(ece_defined=True, candidates=cand(0.0, 0.25)))
+    assert not eng._resample_before_zero_effect_choice(NS(ece_defined=False, candidates=cand(0.0, 0.0)))
+    assert not eng._resample_before_zero_effect_choice(NS(ece_defined=True, candidates=cand(None, None)))  # random
+    assert not eng._resample_before_zero_effect_choice(None)                                             # plan
+    zero = NS(ece_defined=True, candidates=cand(0.0, 0.0))
+    assert eng._resample_before_zero_effect_choice(zero)
+    assert not eng._resample_before_zero_effect_choice(zero)          # once per held set
+    eng.controllable = [1]
+    assert eng._resample_before_zero_effect_choice(zero)              # a new held set
+    off = HRCEngine(small())
+    off.intervened, off.controllable = [0], [1, 2]
+    assert not off._resample_before_zero_effect_choice(zero)          # default 0: off
+
+
+def test_a_zero_effect_resample_samples_is_again_and_says_why():
+    eng = HRCEngine(small(rule="ece", zero_effect_resamples=1))
+    while eng.phase != "choose":                                      # the first choice is next
+        eng.step()
+    eng._resample_before_zero_effect_choice = lambda res: True        # as if every ECE were 0
+    is_before = list(eng.intervened)
+    ev = eng.step()
+    assert ev.kind == "InterventionSampled" and "sampled again" in ev.reason
+    assert eng.intervened == is_before and eng.phase == "discover"
+    back = HRCEngine.load(eng.save(Path(tempfile.mkdtemp()) / "ck"))
+    assert back.zero_effect_resamples_used == eng.zero_effect_resamples_used
