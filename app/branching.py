@@ -66,11 +66,14 @@ def choice_points(events: list[dict]) -> list[ChoicePoint]:
 
 
 def engine_config(config: dict):
-    """An HRCConfig from a run's recorded configuration (unknown keys of other versions dropped)."""
+    """An HRCConfig from a run's recorded configuration: unknown keys of other versions dropped, and a
+    setting the recording lacks at the value it ran with (hrc.engine.checkpoint.with_missing_settings),
+    so a run recorded before a setting existed replays as it ran."""
     from hrc.engine import HRCConfig
+    from hrc.engine.checkpoint import with_missing_settings
 
     known = {f.name for f in fields(HRCConfig)}
-    return HRCConfig.from_dict({k: v for k, v in dict(config).items() if k in known})
+    return HRCConfig.from_dict(with_missing_settings({k: v for k, v in dict(config).items() if k in known}))
 
 
 def _same(a: dict, b: dict) -> bool:

@@ -61,6 +61,16 @@ before goal_first_rounds ranked as soon as a round ended.
 Every other setting added since defaults to the behaviour it had before it existed."""
 
 
+def with_missing_settings(saved: dict) -> dict:
+    """A recorded configuration completed for today's engine: a setting the recording lacks ran with
+    its LEGACY_CONFIG value where it has one, else with its default (the behaviour it had before the
+    setting existed). Used by checkpoints, sweep resume and the app's branch replays."""
+    from hrc.engine.config import HRCConfig
+
+    defaults = json.loads(json.dumps(HRCConfig().to_dict()))
+    return {**defaults, **LEGACY_CONFIG, **saved}
+
+
 class CheckpointError(ValueError):
     """A checkpoint cannot be written or read; the message names the folder and the problem."""
 

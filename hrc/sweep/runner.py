@@ -197,11 +197,9 @@ def _with_missing_settings(saved: dict) -> dict:
     """A run recorded before a setting existed ran with that setting's legacy value
     (hrc.engine.checkpoint.LEGACY_CONFIG) or, for every other setting, its default, which is
     the behaviour it had before it existed: such a run is not "a run with other settings"."""
-    from hrc.engine.checkpoint import LEGACY_CONFIG
-    from hrc.engine.config import HRCConfig
+    from hrc.engine.checkpoint import with_missing_settings
 
-    defaults = json.loads(json.dumps(HRCConfig().to_dict()))
-    return {**defaults, **LEGACY_CONFIG, **saved}
+    return with_missing_settings(saved)
 
 
 def _read_json(path: Path) -> dict | None:
