@@ -272,11 +272,14 @@ class HRCEngine:
         eces = [c.ece for c in res.candidates if c.ece is not None]
         if not eces or any(abs(v) > 0 for v in eces):
             return False
+        return self._take_per_held_set(self.zero_effect_resamples_used, cfg.zero_effect_resamples)
+
+    def _take_per_held_set(self, used: dict[tuple[int, ...], int], limit: int) -> bool:
+        """Count one more use for the current held set (IS ∪ CS) in ``used``; False once ``limit`` are spent."""
         held = tuple(self._held_set())
-        used = self.zero_effect_resamples_used.get(held, 0)
-        if used >= cfg.zero_effect_resamples:
+        if used.get(held, 0) >= limit:
             return False
-        self.zero_effect_resamples_used[held] = used + 1
+        used[held] = used.get(held, 0) + 1
         return True
 
     def _rule_pick(self, rng: np.random.Generator, rule: str | None = None, follow_plan: bool = True) -> dict:
@@ -633,11 +636,8 @@ class HRCEngine:
         if not cfg.pregoal_samplings or cfg.rule not in ("ece", "hybrid") or len(self.controllable) < 2 \
                 or self._goal_in_data():
             return False
-        held = tuple(self._held_set())
-        used = self.pregoal_samplings_used.get(held, 0)
-        if used >= cfg.pregoal_samplings:
+        if not self._take_per_held_set(self.pregoal_samplings_used, cfg.pregoal_samplings):
             return False
-        self.pregoal_samplings_used[held] = used + 1
         self.pregoal_sampling_due = True
         self.recovery_queue = []
         return True
