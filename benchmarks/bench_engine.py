@@ -91,6 +91,9 @@ def aggregate() -> dict:
         for combo, c in combos.items():
             runs = [r for r in c["runs"] if r["finished"]]
             c["seeds_finished"] = len(runs)
+            # every repeat stays in c["runs"]; the means below are over finished runs, so say which are not
+            c["unfinished_seeds"] = sorted(r["seed"] for r in c["runs"] if not r["finished"])
+            c["seeds_not_reaching_0.5"] = sorted(r["seed"] for r in runs if r["probes_to_0.5"] is None)
             c["mean_probes_to_0.5"] = _mean([r["probes_to_0.5"] for r in runs])
             c["mean_reference_probes_to_0.5"] = _mean([r["reference_probes_to_0.5"] for r in runs])
             c["reached_0.5"] = sum(r["probes_to_0.5"] is not None for r in runs)
