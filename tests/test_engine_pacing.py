@@ -154,9 +154,11 @@ def test_pregoal_sampling_holds_random_halves_of_cs_before_the_first_choice(tmp_
                samples_per_iteration=32, delta=50, attempts_per_iteration=300, train_chunk_attempts=150,
                eval_episodes=16, rank_rollouts=32)
     eng = HRCEngine(HRCConfig(**cfg, pregoal_samplings=1))
-    while eng.phase != "recover":
-        eng.step()
-    assert not eng._goal_in_data() and len(eng.controllable) >= 2 and eng.pregoal_sampling_due
+    before = []
+    while not (eng.phase == "recover" and eng.pregoal_sampling_due):   # a recovery of a stuck root may come first
+        before.append(eng.step())
+    assert not [e for e in before if e.kind == "InterventionChosen"]   # it comes before the first choice
+    assert not eng._goal_in_data() and len(eng.controllable) >= 2
     back = HRCEngine.load(eng.save(tmp_path / "ck"))            # the due sampling survives a checkpoint
     assert back.pregoal_sampling_due and back.pregoal_samplings_used == eng.pregoal_samplings_used
     plans = back._pregoal_plans()                                 # what the resumed run will hold
