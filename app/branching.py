@@ -107,8 +107,8 @@ def replay_to_choice(config: dict, events: list[dict], point: ChoicePoint, choic
                 f"iteration {orig.get('iteration')} with {orig.get('probes')} probes (a run stopped in the middle "
                 "of a phase, or recorded by another version, cannot be replayed)")
         report(i + 1, point.index + 1)
-    if engine.phase != "choose":
-        raise BranchError(f"the replay is in the {engine.phase!r} phase at event {point.index + 1}, not choosing")
+    if engine.state.phase != "choose":
+        raise BranchError(f"the replay is in the {engine.state.phase!r} phase at event {point.index + 1}, not choosing")
     return engine
 
 

@@ -263,10 +263,10 @@ cfg = HRCConfig.from_dict(json.loads(sys.argv[1])); cap = float(sys.argv[2])
 t0 = time.perf_counter(); e = HRCEngine(cfg); hit = None
 while not e.finished and time.perf_counter() - t0 < cap:
     e.step()
-    if hit is None and e.success >= 0.5:
+    if hit is None and e.state.success >= 0.5:
         hit = time.perf_counter() - t0
 print(json.dumps({"wall_s": time.perf_counter() - t0, "finished": e.finished, "to_success_0.5_s": hit,
-                  "probes": e.total_probes, "success": e.success, "events": len(e.events)}))
+                  "probes": e.total_probes, "success": e.state.success, "events": len(e.events)}))
 """
 
 

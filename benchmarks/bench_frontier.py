@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from hrc.ranking import FRONTIER_DECIDED  # noqa: E402
-from hrc.sweep.cli import parse_seeds  # noqa: E402
+from hrc.cli_lists import seed_list  # noqa: E402
 
 WORLDS = {"d8": "recipes:hrc/data/hard/distractors8.json", "or_goal": "recipes:hrc/data/hard/or_goal.json",
           "and3": "recipes:hrc/data/hard/and3_branches.json", "minicraft": "minicraft", "tree": "tree:b=3,d=3",
@@ -64,7 +64,7 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--worlds", default="all", help=f"comma list of {', '.join(WORLDS)} or all")
     ap.add_argument("--arms", default=",".join(ARMS))
-    ap.add_argument("--seeds", type=parse_seeds, default=(0, 1, 2))
+    ap.add_argument("--seeds", type=seed_list, default=(0, 1, 2))
     ap.add_argument("--budget", type=int, default=300_000)
     ap.add_argument("--timeout", type=int, default=300, help="seconds per run")
     args = ap.parse_args()

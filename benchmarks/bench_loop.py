@@ -58,7 +58,7 @@ def one_run(world: str, pacing: str, rule: str, seed: int, budget: int, extra: d
     def watch(ev):
         nonlocal first
         if isinstance(ev, InterventionChosen):
-            sizes.append(len(eng.controllable) + 1)   # |CS| at the choice (x has just left it)
+            sizes.append(len(eng.state.controllable) + 1)   # |CS| at the choice (x has just left it)
             chosen.append(ev.chosen)
         if isinstance(ev, Evaluated) and first is None and ev.success >= 0.5:
             first = ev.training_probes
@@ -71,8 +71,8 @@ def one_run(world: str, pacing: str, rule: str, seed: int, budget: int, extra: d
            "single_candidate_fraction": (sum(s == 1 for s in sizes) / len(sizes)) if sizes else None,
            "cs_sizes": sizes, "chosen": chosen,
            "off_ancestry": [c for c in chosen if eng.names.index(c) not in ancestry],
-           "probes_to_0.5": first, "training_probes": eng.training_probes, "success": eng.success,
-           "finish_reason": eng.finish_reason, "recoveries": kinds.count("RecoveryStarted"),
+           "probes_to_0.5": first, "training_probes": eng.training_probes, "success": eng.state.success,
+           "finish_reason": eng.state.finish_reason, "recoveries": kinds.count("RecoveryStarted"),
            "wall_s": round(time.perf_counter() - t0, 1), "loadavg": os.getloadavg()}
     RUNS.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(res, indent=1))

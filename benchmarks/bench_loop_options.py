@@ -33,7 +33,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from bench_targeting import paired_ratio  # noqa: E402
 from hrc.sweep import SweepSpec, read_sweep, run_sweep  # noqa: E402
-from hrc.sweep.cli import parse_seeds  # noqa: E402
+from hrc.cli_lists import seed_list  # noqa: E402
 
 SEED = 0  # the bootstrap's generator
 
@@ -89,7 +89,7 @@ def main() -> int:
     a = p.parse_args()
     worlds = [w for w in a.worlds.split(";") if w]
     rules = [r for r in a.rules.split(",") if r]
-    seeds = parse_seeds(a.seeds)
+    seeds = seed_list(a.seeds)
     load0, t0 = os.getloadavg(), time.time()
     if not a.report_only:
         run_sweep(SweepSpec(worlds=worlds, rules=rules, seeds=seeds, budget=a.budget, settings=tuple(a.set)),

@@ -67,8 +67,8 @@ def run_one(world: str, variant: str, seed: int, budget: int) -> dict:
             "single_candidate_fraction": frac(lambda e: len(e.candidates) == 1),
             "undefined_fraction": frac(lambda e: not e.ece_defined),
             "intervened": [e.chosen for e in choices],
-            "probes_to_half": half, "finish_reason": engine.finish_reason,
-            "training_probes": engine.training_probes, "final_success": engine.success,
+            "probes_to_half": half, "finish_reason": engine.state.finish_reason,
+            "training_probes": engine.training_probes, "final_success": engine.state.success,
             "wall_seconds": round(time.perf_counter() - t0, 1), "load_average": round(os.getloadavg()[0], 2)}
 
 

@@ -46,7 +46,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from hrc.sweep import SweepSpec, read_sweep, run_sweep  # noqa: E402
-from hrc.sweep.cli import parse_seeds  # noqa: E402
+from hrc.cli_lists import seed_list  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results"
 HARD_DIR = ROOT / "hrc" / "data" / "hard"
@@ -321,7 +321,7 @@ def main() -> int:
     ap.add_argument("--worlds", default="all",
                     help="';'-separated: all, minecraft, synthetic, suite, or world specs (default all)")
     ap.add_argument("--rules", default=None, help="comma list restricting the rules (default: all that apply)")
-    ap.add_argument("--seeds", type=parse_seeds, default=tuple(range(8)), help="default 0-7")
+    ap.add_argument("--seeds", type=seed_list, default=tuple(range(8)), help="default 0-7")
     ap.add_argument("--budget", type=int, default=DEFAULT_BUDGET, help="system probes per run (default 2 M)")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--ray", default=None, help="auto, local or a cluster address")

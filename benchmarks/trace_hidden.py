@@ -78,8 +78,8 @@ def main() -> None:
         elif k == "Finished":
             print(p, "FINISHED", d["reason"])
     print(json.dumps({"env": a.env, "hidden": a.hidden, "seed": a.seed, "budget": a.budget, "set": a.set,
-                      "finish": eng.finish_reason, "probes": sum(eng.probes[k] for k in ("sampling", "exploration", "training")),
-                      "probes_to_0.5": first05, "success": round(eng.success, 3), "wall": round(eng.wall, 1),
+                      "finish": eng.state.finish_reason, "probes": sum(eng.state.probes[k] for k in ("sampling", "exploration", "training")),
+                      "probes_to_0.5": first05, "success": round(eng.state.success, 3), "wall": round(eng.wall, 1),
                       "load_before": [round(x, 2) for x in load0], "load_after": [round(x, 2) for x in os.getloadavg()]}))
 
 

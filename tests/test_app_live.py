@@ -96,14 +96,14 @@ def test_runner_interrupt_cuts_training_and_abandons_sampling():
     eng.runner.interrupt = lambda: True
     with pytest.raises(PhaseInterrupted):
         eng.step()  # the first phase samples: abandoned before it changed anything
-    assert eng.phase == "sample" and not eng.events and eng.total_probes == 0
+    assert eng.state.phase == "sample" and not eng.events and eng.total_probes == 0
     eng.runner.interrupt = None
     eng.step()
     eng.step()
-    assert eng.phase == "train"
+    assert eng.state.phase == "train"
     eng.runner.interrupt = lambda: True
     ev = eng.step()  # a training chunk ends at once, as at the budget, with its event
-    assert ev.kind == "SubgoalsTrained" and eng.probes["training"] == 0
+    assert ev.kind == "SubgoalsTrained" and eng.state.probes["training"] == 0
 
 
 # ------------------------------------------------------------------ presets

@@ -81,7 +81,7 @@ def tree_run():
     engine = HRCEngine(HRCConfig(**TREE))
     events = []
     while len(B.choice_points(events)) < 3 and not engine.finished:
-        if engine.phase == "choose" and len(engine.controllable) > 1 and not any(
+        if engine.state.phase == "choose" and len(engine.state.controllable) > 1 and not any(
                 e.get("chosen_by") == "user" for e in events):
             pv = engine.preview_choice()
             other = next(n for n in pv["valid_choices"] if n != pv["rule_pick"])
@@ -185,11 +185,11 @@ def test_be_the_rule_then_branch_then_compare():
     at.toggle(key="ex_be_rule").set_value(True).run()
     live = at.session_state["explore_live"]
     for _ in range(8):  # to the first choice with two open candidates
-        if live.engine.phase == "choose" and len(live.engine.controllable) > 1:
+        if live.engine.state.phase == "choose" and len(live.engine.state.controllable) > 1:
             break
-        at.button(key="btn_be_rule" if live.engine.phase == "choose" else "btn_to_choice").click().run()
+        at.button(key="btn_be_rule" if live.engine.state.phase == "choose" else "btn_to_choice").click().run()
         assert not at.exception, at.exception
-    assert live.engine.phase == "choose"
+    assert live.engine.state.phase == "choose"
     table = next(d.value for d in at.dataframe if "rules that pick it" in d.value.columns)
     pick = next(s for s in at.selectbox if s.key.startswith("ex_be_rule_pick"))
     rule_pick = pick.value  # the rule's own pick is preselected and named in the table

@@ -90,6 +90,6 @@ def test_the_loop_finds_bread_without_intervening_on_the_twin():
     from hrc.engine import HRCConfig, HRCEngine
     eng = HRCEngine(HRCConfig(env=f"recipes:{TWINS}", discovery="ssd", rule="oracle-hybrid", seed=0,
                               budget=200_000))
-    while not eng.finished and eng.names.index("bread") not in eng.hierarchy:
+    while not eng.finished and eng.names.index("bread") not in eng.state.hierarchy:
         eng.step()
-    assert [eng.names[i] for i in eng.intervened] == ["grain", "salt", "flour"]
+    assert [eng.names[i] for i in eng.state.intervened] == ["grain", "salt", "flour"]

@@ -1,5 +1,6 @@
 """The user choice override: preview_choice() and step(choice=...) (HRCEngine, issue 12 "be the rule")."""
 
+import copy
 import json
 
 import pytest
@@ -13,8 +14,8 @@ def at_choice(engine: HRCEngine, n_choices: int = 0) -> HRCEngine:
     done = 0
     while not engine.finished:
         engine.run("iteration")
-        if engine.phase == "choose":
-            if done >= n_choices and len(engine.controllable) >= 2:
+        if engine.state.phase == "choose":
+            if done >= n_choices and len(engine.state.controllable) >= 2:
                 return engine
             engine.step()
             done += 1
@@ -27,13 +28,13 @@ def rng_state(engine):
 
 def test_preview_changes_nothing_and_predicts_the_step():
     eng = at_choice(HRCEngine(small(discovery="ssd")))
-    before_state, before_rng, n_events, plan = eng.state, rng_state(eng), len(eng.events), list(eng.plan)
+    before_state, before_rng, n_events = copy.deepcopy(eng.state), rng_state(eng), len(eng.events)
     preview = eng.preview_choice()
     json.dumps(preview)                                   # JSON-able as is
-    # nothing moved: state, generator, event log, plan
+    # nothing moved: the whole EngineState (the hybrid plan included), the generator, the event log
     assert eng.state == before_state and rng_state(eng) == before_rng
-    assert len(eng.events) == n_events and eng.plan == plan
-    assert preview["valid_choices"] == [eng.names[i] for i in eng.controllable]
+    assert len(eng.events) == n_events
+    assert preview["valid_choices"] == [eng.names[i] for i in eng.state.controllable]
     assert {c["subgoal"] for c in preview["candidates"]} == set(preview["valid_choices"])
     assert set(preview["base_rules"]) == {"random", "ece", "shortest-path", "hybrid"}
     assert all(v in preview["valid_choices"] for v in preview["base_rules"].values())
@@ -54,15 +55,15 @@ def test_user_choice_overrides_with_the_same_randomness_and_is_recorded():
     assert ev_b.chosen == other and ev_b.chosen_by == "user" and ev_b.rule_pick == rule_pick
     assert ev_b.candidates == ev_a.candidates          # the rule was still evaluated, identically
     assert rng_state(a) == rng_state(b)                # ... with the same consumption of the generator
-    assert b.intervened[-1] == b.names.index(other) and b.names.index(other) not in b.controllable
-    assert b.plan == []                                # deviating from the rule drops its plan
+    assert b.state.intervened[-1] == b.names.index(other) and b.names.index(other) not in b.state.controllable
+    assert b.state.plan == []                                # deviating from the rule drops its plan
 
 
 def test_a_run_is_a_function_of_seed_and_choices_and_resumes_exactly(tmp_path):
     def play(engine, stop_after=None):
         made = 0
         while not engine.finished:
-            if engine.phase == "choose":
+            if engine.state.phase == "choose":
                 preview = engine.preview_choice()
                 others = [n for n in preview["valid_choices"] if n != preview["rule_pick"]]
                 engine.step(choice=(others or preview["valid_choices"])[0])   # disagree with the rule
@@ -80,15 +81,15 @@ def test_a_run_is_a_function_of_seed_and_choices_and_resumes_exactly(tmp_path):
     part = play(HRCEngine(small(discovery="ssd")), stop_after=2)
     part.save(tmp_path / "ck")
     resumed = HRCEngine.load(tmp_path / "ck")
-    assert resumed.state == part.state and resumed.plan == part.plan
+    assert resumed.state == part.state   # the whole EngineState, the hybrid plan included
     assert stream(play(resumed).events) == stream(one.events)
 
 
 def test_bad_choices_are_refused_with_one_line_and_nothing_changes():
     eng = at_choice(HRCEngine(small(discovery="ssd")))
-    before, before_rng = eng.state, rng_state(eng)
-    outside = next(n for i, n in enumerate(eng.names) if i not in eng.controllable)
-    valid = ", ".join(eng.names[i] for i in eng.controllable)
+    before, before_rng = copy.deepcopy(eng.state), rng_state(eng)
+    outside = next(n for i, n in enumerate(eng.names) if i not in eng.state.controllable)
+    valid = ", ".join(eng.names[i] for i in eng.state.controllable)
     for bad, words in (("nope", "not a subgoal name or index"), (outside, "not in the controllable set"),
                        (10_000, "not a subgoal name or index"), (True, "not a subgoal name or index")):
         with pytest.raises(ValueError, match=words) as err:
@@ -97,21 +98,21 @@ def test_bad_choices_are_refused_with_one_line_and_nothing_changes():
     assert eng.state == before and rng_state(eng) == before_rng
     eng.step()                                         # choose
     with pytest.raises(ValueError, match="only be given when the engine is choosing"):
-        eng.step(choice=eng.names[eng.controllable[0]] if eng.controllable else "x0")
+        eng.step(choice=eng.names[eng.state.controllable[0]] if eng.state.controllable else "x0")
     with pytest.raises(ValueError, match="needs the engine in the choose phase"):
         eng.preview_choice()
 
 
 def test_choice_by_index_and_the_plan_kept_only_when_the_user_agrees():
     eng = at_choice(HRCEngine(small(discovery="ssd")))
-    first, second = eng.controllable[0], eng.controllable[1]
-    eng.plan = [first, second]                         # as if a hybrid rule had chosen {first, second}
+    first, second = eng.state.controllable[0], eng.state.controllable[1]
+    eng.state.plan = [first, second]                         # as if a hybrid rule had chosen {first, second}
     preview = eng.preview_choice()
     assert preview["following_plan"] and preview["rule_pick"] == eng.names[first]
     assert preview["candidates"]                       # scored for the user even while a plan is followed
     ev = eng.step(choice=first)                        # agreeing with the plan keeps the rest of it
     assert ev.chosen_by == "user" and ev.rule_pick == ev.chosen == eng.names[first]
-    assert eng.plan == [second]
+    assert eng.state.plan == [second]
 
 
 def test_recorded_h_and_f_are_the_ones_the_decision_used():

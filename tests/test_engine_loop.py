@@ -125,6 +125,6 @@ def test_minicraft_end_to_end_reaches_the_goal():
     # a 400 k budget leaves a 3x margin, and 0.5 is the controllability threshold of HRC.md §2.
     eng = HRCEngine(HRCConfig(env="minicraft", rule="hybrid", discovery="ssd", seed=0, budget=400_000))
     eng.run("end")
-    assert eng.finish_reason == "goal controllable"
-    assert eng.success >= 0.5
-    assert eng.state["intervention_set"][-1] == "pickaxe"  # the goal's only parent was intervened on last
+    assert eng.state.finish_reason == "goal controllable"
+    assert eng.state.success >= 0.5
+    assert eng.describe()["intervention_set"][-1] == "pickaxe"  # the goal's only parent was intervened on last

@@ -49,7 +49,7 @@ def test_per_candidate_pacing_chooses_only_after_every_candidate_had_its_round(t
     ev = paced.run(until="intervention")
     assert isinstance(ev[-1], InterventionChosen)
     assert forced_choices(ev, 60) == 0
-    assert len(paced.controllable) + 1 >= 2   # more than one candidate when the first choice was made
+    assert len(paced.state.controllable) + 1 >= 2   # more than one candidate when the first choice was made
     shared = HRCEngine(small(env=env, pacing="shared"))
     ev = shared.run(until="intervention")
     assert forced_choices(ev, 60) == 1        # the failure the pacing rule removes (same seed)
@@ -64,10 +64,10 @@ def test_recovery_state_survives_a_checkpoint(tmp_path):
     eng = HRCEngine(small())
     eng.run(until="intervention")
     last = eng.n - 1  # any valid subgoal index: the checkpoint reader refuses indices outside the world
-    eng.failed_rounds, eng.recovered_with = {last: 2}, {last: [0, 1]}
-    eng.recovery_queue, eng.recovery_held = [last], [2]
+    eng.state.failed_rounds, eng.state.recovered_with = {last: 2}, {last: [0, 1]}
+    eng.state.recovery_queue, eng.state.recovery_held = [last], [2]
     back = HRCEngine.load(eng.save(tmp_path / "ck"))
-    assert (back.failed_rounds, back.recovered_with, back.recovery_queue, back.recovery_held) == \
+    assert (back.state.failed_rounds, back.state.recovered_with, back.state.recovery_queue, back.state.recovery_held) == \
         ({last: 2}, {last: [0, 1]}, [last], [2])
 
 
@@ -91,7 +91,7 @@ def test_recovery_refits_a_subgoal_with_a_missing_parent():
     assert {"salt", "flour", "bran"} <= set(rec[0].held) and rec[0].transitions > 0
     after = next(e for e in events[events.index(rec[0]):] if e.kind == "GraphUpdated")
     assert ["salt", "bread"] in after.edges                   # the refit found the missing parent
-    assert eng.finish_reason == "goal controllable"
+    assert eng.state.finish_reason == "goal controllable"
 
 
 @pytest.mark.slow
@@ -99,7 +99,7 @@ def test_resume_at_a_recovery_continues_exactly(tmp_path):
     # stop just before the recovery phase, checkpoint, and compare the next events of the
     # uninterrupted run with the resumed one (timings aside)
     eng = twins(2)
-    while eng.phase != "recover":
+    while eng.state.phase != "recover":
         eng.step()
     back = HRCEngine.load(eng.save(tmp_path / "ck"))
     a = [eng.step().to_dict() for _ in range(4)]
@@ -124,7 +124,7 @@ def distractors(goal_first_rounds: int) -> HRCEngine:
 def run_until_goal_rounds(eng: HRCEngine, rounds: int) -> list:
     """Step until the goal has ended ``rounds`` training rounds not controllable (or the run ends)."""
     events = []
-    while not eng.finished and eng.failed_rounds.get(eng.goal, 0) < rounds and eng.goal not in eng.controllable:
+    while not eng.finished and eng.state.failed_rounds.get(eng.goal, 0) < rounds and eng.goal not in eng.state.controllable:
         events.append(eng.step())
     return events
 
@@ -141,7 +141,7 @@ def test_the_reachable_goal_trains_before_any_further_choice():
     first = distractors(4)
     chosen = [e.chosen for e in run_until_goal_rounds(first, 3) if isinstance(e, InterventionChosen)]
     assert set(chosen) == ancestry and len(chosen) == 2
-    assert first.failed_rounds[first.goal] == 3 and not first.finished
+    assert first.state.failed_rounds[first.goal] == 3 and not first.finished
     with pytest.raises(ValueError, match="goal_first_rounds"):
         distractors(-1).config.validate()
 
@@ -155,16 +155,16 @@ def test_pregoal_sampling_holds_random_halves_of_cs_before_the_first_choice(tmp_
                eval_episodes=16, rank_rollouts=32)
     eng = HRCEngine(HRCConfig(**cfg, pregoal_samplings=1))
     before = []
-    while not (eng.phase == "recover" and eng.pregoal_sampling_due):   # a recovery of a stuck root may come first
+    while not (eng.state.phase == "recover" and eng.state.pregoal_sampling_due):   # a recovery of a stuck root may come first
         before.append(eng.step())
     assert not [e for e in before if e.kind == "InterventionChosen"]   # it comes before the first choice
-    assert not eng._goal_in_data() and len(eng.controllable) >= 2
+    assert not eng._goal_in_data() and len(eng.state.controllable) >= 2
     back = HRCEngine.load(eng.save(tmp_path / "ck"))            # the due sampling survives a checkpoint
-    assert back.pregoal_sampling_due and back.pregoal_samplings_used == eng.pregoal_samplings_used
+    assert back.state.pregoal_sampling_due and back.state.pregoal_samplings_used == eng.state.pregoal_samplings_used
     plans = back._pregoal_plans()                                 # what the resumed run will hold
-    cs, k = set(back.controllable), len(back.controllable)
+    cs, k = set(back.state.controllable), len(back.state.controllable)
     held = [set(p[0]) for p in plans]
-    assert all(len(p) == 1 for p in plans) and all(set(back.intervened) | cs >= h >= set(back.intervened)
+    assert all(len(p) == 1 for p in plans) and all(set(back.state.intervened) | cs >= h >= set(back.state.intervened)
                                                    for h in held)
     # every member of CS is held in about half of the 32 trajectories, not in all of them
     for i in cs:
@@ -184,7 +184,7 @@ def test_pregoal_sampling_holds_random_halves_of_cs_before_the_first_choice(tmp_
 def test_zero_effect_resample_only_when_every_defined_ece_is_zero():
     from types import SimpleNamespace as NS
     eng = HRCEngine(small(zero_effect_resamples=1))
-    eng.intervened, eng.controllable = [0], [1, 2]
+    eng.state.intervened, eng.state.controllable = [0], [1, 2]
     cand = (lambda *eces: [NS(ece=e) for e in eces])
     assert not eng._resample_before_zero_effect_choice(NS(ece_defined=True, candidates=cand(0.0, 0.25)))
     assert not eng._resample_before_zero_effect_choice(NS(ece_defined=False, candidates=cand(0.0, 0.0)))
@@ -193,21 +193,21 @@ def test_zero_effect_resample_only_when_every_defined_ece_is_zero():
     zero = NS(ece_defined=True, candidates=cand(0.0, 0.0))
     assert eng._resample_before_zero_effect_choice(zero)
     assert not eng._resample_before_zero_effect_choice(zero)          # once per held set
-    eng.controllable = [1]
+    eng.state.controllable = [1]
     assert eng._resample_before_zero_effect_choice(zero)              # a new held set
     off = HRCEngine(small())
-    off.intervened, off.controllable = [0], [1, 2]
+    off.state.intervened, off.state.controllable = [0], [1, 2]
     assert not off._resample_before_zero_effect_choice(zero)          # default 0: off
 
 
 def test_a_zero_effect_resample_samples_is_again_and_says_why():
     eng = HRCEngine(small(rule="ece", zero_effect_resamples=1))
-    while eng.phase != "choose":                                      # the first choice is next
+    while eng.state.phase != "choose":                                      # the first choice is next
         eng.step()
     eng._resample_before_zero_effect_choice = lambda res: True        # as if every ECE were 0
-    is_before = list(eng.intervened)
+    is_before = list(eng.state.intervened)
     ev = eng.step()
     assert ev.kind == "InterventionSampled" and "sampled again" in ev.reason
-    assert eng.intervened == is_before and eng.phase == "discover"
+    assert eng.state.intervened == is_before and eng.state.phase == "discover"
     back = HRCEngine.load(eng.save(Path(tempfile.mkdtemp()) / "ck"))
-    assert back.zero_effect_resamples_used == eng.zero_effect_resamples_used
+    assert back.state.zero_effect_resamples_used == eng.state.zero_effect_resamples_used

@@ -38,7 +38,7 @@ def test_options_round_trip_through_json_and_the_cli_set():
 def test_the_engine_ranks_on_the_model_the_option_names():
     eng = HRCEngine(small(discovery="ssd"))
     eng.run("iteration")
-    assert eng.phase == "choose"
+    assert eng.state.phase == "choose"
     assert isinstance(eng._ranking_model(), AllDataModel)
     assert eng._ranking_model() is eng._ranking_model()          # one fit per size of D
     old = HRCEngine(small(discovery="ssd", rank_model="clean-rows"))

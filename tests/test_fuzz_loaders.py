@@ -313,7 +313,7 @@ def _load_checkpoint_copy(target: str, raw: bytes):
 def test_checkpoints(edit):
     eng = _load_checkpoint_copy(*edit)
     if eng is not None:
-        assert eng.phase in PHASES
+        assert eng.state.phase in PHASES
 
 
 PHASES = ("choose", "sample", "discover", "train", "evaluate", "finish", "done")
@@ -328,8 +328,8 @@ def test_checkpoint_values(key, value):
     state[key] = value
     eng = _load_checkpoint_copy("state.json", json.dumps(state).encode())
     if eng is not None:  # what loads must be a state the engine can step from
-        assert eng.phase in PHASES
-        if eng.phase != "done":
+        assert eng.state.phase in PHASES
+        if eng.state.phase != "done":
             clean(eng.step)
 
 

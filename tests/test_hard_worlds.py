@@ -62,8 +62,8 @@ def test_a_small_hybrid_run_solves_the_deep_chain():
     eng = small_hybrid(SPECS["deep_chain.json"])
     eng.run("end")
     # every one of the 11 links below the goal had to be intervened in order
-    assert eng.finish_reason == "goal controllable" and eng.success >= 0.5
-    assert [eng.names[i] for i in eng.intervened] == [f"c{i}" for i in range(11)]
+    assert eng.state.finish_reason == "goal controllable" and eng.state.success >= 0.5
+    assert [eng.names[i] for i in eng.state.intervened] == [f"c{i}" for i in range(11)]
 
 
 @pytest.mark.slow
@@ -71,6 +71,6 @@ def test_a_small_hybrid_run_solves_the_twin_world():
     # flour and bran are made together; whichever twin becomes bread's parent, bread trains
     eng = small_hybrid(SPECS["twin_products.json"])
     eng.run("end")
-    assert eng.finish_reason == "goal controllable"
+    assert eng.state.finish_reason == "goal controllable"
     groups = [e.groups for e in eng.events if e.kind == "GraphUpdated" and e.groups]
     assert groups and groups[-1] == [["flour", "bran"]]      # reported as a group in the event stream

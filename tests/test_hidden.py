@@ -171,7 +171,7 @@ def test_small_synthetic_run_with_one_hidden_node_reaches_the_goal():
     eng = HRCEngine(cfg)
     events = eng.run("end")
     assert events[-1].reason == "goal controllable"
-    assert ("x0", "x6") in eng.edges  # the marginalised edge, found by SSD
+    assert ("x0", "x6") in eng.state.edges  # the marginalised edge, found by SSD
     last = [e for e in events if isinstance(e, GraphUpdated)][-1]
     # against the full truth the hidden x2's edges stay missing; against the marginalised truth they do not count
     assert last.shd_true["shd"] > last.shd_marginalised["shd"]

@@ -77,8 +77,8 @@ def nothing_reachable(**kw) -> HRCEngine:
     eng = HRCEngine(HRCConfig(env="minicraft", env_options={"hidden": ["pickaxe"]}, seed=0, num_envs=8,
                               samples_per_iteration=8, delta=10, policy=PolicyConfig(replay_capacity=5_000,
                               replay_capacity_high=1_000), **kw))
-    eng.intervened, eng.controllable, eng.candidates, eng.set_aside = [0, 1], [], [], {}
-    eng.stall_rounds = eng.config.max_stall_rounds
+    eng.state.intervened, eng.state.controllable, eng.state.candidates, eng.state.set_aside = [0, 1], [], [], {}
+    eng.state.stall_rounds = eng.config.max_stall_rounds
     return eng
 
 
@@ -86,20 +86,20 @@ def test_nothing_reachable_triggers_recovery_sampling_before_the_run_ends():
     eng = nothing_reachable(empty_recovery_rounds=2, empty_recovery_max_rounds=2)
     for _ in range(2):   # two recoveries for this held set, then the run ends as before
         assert eng._after_evaluation() == "recover"
-        eng.phase = "recover"
+        eng.state.phase = "recover"
         n_rows = len(eng.data_a)
         ev = eng.step()
         assert ev.kind == "RecoveryStarted" and ev.subgoals == [] and ev.held == ["wood", "stone"]
-        assert len(eng.data_a) > n_rows and eng.phase == "discover"   # more data, then a refit
+        assert len(eng.data_a) > n_rows and eng.state.phase == "discover"   # more data, then a refit
         # exploration went on to the episode's end (empty_recovery_delta 0), far past Δ = 10 per trajectory
         assert ev.explore_probes > ev.trajectories * 4 * eng.config.delta
-    assert eng._after_evaluation() == "finish" and eng.finish_reason == "controllable set empty"
+    assert eng._after_evaluation() == "finish" and eng.state.finish_reason == "controllable set empty"
 
 
 def test_a_recovery_for_failing_subgoals_keeps_delta():
     eng = nothing_reachable()
-    eng.recovery_queue = [2]   # gold ore failed training: the ordinary recovery, Δ random steps
-    eng.phase = "recover"
+    eng.state.recovery_queue = [2]   # gold ore failed training: the ordinary recovery, Δ random steps
+    eng.state.phase = "recover"
     ev = eng.step()
     assert ev.subgoals == ["gold ore"] and ev.explore_probes <= ev.trajectories * eng.config.delta
 
@@ -118,11 +118,11 @@ def test_recoveries_go_on_while_a_child_has_too_few_positives_to_decide(times, m
     # after the 2 default rounds: 3 activations are too few for SSD to decide (go on), 25 are enough
     # (stop), none give nothing to decide (stop)
     eng = nothing_reachable(empty_recovery_rounds=2, empty_recovery_min_positives=20)
-    eng.empty_recoveries = {(0, 1): 2}
+    eng.state.empty_recoveries = {(0, 1): 2}
     with_gold_ore_turning_on(eng, times)
     assert (eng._after_evaluation() == "recover") is more
     eng = nothing_reachable(empty_recovery_max_rounds=2)
-    eng.empty_recoveries = {(0, 1): 2}
+    eng.state.empty_recoveries = {(0, 1): 2}
     with_gold_ore_turning_on(eng, 3)
     assert eng._after_evaluation() == "finish"      # the cap holds whatever the evidence
 
@@ -135,9 +135,9 @@ def test_without_empty_recovery_the_run_ends_at_once():
 
 def test_empty_recoveries_survive_a_checkpoint(tmp_path):
     eng = nothing_reachable()
-    eng.empty_recoveries = {(0, 1): 1}
+    eng.state.empty_recoveries = {(0, 1): 1}
     back = HRCEngine.load(eng.save(tmp_path / "ck"))
-    assert back.empty_recoveries == {(0, 1): 1}
+    assert back.state.empty_recoveries == {(0, 1): 1}
 
 
 def test_empty_recovery_rounds_is_validated():

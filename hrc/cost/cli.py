@@ -4,28 +4,11 @@ from __future__ import annotations
 
 import argparse
 
+from hrc.cli_lists import float_list, int_list, name_list
 from hrc.cost.rules import ERROR_MODELS, RULES
 from hrc.cost.sweep import (DEFAULT_BRANCHING, DEFAULT_C, DEFAULT_SEMI_ER_SIZES,
                             DEFAULT_TREE_DEPTHS, FAMILIES, TREE, SweepConfig, check_sweep_folder,
                             default_workers, run_sweep)
-
-
-def _int_list(text: str) -> tuple[int, ...]:
-    try:
-        return tuple(int(x) for x in text.split(",") if x.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") from None
-
-
-def _float_list(text: str) -> tuple[float, ...]:
-    try:
-        return tuple(float(x) for x in text.split(",") if x.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
-
-
-def _name_list(text: str) -> tuple[str, ...]:
-    return tuple(x.strip() for x in text.split(",") if x.strip())
 
 
 def register(sub) -> None:
@@ -36,17 +19,17 @@ def register(sub) -> None:
                     "results.parquet, summary.csv, summary.json (fitted log-log exponents) and "
                     "plotly HTML figures to --out.")
     p.add_argument("--family", choices=FAMILIES, default=TREE)
-    p.add_argument("--sizes", type=_int_list, default=None,
+    p.add_argument("--sizes", type=int_list, default=None,
                    help="tree: depths d (n = (b^d-1)/(b-1)); semi-er: node counts n. "
                         f"Defaults: tree {','.join(map(str, DEFAULT_TREE_DEPTHS))}; "
                         f"semi-er {','.join(map(str, DEFAULT_SEMI_ER_SIZES))}")
     p.add_argument("--graphs", type=int, default=None,
                    help="graphs (trials) per size and c (default 10 for trees, 100 for semi-er)")
-    p.add_argument("--rules", type=_name_list, default=RULES, help=f"comma list of {', '.join(RULES)}")
-    p.add_argument("--errors", type=_name_list, default=ERROR_MODELS, dest="error_models",
+    p.add_argument("--rules", type=name_list, default=RULES, help=f"comma list of {', '.join(RULES)}")
+    p.add_argument("--errors", type=name_list, default=ERROR_MODELS, dest="error_models",
                    help="error models of the targeted rules: 'decay' (1/(1+t), HRC.md §5) and/or "
                         "'none' (error-free); default both")
-    p.add_argument("--c", type=_float_list, default=DEFAULT_C,
+    p.add_argument("--c", type=float_list, default=DEFAULT_C,
                    help="semi-er constants c in (0, 1], p = c·log(n)/(n-1) (default 0.5,1.0)")
     p.add_argument("--branching", type=int, default=DEFAULT_BRANCHING, help="tree branching b (default 3)")
     p.add_argument("--out", required=True, help="output folder (created; reused to resume)")

@@ -12,7 +12,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -55,7 +55,10 @@ class DiscoveryMethod(ABC):
     def prepare(self, table: CleanTable, data: TransitionData) -> None:
         """Hook for methods that fit all children jointly (SDI)."""
 
-    def fit(self, data: TransitionData, goal: int | str | None = None) -> DiscoveryResult:
+    def fit(self, data: TransitionData, goal: int | str | None = None,
+            groups: tuple[tuple[int, ...], ...] | None = None) -> DiscoveryResult:
+        """``groups``: the data's indistinguishable groups when the caller has them already (the engine
+        computes them to choose its sources); None computes them here."""
         if not isinstance(data, TransitionData):
             raise ValueError(f"fit expects TransitionData, got {type(data).__name__}")
         t0 = time.perf_counter()
@@ -67,9 +70,9 @@ class DiscoveryMethod(ABC):
         root_ok = table.empty_on >= self.min_activations
         found = found & np.array([bool(s.parents) or bool(root_ok[i]) for i, s in enumerate(selections)])
         result = assemble(self.name, data, table, selections, found, goal, self.params())
-        object.__setattr__(result, "fit_seconds", time.perf_counter() - t0)
-        object.__setattr__(result, "groups", indistinguishable_groups(data.x_t, data.x_next))
-        return result
+        if groups is None:
+            groups = indistinguishable_groups(data.x_t, data.x_next)
+        return replace(result, fit_seconds=time.perf_counter() - t0, groups=tuple(groups))
 
 
 def _resolve_goal(names: tuple[str, ...], goal: int | str | None) -> int:

@@ -20,20 +20,17 @@ subgoal indices, counts, array shapes and ranges, the event log's probes agreein
 probe counters). A checkpoint that fails any check is refused with one line (ValueError)
 and the run directory is left as it is.
 
-Adding engine state: append one :class:`Field` to :data:`FIELDS` (how to write it to JSON
-and how to read and check it back). Arrays go in :func:`_engine_arrays` /
-:func:`_load_arrays`.
+The loop state is :class:`hrc.engine.state.EngineState`, serialised by its own
+``to_json``/``from_json`` (adding state: one field there). Arrays go in
+:func:`_engine_arrays` / :func:`_load_arrays`.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
 import shutil
-from dataclasses import dataclass
-from dataclasses import fields as dataclass_fields
 from pathlib import Path
 from typing import Any, Callable
 
@@ -42,16 +39,15 @@ import torch
 
 from hrc.limits import MAX_TORCH_STATE_BYTES, check_npz, check_zip_size
 
-from hrc.engine.candidate_stats import CandidateStats
 from hrc.engine.config import HRCConfig
-from hrc.engine.events import PHASES as PROBE_PHASES, Evaluated, event_from_dict
+from hrc.engine.events import Evaluated, event_from_dict
+from hrc.engine.state import EngineState, World, check_dict, check_float, check_int
 
 CHECKPOINT_VERSION = 2
 """2: state.json records each file's size and SHA-256. Version 1 checkpoints (no manifest) still load."""
 READABLE_VERSIONS = (1, 2)
 FILES = ("state.json", "torch.pt", "arrays.npz", "events.jsonl")
 DATA_FILES = FILES[1:]
-ENGINE_PHASES = ("choose", "sample", "recover", "discover", "train", "evaluate", "finish", "done")
 
 
 LEGACY_CONFIG = {"rank_model": "clean-rows", "episode_memory": "off", "goal_first_rounds": 0}
@@ -73,229 +69,6 @@ def with_missing_settings(saved: dict) -> dict:
 
 class CheckpointError(ValueError):
     """A checkpoint cannot be written or read; the message names the folder and the problem."""
-
-
-# =========================================================================== state fields
-@dataclass(frozen=True)
-class Ctx:
-    """What a field's reader checks values against: the engine built from the checkpoint's config."""
-
-    n: int
-    names: tuple[str, ...]
-
-
-@dataclass(frozen=True)
-class Field:
-    """One engine attribute in state.json: ``dump`` makes it JSON, ``load`` checks and converts it
-    back (raising ValueError with a message that names the problem)."""
-
-    name: str
-    dump: Callable[[Any], Any]
-    load: Callable[[Any, Ctx], Any]
-    missing: Callable[[], Any] | None = None
-    """The value for a checkpoint written before this field existed (None: the field is required)."""
-
-
-def _fail(name: str, problem: str) -> None:
-    raise ValueError(f"{name} {problem}")
-
-
-def _int(v: Any, name: str, lo: int | None = 0, hi: int | None = None) -> int:
-    if not isinstance(v, int) or isinstance(v, bool):
-        _fail(name, f"must be an integer, got {v!r}")
-    if lo is not None and v < lo:
-        _fail(name, f"must be ≥ {lo}, got {v}")
-    if hi is not None and v >= hi:
-        _fail(name, f"must be < {hi}, got {v}")
-    return int(v)
-
-
-def _float(v: Any, name: str, lo: float | None = None, hi: float | None = None) -> float:
-    if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
-        _fail(name, f"must be a finite number, got {v!r}")
-    if (lo is not None and v < lo) or (hi is not None and v > hi):
-        _fail(name, f"must lie in [{lo}, {hi}], got {v}")
-    return float(v)
-
-
-def _list(v: Any, name: str) -> list:
-    if not isinstance(v, list):
-        _fail(name, f"must be a list, got {type(v).__name__}")
-    return v
-
-
-def _dict(v: Any, name: str) -> dict:
-    if not isinstance(v, dict):
-        _fail(name, f"must be an object, got {type(v).__name__}")
-    return v
-
-
-def _index(v: Any, ctx: Ctx, name: str) -> int:
-    if not isinstance(v, int) or isinstance(v, bool) or not 0 <= v < ctx.n:
-        _fail(name, f"holds {v!r}, which is not a subgoal index of this world (0..{ctx.n - 1})")
-    return int(v)
-
-
-def _key(k: str, ctx: Ctx, name: str) -> int:
-    if not isinstance(k, str) or not k.isdigit():
-        _fail(name, f"has key {k!r}, which is not a subgoal index")
-    return _index(int(k), ctx, name)
-
-
-def _indices(v: Any, ctx: Ctx, name: str) -> list[int]:
-    out = [_index(i, ctx, name) for i in _list(v, name)]
-    if len(set(out)) != len(out):
-        _fail(name, f"lists a subgoal twice: {out}")
-    return out
-
-
-def _parents_map(v: Any, ctx: Ctx, name: str) -> dict[int, tuple[int, ...]]:
-    return {_key(k, ctx, name): tuple(_indices(ps, ctx, f"{name}[{k}]")) for k, ps in _dict(v, name).items()}
-
-
-def _dump_parents(d: dict) -> dict:
-    return {str(k): list(v) for k, v in d.items()}
-
-
-def _load_phase(v: Any, ctx: Ctx) -> str:
-    if v not in ENGINE_PHASES:
-        _fail("phase", f"{v!r} is not one of {', '.join(ENGINE_PHASES)}")
-    return v
-
-
-def _load_stats(v: Any, ctx: Ctx) -> dict[int, CandidateStats]:
-    """Per subgoal its CandidateStats; the round fields may be absent (checkpoints before rounds)."""
-    out = {}
-    for k, st in _dict(v, "stats").items():
-        i = _key(k, ctx, "stats")
-        st = _dict(st, f"stats[{k}]")
-        unknown = sorted(set(st) - {f.name for f in dataclass_fields(CandidateStats)})
-        if unknown:
-            _fail(f"stats[{k}]", f"has unknown fields {', '.join(unknown)}")
-        rec = CandidateStats(window=[bool(_int(int(w) if isinstance(w, bool) else w, f"stats[{k}].window", 0, 2))
-                                     for w in _list(st.get("window"), f"stats[{k}].window")])
-        for c in ("attempts", "probes", "round_attempts", "round_probes"):
-            if c in st or c in ("attempts", "probes"):
-                setattr(rec, c, _int(st.get(c), f"stats[{k}].{c}"))
-        if "round_start_ratio" in st:
-            rec.round_start_ratio = _float(st["round_start_ratio"], f"stats[{k}].round_start_ratio", 0, 1)
-        out[i] = rec
-    return out
-
-
-def _load_probes(v: Any, ctx: Ctx) -> dict[str, int]:
-    d = _dict(v, "probes")
-    if sorted(d) != sorted(PROBE_PHASES):
-        _fail("probes", f"must have exactly the counters {', '.join(PROBE_PHASES)}, got {sorted(d)}")
-    return {k: _int(d[k], f"probes.{k}") for k in PROBE_PHASES}
-
-
-def _load_edges(v: Any, ctx: Ctx) -> list[tuple[str, str]]:
-    known = set(ctx.names) | {"A"}
-    out = []
-    for e in _list(v, "edges"):
-        if not isinstance(e, list) or len(e) != 2 or not all(isinstance(x, str) and x in known for x in e):
-            _fail("edges", f"holds {e!r}, which is not a pair of this world's node names")
-        out.append((e[0], e[1]))
-    return out
-
-
-def _load_names(v: Any, ctx: Ctx) -> list[str]:
-    out = _list(v, "trained_order")
-    bad = [x for x in out if x not in ctx.names]
-    if bad:
-        _fail("trained_order", f"names {bad[:3]}, not subgoals of this world")
-    return list(out)
-
-
-def _load_reason(v: Any, ctx: Ctx) -> str | None:
-    if v is not None and not isinstance(v, str):
-        _fail("finish_reason", f"must be a string or null, got {v!r}")
-    return v
-
-
-def _per_held_set(name: str):
-    """Loader of a count per held set, stored as [[held indices], rounds], ... (empty_recoveries, pregoal_samplings)."""
-    def load(v: Any, ctx: Ctx) -> dict[tuple[int, ...], int]:
-        out = {}
-        for item in _list(v, name):
-            if not isinstance(item, list) or len(item) != 2:
-                _fail(name, f"holds {item!r}, expected [held subgoal indices, rounds]")
-            out[tuple(_indices(item[0], ctx, name))] = _int(item[1], f"{name} rounds")
-        return out
-    return load
-
-
-def _dump_per_held_set(d: dict) -> list:
-    return [[list(k), v] for k, v in d.items()]
-
-
-def _load_bool(name: str):
-    def load(v: Any, ctx: Ctx) -> bool:
-        if not isinstance(v, bool):
-            _fail(name, f"must be true or false, got {v!r}")
-        return v
-    return load
-
-
-_same = (lambda v: v)
-FIELDS: tuple[Field, ...] = (
-    Field("phase", _same, _load_phase),
-    Field("iteration", _same, lambda v, c: _int(v, "iteration")),
-    Field("intervened", list, lambda v, c: _indices(v, c, "intervened")),
-    Field("controllable", list, lambda v, c: _indices(v, c, "controllable")),
-    Field("hierarchy", _dump_parents, lambda v, c: _parents_map(v, c, "hierarchy")),
-    Field("candidates", list, lambda v, c: _indices(v, c, "candidates")),
-    Field("set_aside", _dump_parents, lambda v, c: _parents_map(v, c, "set_aside")),
-    Field("stats", lambda d: {str(k): v.to_dict() for k, v in d.items()}, _load_stats),
-    Field("g_costs", lambda d: {str(k): v for k, v in d.items()},
-          lambda v, c: {_key(k, c, "g_costs"): _float(x, f"g_costs[{k}]") for k, x in _dict(v, "g_costs").items()}),
-    Field("cum_cost", _same, lambda v, c: _float(v, "cum_cost", 0)),
-    Field("plan", list, lambda v, c: _indices(v, c, "plan")),
-    Field("probes", dict, _load_probes),
-    Field("round_attempts", _same, lambda v, c: _int(v, "round_attempts")),
-    Field("stall_rounds", _same, lambda v, c: _int(v, "stall_rounds")),
-    Field("goal_extra_used", _same, lambda v, c: _int(v, "goal_extra_used")),
-    Field("success", _same, lambda v, c: _float(v, "success", 0, 1)),
-    Field("finish_reason", _same, _load_reason),
-    Field("edges", lambda es: [list(e) for e in es], _load_edges),
-    Field("trained_order", list, _load_names),
-    # recovery (HRCConfig.recovery_rounds); absent in checkpoints written before recovery existed
-    Field("failed_rounds", lambda d: {str(k): v for k, v in d.items()},
-          lambda v, c: {_key(k, c, "failed_rounds"): _int(x, f"failed_rounds[{k}]")
-                        for k, x in _dict(v, "failed_rounds").items()}, dict),
-    Field("recovered_with", _dump_parents,
-          lambda v, c: {i: list(ps) for i, ps in _parents_map(v, c, "recovered_with").items()}, dict),
-    Field("recovery_queue", list, lambda v, c: _indices(v, c, "recovery_queue"), list),
-    Field("recovery_held", list, lambda v, c: _indices(v, c, "recovery_held"), list),
-    Field("empty_recoveries", _dump_per_held_set, _per_held_set("empty_recoveries"), dict),
-    # pre-goal factorial samplings (HRCConfig.pregoal_samplings); absent before they existed
-    Field("pregoal_samplings_used", _dump_per_held_set, _per_held_set("pregoal_samplings_used"), dict),
-    Field("pregoal_sampling_due", _same, _load_bool("pregoal_sampling_due"), lambda: False),
-    Field("zero_effect_resamples_used", _dump_per_held_set, _per_held_set("zero_effect_resamples_used"), dict),
-)
-"""Every piece of the engine's loop state that state.json holds, in one place."""
-
-
-def _check_state(engine) -> None:
-    """Relations between fields that each field's reader cannot see alone."""
-    both = set(engine.intervened) & set(engine.controllable)
-    if both:
-        raise ValueError(f"subgoals {sorted(both)} are both intervened on and controllable")
-    seen: dict[int, int] = {}  # 1 = on the stack, 2 = done: a hierarchy must be acyclic (levels recurse)
-
-    def visit(i: int) -> None:
-        if seen.get(i) == 2:
-            return
-        if seen.get(i) == 1:
-            raise ValueError(f"hierarchy has a cycle through subgoal {i}")
-        seen[i] = 1
-        for p in engine.hierarchy.get(i, ()):
-            visit(p)
-        seen[i] = 2
-
-    for i in list(engine.hierarchy):
-        visit(i)
 
 
 # =========================================================================== writing
@@ -346,7 +119,7 @@ def save_engine(engine, directory: Path) -> Path:
             shutil.rmtree(tmp)
         tmp.mkdir(parents=True)
         state: dict[str, Any] = {"version": CHECKPOINT_VERSION, "config": engine.config.to_dict()}
-        state.update({f.name: f.dump(getattr(engine, f.name)) for f in FIELDS})
+        state.update(engine.state.to_json())
         state["wall"] = engine.wall
         state["rng"] = {"engine": engine.rng.bit_generator.state, "world": engine.world_rng.bit_generator.state,
                         "policy": engine.policy_rng.bit_generator.state}
@@ -432,9 +205,9 @@ def _verify(directory: Path) -> dict:
     if version not in READABLE_VERSIONS:
         raise ValueError(f"checkpoint version {version!r}, expected one of {READABLE_VERSIONS}")
     if version >= 2:
-        files = _dict(state.get("files"), "files")
+        files = check_dict(state.get("files"), "files")
         for name in DATA_FILES:
-            rec = _dict(files.get(name), f"files.{name}")
+            rec = check_dict(files.get(name), f"files.{name}")
             size = (directory / name).stat().st_size
             if size != rec.get("bytes") or _sha256(directory / name) != rec.get("sha256"):
                 raise ValueError(f"{name} does not match the size and checksum recorded in state.json "
@@ -479,28 +252,20 @@ def load_engine(cls, directory: Path):
         what = f"missing {e}" if isinstance(e, KeyError) else str(e)
         raise CheckpointError(f"checkpoint {directory} holds invalid values: {what}; "
                               "the run directory was left as it is") from None
-    if engine.phase in ("choose", "train", "evaluate", "finish") and engine.intervened is not None:
+    if engine.state.phase in ("choose", "train", "evaluate", "finish"):
         engine.result = engine._fit()  # the model the next phases read
     return engine
 
 
 def _restore(engine, state: dict, tstate: dict, arrays: dict, events: list) -> None:
-    ctx = Ctx(engine.n, tuple(engine.names))
-    for f in FIELDS:
-        if f.name not in state:
-            if f.missing is None:
-                raise KeyError(f.name)
-            setattr(engine, f.name, f.missing())
-            continue
-        setattr(engine, f.name, f.load(state[f.name], ctx))
-    _check_state(engine)
-    rng = _dict(state["rng"], "rng")
+    engine.state = EngineState.from_json(state, World(engine.n, tuple(engine.names)))
+    rng = check_dict(state["rng"], "rng")
     for key, gen in (("engine", engine.rng), ("world", engine.world_rng), ("policy", engine.policy_rng)):
         try:
             gen.bit_generator.state = rng[key]
         except (TypeError, ValueError, KeyError) as e:
             raise ValueError(f"rng.{key} is not a generator state ({e})") from None
-    engine._wall_offset = _float(state["wall"], "wall", 0)
+    engine._wall_offset = check_float(state["wall"], "wall", 0)
     _load_arrays(engine, arrays)
     _load_learner(engine, tstate, arrays)
     _check_events(engine, events)
@@ -569,12 +334,12 @@ def _check_events(engine, events: list) -> None:
     """The event log must end where the counters stand: a checkpoint is taken between two steps,
     and the last event records the probes after its step."""
     for k, e in enumerate(events, 1):
-        _int(e.probes, f"event {k} ({e.kind}) probes")
-        _int(e.iteration, f"event {k} ({e.kind}) iteration")
+        check_int(e.probes, f"event {k} ({e.kind}) probes")
+        check_int(e.iteration, f"event {k} ({e.kind}) iteration")
         if isinstance(e, Evaluated):
-            _float(e.success, f"event {k} (Evaluated) success", 0, 1)
-            _int(e.training_probes, f"event {k} (Evaluated) training_probes")
-    total = sum(engine.probes.values())
+            check_float(e.success, f"event {k} (Evaluated) success", 0, 1)
+            check_int(e.training_probes, f"event {k} (Evaluated) training_probes")
+    total = engine.state.total_probes
     last = events[-1].probes if events else 0
     if last != total:
         raise ValueError(f"the event log ends at {last:,} probes but the counters hold {total:,} (the checkpoint "

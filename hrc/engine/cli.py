@@ -126,7 +126,7 @@ def run_command(args) -> int:
                 if args.budget is not None:
                     engine.config.budget = args.budget
                 if engine.finished:
-                    print(f"hrc run: {directory} has already finished ({engine.finish_reason})", file=sys.stderr)
+                    print(f"hrc run: {directory} has already finished ({engine.state.finish_reason})", file=sys.stderr)
                     return 0
                 summary = record_run(engine, directory, resume=True, max_probes=args.max_probes,
                                      progress=not args.quiet)

@@ -70,6 +70,7 @@ from hrc.engine.config import ORACLE_DISCOVERY, HRCConfig
 from hrc.engine.events import (Evaluated, Event, Finished, GraphUpdated, InterventionChosen, InterventionSampled,
                                RecoveryStarted, SubgoalsTrained)
 from hrc.engine.oracle_discovery import OracleDiscovery
+from hrc.engine.state import EngineState
 from hrc.envs.hidden_world import world_twin_groups
 from hrc.graphs import discoverable_parents
 from hrc.policies.hdqn import HierarchicalDQN
@@ -115,38 +116,13 @@ class HRCEngine:
         if cfg.discovery != ORACLE_DISCOVERY:
             from hrc.discovery import get_method
             self.method = get_method(cfg.discovery, **({"seed": cfg.seed} if cfg.discovery == "sdi" else {}))
-        # ---- state (everything below is checkpointed)
-        self.phase = "sample"            # iteration 0 intervenes on nothing
-        self.iteration = 0
-        self.intervened: list[int] = []  # IS, in the order chosen
-        self.controllable: list[int] = []  # CS
-        self.hierarchy: dict[int, tuple[int, ...]] = {}  # H: subgoal -> hierarchy parents (levels derive)
-        self.candidates: list[int] = []  # reachable subgoals being trained
-        self.set_aside: dict[int, tuple[int, ...]] = {}  # failed candidates and the parents they failed with
-        self.stats: dict[int, CandidateStats] = {}  # per subgoal: its training record
-        self.g_costs: dict[int, float] = {}
-        self.cum_cost = 0.0
-        self.plan: list[int] = []        # hybrid: remaining members of the chosen subset
-        self.probes = {"sampling": 0, "exploration": 0, "training": 0, "evaluation": 0}
-        self.round_attempts = 0
-        self.stall_rounds = 0
-        self.failed_rounds: dict[int, int] = {}          # recovery: rounds a candidate ended not controllable
-        self.recovered_with: dict[int, list[int]] = {}   # recovery: the held set of a candidate's last recovery
-        self.recovery_queue: list[int] = []              # candidates whose recovery sampling is next
-        self.recovery_held: list[int] = []               # CS members held by recovery data (intervened in D)
-        self.empty_recoveries: dict[tuple[int, ...], int] = {}  # recoveries with nothing reachable, per held set
-        self.pregoal_samplings_used: dict[tuple[int, ...], int] = {}  # factorial samplings before the goal, per held set
-        self.pregoal_sampling_due = False                # the next "recover" phase is a pre-goal factorial sampling
-        self.zero_effect_resamples_used: dict[tuple[int, ...], int] = {}  # IS re-sampled instead of a 0-effect choice
-        self.goal_extra_used = 0
-        self.success = 0.0
-        self.finish_reason: str | None = None
-        self.edges: list[tuple[str, str]] = []
-        self.trained_order: list[str] = []
+        # ---- state (everything below is checkpointed): the loop's in EngineState, D as arrays
+        self.state = EngineState()
         self.data_x = np.zeros((0, self.n), dtype=np.uint8)
         self.data_xn = np.zeros((0, self.n), dtype=np.uint8)
         self.data_a = np.zeros(0, dtype=np.int64)
         self.result = None               # last discovery result (refit from D after a load)
+        self._data_model = None          # (rows of D, AllDataModel): the ranking model, refitted per size of D
         self.events: list[Event] = []
         self._wall_offset = 0.0
         self._t0 = time.perf_counter()
@@ -181,30 +157,30 @@ class HRCEngine:
         ``choice`` (only in the choose phase): a subgoal name or subgoal index of a member of
         CS; the engine intervenes on it instead of the rule's pick (see :meth:`_choose`).
         """
-        if self.phase == "done":
-            raise RuntimeError(f"the run has finished ({self.finish_reason}); nothing left to step")
+        if self.state.phase == "done":
+            raise RuntimeError(f"the run has finished ({self.state.finish_reason}); nothing left to step")
         if choice is not None:
-            if self.phase != "choose":
+            if self.state.phase != "choose":
                 raise ValueError(f"a choice can only be given when the engine is choosing an intervention; "
-                                 f"it is in the {self.phase!r} phase")
+                                 f"it is in the {self.state.phase!r} phase")
             event = self._choose(self._resolve_choice(choice))
         else:
             handler = {"choose": self._choose, "sample": self._sample, "discover": self._discover,
                        "train": self._train, "evaluate": self._evaluate, "finish": self._finish,
-                       "recover": self._recover}[self.phase]
+                       "recover": self._recover}[self.state.phase]
             event = handler()
         self.events.append(event)
         return event
 
     def _resolve_choice(self, choice: int | str) -> int:
-        valid = ", ".join(self.names[i] for i in self.controllable)
+        valid = ", ".join(self.names[i] for i in self.state.controllable)
         if isinstance(choice, str) and choice in self.names:
             x = self.names.index(choice)
         elif isinstance(choice, (int, np.integer)) and not isinstance(choice, bool) and 0 <= int(choice) < self.n:
             x = int(choice)
         else:
             raise ValueError(f"choice {choice!r} is not a subgoal name or index; valid candidates: {valid}")
-        if x not in self.controllable:
+        if x not in self.state.controllable:
             raise ValueError(f"choice {self.names[x]!r} is not in the controllable set; valid candidates: {valid}")
         return x
 
@@ -226,7 +202,7 @@ class HRCEngine:
                 callback(ev)
             if until == "intervention" and isinstance(ev, InterventionChosen):
                 break
-            if until == "iteration" and self.phase in ("choose", "finish"):
+            if until == "iteration" and self.state.phase in ("choose", "finish"):
                 break
         return out
 
@@ -249,15 +225,15 @@ class HRCEngine:
                          f"(HRCConfig.zero_effect_resamples); the rule would have chosen {names[x_rule]}")
             return ev
         if res is None:                  # following the hybrid plan
-            self.plan.pop(0)
+            self.state.plan.pop(0)
         else:
-            self.plan = [int(p) for p in res.plan if int(p) != x_rule and int(p) in self.controllable]
+            self.state.plan = [int(p) for p in res.plan if int(p) != x_rule and int(p) in self.state.controllable]
         x = x_rule if choice is None else choice
         if x != x_rule:
-            self.plan = []
-        self.intervened.append(x)
-        self.controllable.remove(x)
-        self.phase = "sample"
+            self.state.plan = []
+        self.state.intervened.append(x)
+        self.state.controllable.remove(x)
+        self.state.phase = "sample"
         return InterventionChosen(**self._common(), rule=pick["rule"], candidates=pick["candidates"],
                                   tie_break=pick["tie_break"], chosen=names[x], plan=pick["plan"],
                                   chosen_by="rule" if choice is None else "user", rule_pick=names[x_rule],
@@ -267,16 +243,16 @@ class HRCEngine:
         """HRCConfig.zero_effect_resamples: ECE is defined, the rule scored candidates, none has a non-zero
         ECE, IS is not empty, and this held set has re-samplings left."""
         cfg = self.config
-        if not cfg.zero_effect_resamples or res is None or not res.ece_defined or not self.intervened:
+        if not cfg.zero_effect_resamples or res is None or not res.ece_defined or not self.state.intervened:
             return False
         eces = [c.ece for c in res.candidates if c.ece is not None]
         if not eces or any(abs(v) > 0 for v in eces):
             return False
-        return self._take_per_held_set(self.zero_effect_resamples_used, cfg.zero_effect_resamples)
+        return self._take_per_held_set(self.state.zero_effect_resamples_used, cfg.zero_effect_resamples)
 
     def _take_per_held_set(self, used: dict[tuple[int, ...], int], limit: int) -> bool:
         """Count one more use for the current held set (IS ∪ CS) in ``used``; False once ``limit`` are spent."""
-        held = tuple(self._held_set())
+        held = tuple(self.state.held_set())
         if used.get(held, 0) >= limit:
             return False
         used[held] = used.get(held, 0) + 1
@@ -292,13 +268,13 @@ class HRCEngine:
 
         cfg, names = self.config, self.names
         rule = cfg.rule if rule is None else rule
-        if follow_plan and self.plan and self.plan[0] in self.controllable:
-            x = self.plan[0]
-            return {"x": x, "result": None, "rule": rule, "candidates": [], "plan": [names[p] for p in self.plan[1:]],
+        if follow_plan and self.state.plan and self.state.plan[0] in self.state.controllable:
+            x = self.state.plan[0]
+            return {"x": x, "result": None, "rule": rule, "candidates": [], "plan": [names[p] for p in self.state.plan[1:]],
                     "tie_break": f"following the hybrid plan: {names[x]} is the next member of the chosen subset",
                     "ece_defined": self._goal_in_data()}
-        res = rank(rule, self.controllable, self.intervened, self._ranking_model(), self.goal,
-                   {i: self.g_costs[i] for i in self.controllable}, rng, n_rollouts=cfg.rank_rollouts,
+        res = rank(rule, self.state.controllable, self.state.intervened, self._ranking_model(), self.goal,
+                   {i: self.state.g_costs[i] for i in self.state.controllable}, rng, n_rollouts=cfg.rank_rollouts,
                    horizon=cfg.delta, max_enumerate=cfg.rank_max_enumerate, tie_break=cfg.tie_break,
                    goal_in_data=self._goal_in_data(), pregoal_score=cfg.pregoal_score)
         return {"x": int(res.chosen), "result": res, "rule": res.rule,
@@ -317,8 +293,8 @@ class HRCEngine:
         ({random, ece, shortest-path, hybrid} → the name each would pick, on the same model).
         Every ranking here runs on a copy of the engine's generator: the run is left untouched.
         """
-        if self.phase != "choose":
-            raise ValueError(f"preview_choice needs the engine in the choose phase; it is in the {self.phase!r} phase")
+        if self.state.phase != "choose":
+            raise ValueError(f"preview_choice needs the engine in the choose phase; it is in the {self.state.phase!r} phase")
         import copy
 
         from hrc.ranking import BASE_RULES
@@ -331,10 +307,10 @@ class HRCEngine:
         for r in BASE_RULES:     # the configured rule's own ranking is reused: same generator state, same result
             res = scored if r == self.config.rule else self._rule_pick(copy.deepcopy(self.rng), r, follow_plan=False)
             base[r] = names[res["x"]]
-        return {"iteration": self.iteration, "rule": self.config.rule, "rule_pick": names[pick["x"]],
+        return {"iteration": self.state.iteration, "rule": self.config.rule, "rule_pick": names[pick["x"]],
                 "following_plan": following, "plan": pick["plan"], "tie_break": pick["tie_break"],
                 "ece_defined": pick["ece_defined"], "candidates": scored["candidates"],
-                "valid_choices": [names[i] for i in self.controllable], "base_rules": base}
+                "valid_choices": [names[i] for i in self.state.controllable], "base_rules": base}
 
     def _goal_in_data(self) -> bool:
         """Has the goal ever turned on in D? (oracle rules rank on the true model: always defined)."""
@@ -358,7 +334,7 @@ class HRCEngine:
             return self.result.mechanisms
         if self.config.rank_model == "clean-rows":
             return LearnedModel(self.result.graph, self.result.mechanisms)
-        cached = getattr(self, "_data_model", None)
+        cached = self._data_model
         if cached is None or cached[0] != len(self.data_a):
             model = AllDataModel.fit(self.data_x, self.data_xn, self.data_a, self.names, self.goal)
             self._data_model = cached = (len(self.data_a), model)
@@ -374,14 +350,14 @@ class HRCEngine:
     # ------------------------------------------------------------------ sample
     def _sample(self) -> Event:
         cfg = self.config
-        targets = sorted(self.intervened, key=lambda i: (self.level(i), i))
+        targets = sorted(self.state.intervened, key=lambda i: (self.level(i), i))
         describe = self.world.describe_layout
         n_new_only = int(round(cfg.new_only_fraction * cfg.samples_per_iteration)) if len(targets) > 1 else 0
         # every IS member in turn, and x alone for a share (HRCConfig.new_only_fraction): one sampler call;
         # the full plans come first so the replayed trajectories show the whole intervention set
         plans = [[tuple(targets)]] * (cfg.samples_per_iteration - n_new_only)
         if n_new_only:
-            plans += [[(self.intervened[-1],)]] * n_new_only
+            plans += [[(self.state.intervened[-1],)]] * n_new_only
         out = self.runner.sample(targets, len(plans), cfg.delta, learn=True, n_replay=cfg.n_replay,
                                  describe=describe, plans=plans)
         parts = [out]
@@ -389,14 +365,14 @@ class HRCEngine:
             self.data_x = np.concatenate([self.data_x, part.x_t])
             self.data_xn = np.concatenate([self.data_xn, part.x_next])
             self.data_a = np.concatenate([self.data_a, part.action])
-            self.probes["sampling"] += part.reach_probes
-            self.probes["exploration"] += part.explore_probes
+            self.state.probes["sampling"] += part.reach_probes
+            self.state.probes["exploration"] += part.explore_probes
         reach, explore = sum(p.reach_probes for p in parts), sum(p.explore_probes for p in parts)
-        self.phase = "discover"
+        self.state.phase = "discover"
         replay = [{"layout": r["layout"],
                    "steps": [dict(s, items=[self.names[i] for i in s["items"]]) for s in r["steps"]]}
                   for r in out.replay]
-        return InterventionSampled(**self._common(), intervention_set=[self.names[i] for i in self.intervened],
+        return InterventionSampled(**self._common(), intervention_set=[self.names[i] for i in self.state.intervened],
                                    trajectories=sum(p.trajectories for p in parts),
                                    transitions=int(sum(len(p.action) for p in parts)),
                                    total_transitions=int(len(self.data_a)), probes_spent=reach + explore,
@@ -406,40 +382,40 @@ class HRCEngine:
     # ------------------------------------------------------------------ discover
     def _fit(self):
         if self.method is None:
-            return OracleDiscovery(self.true_graph, self.intervened, self._true_model())
+            return OracleDiscovery(self.true_graph, self.state.intervened, self._true_model())
         from hrc.discovery import TransitionData
 
         if len(self.data_a) == 0:
             return None
         from hrc.discovery.groups import indistinguishable_groups, with_held_twins
 
-        sources = frozenset(self.intervened) | frozenset(self.recovery_held)  # recovery data held CS members too
-        sources = with_held_twins(sources, indistinguishable_groups(self.data_x, self.data_xn))
-        data = TransitionData(self.data_x, self.data_xn, self.data_a, sources, self.names)
-        return self.method.fit(data, goal=self.goal)
+        sources = frozenset(self.state.intervened) | frozenset(self.state.recovery_held)  # recovery data held CS members too
+        groups = indistinguishable_groups(self.data_x, self.data_xn)
+        data = TransitionData(self.data_x, self.data_xn, self.data_a, with_held_twins(sources, groups), self.names)
+        return self.method.fit(data, goal=self.goal, groups=groups)
 
     def _discover(self) -> Event:
         self.result = res = self._fit()
         names = self.names
         edges = sorted(res.edges()) if res is not None else []
-        old, new = set(self.edges), set(edges)
-        self.edges = edges
-        reachable = sorted(res.reachable(self.intervened, self.controllable)) if res is not None else []
+        old, new = set(self.state.edges), set(edges)
+        self.state.edges = edges
+        reachable = sorted(res.reachable(self.state.intervened, self.state.controllable)) if res is not None else []
         # update H: a reachable subgoal's hierarchy parents are its estimated parents (all in IS)
-        self.candidates = []
+        self.state.candidates = []
         for i in reachable:
-            parents = res.held_parents(i, self.intervened)   # a twin outside IS stands for its member in IS
-            if self.hierarchy.get(i) != parents:
-                self.failed_rounds.pop(i, None)  # a new estimate: its failures so far do not count against it
-            if self.set_aside.get(i) == parents:
+            parents = res.held_parents(i, self.state.intervened)   # a twin outside IS stands for its member in IS
+            if self.state.hierarchy.get(i) != parents:
+                self.state.failed_rounds.pop(i, None)  # a new estimate: its failures so far do not count against it
+            if self.state.set_aside.get(i) == parents:
                 continue  # failed with exactly these parents before; wait for the estimate to change
-            self.set_aside.pop(i, None)
-            self.hierarchy[i] = parents
-            self.candidates.append(i)
+            self.state.set_aside.pop(i, None)
+            self.state.hierarchy[i] = parents
+            self.state.candidates.append(i)
         self._install_hierarchy(res)
         cmp = res.compare(self.true_graph, self.twins, self.world.full_graph) if res is not None else None
         pick = (lambda d: {"shd": int(d["shd"]), "missing": int(d["missing"]), "extra": int(d["extra"])})
-        self.phase = "train"
+        self.state.phase = "train"
         return GraphUpdated(**self._common(), method=self.config.discovery, edges=[list(e) for e in edges],
                             added=[list(e) for e in sorted(new - old)], removed=[list(e) for e in sorted(old - new)],
                             edge_scores={f"{s}->{t}": float(v) for (s, t), v in sorted(res.edge_scores.items())}
@@ -448,27 +424,24 @@ class HRCEngine:
                             if cmp else {}, shd_marginalised=pick(cmp["marginalised"]) if cmp else {},
                             hidden=list(self.world.hidden_names),
                             hidden_notes=self.world.notes_for([names[i] for i in reachable]), reachable=[names[i] for i in reachable],
-                            levels={names[i]: self.level(i) for i in sorted(self.hierarchy)},
+                            levels={names[i]: self.level(i) for i in sorted(self.state.hierarchy)},
                             groups=[[names[i] for i in g] for g in getattr(res, "groups", ())],
                             fit_seconds=float(getattr(res, "fit_seconds", 0.0)) if res is not None else 0.0)
 
     def level(self, i: int) -> int:
-        """Hierarchy level (HRC.md §2): 0 without parents, else 1 + the max level of the parents; -1 outside H."""
-        if i not in self.hierarchy:
-            return -1
-        ps = self.hierarchy[i]
-        return 0 if not ps else 1 + max(self.level(p) for p in ps)
+        """Hierarchy level (HRC.md §2) of subgoal i; -1 outside H (see EngineState.level)."""
+        return self.state.level(i)
 
     def _install_hierarchy(self, res) -> None:
-        parents = [self.hierarchy.get(i, ()) for i in range(self.n)]
+        parents = [self.state.hierarchy.get(i, ()) for i in range(self.n)]
         levels = np.array([self.level(i) for i in range(self.n)], dtype=np.int64)
         types = res.graph.types if res is not None else self.true_graph.types
         self.learner.set_hierarchy(parents, levels, np.array([t == "and" for t in types]))
 
     # ------------------------------------------------------------------ train
     def _training_goals(self) -> list[int]:
-        goals = [i for i in self.candidates if i not in self.controllable]
-        if self.goal in self.controllable and self.goal_extra_used < self.config.goal_extra_attempts:
+        goals = [i for i in self.state.candidates if i not in self.state.controllable]
+        if self.goal in self.state.controllable and self.state.goal_extra_used < self.config.goal_extra_attempts:
             goals.append(self.goal)  # keep improving the goal policy toward goal_target_success
         return goals
 
@@ -476,28 +449,28 @@ class HRCEngine:
         cfg = self.config
         goals = self._training_goals()
         per_candidate = cfg.pacing == "per-candidate"
-        chunk = min(cfg.train_chunk_attempts, max(cfg.attempts_per_iteration - self.round_attempts, 0))
+        chunk = min(cfg.train_chunk_attempts, max(cfg.attempts_per_iteration - self.state.round_attempts, 0))
         if per_candidate:  # the round's budget is per candidate (see HRCConfig.pacing): limited in pick()
             chunk = cfg.train_chunk_attempts
-        if self.goal in self.controllable:  # improving the goal policy is not bound to an iteration's budget
-            chunk = min(cfg.train_chunk_attempts, cfg.goal_extra_attempts - self.goal_extra_used)
+        if self.goal in self.state.controllable:  # improving the goal policy is not bound to an iteration's budget
+            chunk = min(cfg.train_chunk_attempts, cfg.goal_extra_attempts - self.state.goal_extra_used)
         active = list(goals)
         assigned = 0          # attempts handed out in this chunk
         turn = 0              # round-robin position over ``active``
         for i in goals:
-            st = self.stats.setdefault(i, CandidateStats())
+            st = self.state.stats.setdefault(i, CandidateStats())
             if st.round_attempts == 0:
                 st.round_start_ratio = st.ratio
 
         # per-candidate pacing: attempts each candidate may still start in this round
-        left = {i: cfg.attempts_per_iteration - self.stats[i].round_attempts for i in goals}
+        left = {i: cfg.attempts_per_iteration - self.state.stats[i].round_attempts for i in goals}
 
         def pick(k: int) -> np.ndarray:
             nonlocal assigned, turn
             out = []
             while len(out) < k and assigned < chunk and active:
                 i = active[turn % len(active)]
-                if per_candidate and i not in self.controllable and left[i] <= 0:
+                if per_candidate and i not in self.state.controllable and left[i] <= 0:
                     active.remove(i)  # its round budget is spent; the others go on
                     continue
                 left[i] -= 1
@@ -508,15 +481,15 @@ class HRCEngine:
 
         def report(g: np.ndarray, ok: np.ndarray, steps: np.ndarray) -> None:
             for gi, oi, si in zip(g.tolist(), ok.tolist(), steps.tolist()):
-                st = self.stats[gi]
+                st = self.state.stats[gi]
                 st.probes += int(si)
                 st.round_probes += int(si)
-                if gi in self.controllable and gi != self.goal:
+                if gi in self.state.controllable and gi != self.goal:
                     continue  # accepted while this attempt was in flight: its ratio is settled
                 st.record(bool(oi), cfg.success_window)
-                if gi == self.goal and gi in self.controllable:
-                    self.goal_extra_used += 1
-                if gi not in self.controllable and st.ratio >= cfg.controllable_threshold \
+                if gi == self.goal and gi in self.state.controllable:
+                    self.state.goal_extra_used += 1
+                if gi not in self.state.controllable and st.ratio >= cfg.controllable_threshold \
                         and len(st.window) >= cfg.min_attempts:
                     self._accept(gi)
                     if gi in active and gi != self.goal:
@@ -528,25 +501,25 @@ class HRCEngine:
             explore[goals] = True
             cap = cfg.budget - self.training_probes
             spent = self.runner.run_attempts(pick, report, learn=True, explore_goals=explore, probe_cap=cap)
-        self.probes["training"] += spent
-        self.round_attempts += max(assigned, chunk if not goals else 0)
-        self.phase = "evaluate"
-        results = [{"subgoal": self.names[i], "attempts": self.stats[i].round_attempts,
-                    "success": self._ratio(i), "probes": self.stats[i].round_probes,
-                    "accepted": i in self.controllable or i in self.intervened} for i in goals]
-        return SubgoalsTrained(**self._common(), results=results, controllable=[self.names[i] for i in self.controllable],
-                               round_attempts=self.round_attempts)
+        self.state.probes["training"] += spent
+        self.state.round_attempts += max(assigned, chunk if not goals else 0)
+        self.state.phase = "evaluate"
+        results = [{"subgoal": self.names[i], "attempts": self.state.stats[i].round_attempts,
+                    "success": self._ratio(i), "probes": self.state.stats[i].round_probes,
+                    "accepted": i in self.state.controllable or i in self.state.intervened} for i in goals]
+        return SubgoalsTrained(**self._common(), results=results, controllable=[self.names[i] for i in self.state.controllable],
+                               round_attempts=self.state.round_attempts)
 
     def _ratio(self, i: int) -> float:
-        return self.stats[i].ratio if i in self.stats else 0.0
+        return self.state.stats[i].ratio if i in self.state.stats else 0.0
 
     def _accept(self, i: int) -> None:
         """Candidate i joins CS; g(i) = the HRC.md §5 cost accumulated so far (|IS| + 1 per subgoal)."""
-        self.controllable.append(i)
-        self.cum_cost += len(self.intervened) + 1
-        self.g_costs[i] = self.cum_cost
-        self.trained_order.append(self.names[i])
-        self.stall_rounds = 0
+        self.state.controllable.append(i)
+        self.state.cum_cost += len(self.state.intervened) + 1
+        self.state.g_costs[i] = self.state.cum_cost
+        self.state.trained_order.append(self.names[i])
+        self.state.stall_rounds = 0
 
     # ------------------------------------------------------------------ evaluate
     def _evaluate(self) -> Event:
@@ -565,38 +538,38 @@ class HRCEngine:
 
             none = np.zeros(self.n, dtype=bool)
             spent = self.runner.run_attempts(pick, report, learn=False, explore_goals=none, evaluation=True)
-            self.probes["evaluation"] += spent
-            self.success, episodes, note = float(np.mean(results)), len(results), ""
+            self.state.probes["evaluation"] += spent
+            self.state.success, episodes, note = float(np.mean(results)), len(results), ""
         else:
-            spent, episodes, self.success = 0, 0, 0.0
+            spent, episodes, self.state.success = 0, 0, 0.0
             note = "the goal has no policy yet (not reachable in the estimated graph): success 0 by definition"
-        self.phase = self._after_evaluation()
-        return Evaluated(**self._common(), goal=self.names[self.goal], episodes=episodes, success=self.success,
+        self.state.phase = self._after_evaluation()
+        return Evaluated(**self._common(), goal=self.names[self.goal], episodes=episodes, success=self.state.success,
                          eval_probes=spent, training_probes=self.training_probes, note=note)
 
     def _after_evaluation(self) -> str:
         """Where the loop goes after a training chunk and its evaluation."""
         cfg = self.config
-        if self.goal in self.controllable and (self.success >= cfg.goal_target_success
-                                               or self.goal_extra_used >= cfg.goal_extra_attempts):
+        if self.goal in self.state.controllable and (self.state.success >= cfg.goal_target_success
+                                               or self.state.goal_extra_used >= cfg.goal_extra_attempts):
             return self._end("goal controllable")
         if self.training_probes >= cfg.budget:
             return self._end("budget")
-        pending = [i for i in self.candidates if i not in self.controllable]
-        if self.goal in self.controllable:
+        pending = [i for i in self.state.candidates if i not in self.state.controllable]
+        if self.goal in self.state.controllable:
             return "train"  # the goal trains on (capped by goal_extra_attempts)
         if pending and self._round_open(pending):
             return "train"
         # the iteration's training budget is spent (or every candidate is controllable)
         goal_first = self._goal_trains_first(pending)
         for i in pending:
-            start = self.stats[i].round_start_ratio if i in self.stats else 0.0
+            start = self.state.stats[i].round_start_ratio if i in self.state.stats else 0.0
             rising = self._ratio(i) >= start + cfg.min_improvement
             if self._ratio(i) <= cfg.keep_threshold and not rising and not (goal_first and i == self.goal):
-                self.set_aside[i] = self.hierarchy.get(i, ())
-        self.candidates = [i for i in pending if i not in self.set_aside]
-        self.round_attempts = 0
-        for st in self.stats.values():
+                self.state.set_aside[i] = self.state.hierarchy.get(i, ())
+        self.state.candidates = [i for i in pending if i not in self.state.set_aside]
+        self.state.round_attempts = 0
+        for st in self.state.stats.values():
             st.new_round()
         if self._queue_recovery(pending):
             return "recover"
@@ -604,19 +577,19 @@ class HRCEngine:
             return "train"   # HRCConfig.goal_first_rounds: no new choice while the reachable goal trains
         if self._queue_pregoal_sampling():
             return "recover"
-        if self.controllable:
-            self.iteration += 1
+        if self.state.controllable:
+            self.state.iteration += 1
             return "choose"
-        if self.stall_rounds < cfg.max_stall_rounds and (pending or self.set_aside):
+        if self.state.stall_rounds < cfg.max_stall_rounds and (pending or self.state.set_aside):
             # nothing to intervene on: give every reachable candidate (set-aside ones too) another round
-            self.stall_rounds += 1
-            self.candidates = sorted(set(pending) | {i for i in self.set_aside if i in self.hierarchy})
-            self.set_aside.clear()
+            self.state.stall_rounds += 1
+            self.state.candidates = sorted(set(pending) | {i for i in self.state.set_aside if i in self.state.hierarchy})
+            self.state.set_aside.clear()
             return "train"
-        if self.stall_rounds < cfg.max_stall_rounds and self.intervened and not pending and not self.set_aside:
+        if self.state.stall_rounds < cfg.max_stall_rounds and self.state.intervened and not pending and not self.state.set_aside:
             # Decision: nothing reachable and nothing to intervene on: sample IS again (D grows), because a child
             # that needs every member of IS together (an AND across branches) may just not have shown up yet
-            self.stall_rounds += 1
+            self.state.stall_rounds += 1
             return "sample"
         # the stall re-samplings are spent: escalate to recovery samplings that explore to the episode's end
         if self._queue_blind_recovery():
@@ -627,24 +600,24 @@ class HRCEngine:
         """HRCConfig.goal_first_rounds: the goal is reachable, not controllable, and has ended fewer than that
         many rounds (this one included) not controllable with its current estimated parents."""
         rounds = self.config.goal_first_rounds
-        return self.goal in pending and self.failed_rounds.get(self.goal, 0) + 1 < rounds
+        return self.goal in pending and self.state.failed_rounds.get(self.goal, 0) + 1 < rounds
 
     def _queue_pregoal_sampling(self) -> bool:
         """HRCConfig.pregoal_samplings: before an ece/hybrid choice while the goal is not in D, a factorial
         sampling of IS and a random half of CS is due (at most that many per held set, ≥ 2 candidates)."""
         cfg = self.config
-        if not cfg.pregoal_samplings or cfg.rule not in ("ece", "hybrid") or len(self.controllable) < 2 \
+        if not cfg.pregoal_samplings or cfg.rule not in ("ece", "hybrid") or len(self.state.controllable) < 2 \
                 or self._goal_in_data():
             return False
-        if not self._take_per_held_set(self.pregoal_samplings_used, cfg.pregoal_samplings):
+        if not self._take_per_held_set(self.state.pregoal_samplings_used, cfg.pregoal_samplings):
             return False
-        self.pregoal_sampling_due = True
-        self.recovery_queue = []
+        self.state.pregoal_sampling_due = True
+        self.state.recovery_queue = []
         return True
 
     def _pregoal_plans(self) -> list[list[tuple[int, ...]]]:
         """One segment per trajectory: IS, then each CS member with probability 1/2, in level order."""
-        held, cs = self._held_set(), set(self.controllable)
+        held, cs = self.state.held_set(), set(self.state.controllable)
         keep = self.rng.random((self.config.samples_per_iteration, len(held))) < 0.5
         return [[tuple(i for i, k in zip(held, row) if i not in cs or k)] for row in keep]
 
@@ -656,7 +629,7 @@ class HRCEngine:
             return []
         n = self.n
         turned_on = ((self.data_xn[:, :n] == 1) & (self.data_x[:, :n] == 0)).sum(axis=0)
-        return [i for i in range(n) if i not in held and i not in self.hierarchy
+        return [i for i in range(n) if i not in held and i not in self.state.hierarchy
                 and 0 < turned_on[i] < self.config.empty_recovery_min_positives]
 
     def _empty_recovery_delta(self) -> int:
@@ -669,14 +642,14 @@ class HRCEngine:
         more data holding IS ∪ CS and discovery is refitted, so a child whose activations were too rare for SSD
         gets more positives, and a set-aside candidate is judged again on more data."""
         cfg = self.config
-        held = tuple(self._held_set())
-        used = self.empty_recoveries.get(held, 0)
+        held = tuple(self.state.held_set())
+        used = self.state.empty_recoveries.get(held, 0)
         if not held or not cfg.empty_recovery_rounds or used >= cfg.empty_recovery_max_rounds:
             return False
         if used >= cfg.empty_recovery_rounds and not self._undecided_children(held):
             return False
-        self.empty_recoveries[held] = used + 1
-        self.recovery_queue = []
+        self.state.empty_recoveries[held] = used + 1
+        self.state.recovery_queue = []
         return True
 
     def _round_open(self, pending: list[int]) -> bool:
@@ -688,121 +661,116 @@ class HRCEngine:
         """
         cfg = self.config
         if cfg.pacing == "shared":
-            return self.round_attempts < cfg.attempts_per_iteration
-        return any((self.stats[i].round_attempts if i in self.stats else 0) < cfg.attempts_per_iteration
+            return self.state.round_attempts < cfg.attempts_per_iteration
+        return any((self.state.stats[i].round_attempts if i in self.state.stats else 0) < cfg.attempts_per_iteration
                    for i in pending)
 
     # ------------------------------------------------------------------ recover
-    def _held_set(self) -> list[int]:
-        return sorted(set(self.intervened) | set(self.controllable), key=lambda i: (self.level(i), i))
-
     def _queue_recovery(self, pending: list[int]) -> bool:
         """Count a failed round for every pending candidate; queue those due a recovery (HRCConfig.recovery_rounds)."""
         cfg = self.config
         for i in pending:
-            self.failed_rounds[i] = self.failed_rounds.get(i, 0) + 1
+            self.state.failed_rounds[i] = self.state.failed_rounds.get(i, 0) + 1
         if not cfg.recovery_rounds:
             return False
-        held = self._held_set()
-        due = [i for i in pending if (self.failed_rounds[i] >= cfg.recovery_rounds or i in self.set_aside)
-               and held and self.recovered_with.get(i) != held]
+        held = self.state.held_set()
+        due = [i for i in pending if (self.state.failed_rounds[i] >= cfg.recovery_rounds or i in self.state.set_aside)
+               and held and self.state.recovered_with.get(i) != held]
         if not due:
             return False
-        self.recovery_queue = due
+        self.state.recovery_queue = due
         for i in due:
-            self.set_aside.pop(i, None)   # re-queued after the refit
-            if i in self.candidates:
-                self.candidates.remove(i)
+            self.state.set_aside.pop(i, None)   # re-queued after the refit
+            if i in self.state.candidates:
+                self.state.candidates.remove(i)
         return True
 
     def _recover(self) -> Event:
         """Recovery sampling (see HRCConfig.recovery_rounds), then discovery is refitted and the subgoals re-queued."""
         cfg, names = self.config, self.names
-        held = self._held_set()
+        held = self.state.held_set()
         # a third holds all of IS ∪ CS; a third one member alone (with what its policy makes on the way); a third
         # all but one member: an AND parent confounded with the others is then seen off while they are on
         n = cfg.samples_per_iteration
-        if self.pregoal_sampling_due:     # HRCConfig.pregoal_samplings: IS and a random half of CS
+        if self.state.pregoal_sampling_due:     # HRCConfig.pregoal_samplings: IS and a random half of CS
             plans, delta = self._pregoal_plans(), cfg.delta
         else:
             plans = [[tuple(held)]] * n
             plans += [[(held[k % len(held)],)] for k in range(n)]
             plans += [[tuple(i for i in held if i != held[k % len(held)])] for k in range(n)]
-            delta = cfg.delta if self.recovery_queue else self._empty_recovery_delta()   # nothing reachable: explore on
-        purpose = "pregoal" if self.pregoal_sampling_due else "recovery"
-        self.pregoal_sampling_due = False
+            delta = cfg.delta if self.state.recovery_queue else self._empty_recovery_delta()   # nothing reachable: explore on
+        purpose = "pregoal" if self.state.pregoal_sampling_due else "recovery"
+        self.state.pregoal_sampling_due = False
         out = self.runner.sample(held, len(plans), delta, learn=True, plans=plans)
         self.data_x = np.concatenate([self.data_x, out.x_t])
         self.data_xn = np.concatenate([self.data_xn, out.x_next])
         self.data_a = np.concatenate([self.data_a, out.action])
-        self.probes["sampling"] += out.reach_probes
-        self.probes["exploration"] += out.explore_probes
-        self.recovery_held = sorted(set(self.recovery_held) | set(self.controllable))
-        queue, self.recovery_queue = self.recovery_queue, []
+        self.state.probes["sampling"] += out.reach_probes
+        self.state.probes["exploration"] += out.explore_probes
+        self.state.recovery_held = sorted(set(self.state.recovery_held) | set(self.state.controllable))
+        queue, self.state.recovery_queue = self.state.recovery_queue, []
         for i in queue:
-            self.recovered_with[i] = list(held)
-        self.phase = "discover"
+            self.state.recovered_with[i] = list(held)
+        self.state.phase = "discover"
         return RecoveryStarted(**self._common(), purpose=purpose, subgoals=[names[i] for i in queue],
-                               failed_rounds={names[i]: int(self.failed_rounds.get(i, 0)) for i in queue},
-                               parents={names[i]: [names[p] for p in self.hierarchy.get(i, ())] for i in queue},
+                               failed_rounds={names[i]: int(self.state.failed_rounds.get(i, 0)) for i in queue},
+                               parents={names[i]: [names[p] for p in self.state.hierarchy.get(i, ())] for i in queue},
                                held=[names[i] for i in held], trajectories=out.trajectories,
                                transitions=int(len(out.action)), probes_spent=out.reach_probes + out.explore_probes,
                                reach_probes=out.reach_probes, explore_probes=out.explore_probes)
 
     def _end(self, reason: str) -> str:
-        self.finish_reason = reason
+        self.state.finish_reason = reason
         return "finish"
 
     def _finish(self) -> Event:
-        self.phase = "done"
-        return Finished(**self._common(), reason=self.finish_reason or "budget")
+        self.state.phase = "done"
+        return Finished(**self._common(), reason=self.state.finish_reason or "budget")
 
     # ================================================================== state
     @property
     def finished(self) -> bool:
-        return self.phase == "done"
+        return self.state.phase == "done"
 
     @property
     def training_probes(self) -> int:
         """Probes that count toward the budget and the learning curve's x-axis (evaluation excluded)."""
-        p = self.probes
-        return p["sampling"] + p["exploration"] + p["training"]
+        return self.state.training_probes
 
     @property
     def total_probes(self) -> int:
-        return sum(self.probes.values())
+        return self.state.total_probes
 
     @property
     def reference_probes(self) -> int:
         """Published-code style count: exploration + training (reaching the interventions left out)."""
-        return self.probes["exploration"] + self.probes["training"]
+        return self.state.probes["exploration"] + self.state.probes["training"]
 
     @property
     def wall(self) -> float:
         return self._wall_offset + time.perf_counter() - self._t0
 
     def _common(self) -> dict:
-        return {"iteration": self.iteration, "probes": self.total_probes, "probes_by_phase": dict(self.probes),
+        return {"iteration": self.state.iteration, "probes": self.total_probes, "probes_by_phase": dict(self.state.probes),
                 "reference_probes": self.reference_probes, "wall": round(self.wall, 3)}
 
-    @property
-    def state(self) -> dict:
+    def describe(self) -> dict:
         """Inspectable, JSON-able view of the run (names, not indices)."""
         nm = self.names
         return {
-            "phase": self.phase, "iteration": self.iteration, "finished": self.finished,
-            "finish_reason": self.finish_reason, "goal": nm[self.goal],
-            "intervention_set": [nm[i] for i in self.intervened],
-            "controllable_set": [nm[i] for i in self.controllable],
-            "reachable": [nm[i] for i in self.candidates],
+            "phase": self.state.phase, "iteration": self.state.iteration, "finished": self.finished,
+            "finish_reason": self.state.finish_reason, "goal": nm[self.goal],
+            "intervention_set": [nm[i] for i in self.state.intervened],
+            "controllable_set": [nm[i] for i in self.state.controllable],
+            "reachable": [nm[i] for i in self.state.candidates],
             "hierarchy": {nm[i]: {"parents": [nm[p] for p in ps], "level": self.level(i)}
-                          for i, ps in sorted(self.hierarchy.items())},
-            "levels": {nm[i]: self.level(i) for i in sorted(self.hierarchy)},
-            "estimated_edges": [list(e) for e in self.edges],
-            "probes_by_phase": dict(self.probes), "probes": self.total_probes,
+                          for i, ps in sorted(self.state.hierarchy.items())},
+            "levels": {nm[i]: self.level(i) for i in sorted(self.state.hierarchy)},
+            "estimated_edges": [list(e) for e in self.state.edges],
+            "probes_by_phase": dict(self.state.probes), "probes": self.total_probes,
             "training_probes": self.training_probes, "reference_probes": self.reference_probes,
-            "success": self.success, "subgoals_trained": list(self.trained_order),
-            "success_ratios": {nm[i]: self._ratio(i) for i in sorted(self.stats)},
+            "success": self.state.success, "subgoals_trained": list(self.state.trained_order),
+            "success_ratios": {nm[i]: self._ratio(i) for i in sorted(self.state.stats)},
         }
 
     def render(self):

@@ -73,12 +73,12 @@ def run_summary(engine: HRCEngine, name: str | None = None, stopped: str | None 
     out.update({
         "env": engine.config.env, "goal": engine.names[engine.goal], "rule": engine.config.rule,
         "discovery": engine.config.discovery, "seed": engine.config.seed,
-        "finished": engine.finished, "finish_reason": engine.finish_reason or stopped,
-        "iterations": engine.iteration, "probes_by_phase": dict(engine.probes),
+        "finished": engine.finished, "finish_reason": engine.state.finish_reason or stopped,
+        "iterations": engine.state.iteration, "probes_by_phase": dict(engine.state.probes),
         "training_probes": engine.training_probes, "reference_probes": engine.reference_probes,
         "wall_seconds": round(engine.wall, 2),
-        "subgoals_trained": list(engine.trained_order),
-        "intervention_order": [engine.names[i] for i in engine.intervened],
+        "subgoals_trained": list(engine.state.trained_order),
+        "intervention_order": [engine.names[i] for i in engine.state.intervened],
         "shd_true": last_graph.shd_true if last_graph else None,
         "shd_discoverable": last_graph.shd_discoverable if last_graph else None,
         "config": engine.config.to_dict(),
@@ -221,8 +221,8 @@ def _record(engine: HRCEngine, directory: Path, resume: bool, max_probes: int | 
                     writer.summary(engine)
                 if bar is not None:
                     bar.n = min(engine.training_probes, engine.config.budget)
-                    bar.set_postfix_str(f"it {ev.iteration} {ev.kind} success {engine.success:.2f}", refresh=True)
-                iteration_end = engine.phase == "choose" and not isinstance(ev, InterventionChosen)
+                    bar.set_postfix_str(f"it {ev.iteration} {ev.kind} success {engine.state.success:.2f}", refresh=True)
+                iteration_end = engine.state.phase == "choose" and not isinstance(ev, InterventionChosen)
                 if iteration_end or time.monotonic() - saved_at["time"] >= saved_at["interval"]:
                     save()
                 if on_event is not None:

@@ -4,30 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from hrc.cli_lists import name_list, seed_list
 from hrc.sweep.runner import DEFAULT_BUDGET, DEFAULT_DISCOVERY, SweepSpec, run_sweep
-
-
-def parse_seeds(text: str) -> tuple[int, ...]:
-    """"0-7" (inclusive range), "0,3,5" or a mix ("0-3,8")."""
-    out: list[int] = []
-    for part in (p.strip() for p in text.split(",")):
-        if not part:
-            continue
-        try:
-            if "-" in part:
-                lo, hi = (int(x) for x in part.split("-", 1))
-                if hi < lo:
-                    raise ValueError
-                out.extend(range(lo, hi + 1))
-            else:
-                out.append(int(part))
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"--seeds: expected integers or ranges like 0-7, got {part!r}") from None
-    return tuple(out)
-
-
-def _names(text: str) -> tuple[str, ...]:
-    return tuple(x.strip() for x in text.split(",") if x.strip())
 
 
 def register(sub) -> None:
@@ -42,9 +20,9 @@ def register(sub) -> None:
                         "'minecraft:goal=iron,layout=reference', 'tree:b=3,d=4', 'recipes:book.json'")
     p.add_argument("--worlds", default=None, metavar="SPEC;SPEC",
                    help="several world specs separated by ';' (specs contain commas)")
-    p.add_argument("--rules", type=_names, default=("hybrid", "random"),
+    p.add_argument("--rules", type=name_list, default=("hybrid", "random"),
                    help="comma list of ranking rules (default hybrid,random)")
-    p.add_argument("--seeds", type=parse_seeds, default=tuple(range(8)), help="e.g. 0-7 (default) or 0,2,5")
+    p.add_argument("--seeds", type=seed_list, default=tuple(range(8)), help="e.g. 0-7 (default) or 0,2,5")
     p.add_argument("--discovery", default=DEFAULT_DISCOVERY, help="ssd (default), ssd-l0, sdi or oracle")
     p.add_argument("--budget", type=int, default=DEFAULT_BUDGET, help="system probes per run (default 2,000,000)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
