@@ -93,6 +93,11 @@ class LiveRun:
             return len(self._events)
 
     @property
+    def phase(self) -> str | None:
+        """The engine's next phase (its EngineState's), None for an engine object without one."""
+        return getattr(getattr(self.engine, "state", None), "phase", None)
+
+    @property
     def finished(self) -> bool:
         done = getattr(self.engine, "finished", None)
         if isinstance(done, bool):

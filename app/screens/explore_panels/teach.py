@@ -32,7 +32,7 @@ MAX_STEPS_TO_CHOICE = 50
 def at_choice(live) -> bool:
     """Is the live engine standing at an intervention choice (and free to take one)?"""
     return (live is not None and not live.running and not live.finished
-            and getattr(live.engine, "phase", None) == "choose" and hasattr(live.engine, "preview_choice"))
+            and live.phase == "choose" and hasattr(live.engine, "preview_choice"))
 
 
 def preview(live) -> dict:
@@ -80,7 +80,7 @@ def _choose(live, name: str) -> None:
 def _to_next_choice(live) -> None:
     try:
         for _ in range(MAX_STEPS_TO_CHOICE):
-            if live.finished or live.running or getattr(live.engine, "phase", None) == "choose":
+            if live.finished or live.running or live.phase == "choose":
                 break
             live.step()
         st.session_state["explore_follow"] = True
