@@ -115,7 +115,7 @@ CONFIG_MAXIMA: dict[str, int] = {
     "goal_extra_attempts": MAX_ATTEMPTS, "eval_episodes": MAX_EVAL_EPISODES, "rank_rollouts": MAX_RANK_ROLLOUTS,
     "rank_max_enumerate": MAX_RANK_ENUMERATE, "torch_threads": MAX_TORCH_THREADS, "budget": MAX_PROBES,
     "n_replay": MAX_SAMPLES, "success_window": MAX_ATTEMPTS, "min_attempts": MAX_ATTEMPTS,
-    "max_stall_rounds": 1000,
+    "max_stall_rounds": 1000, "stuck_horizon_growths": 6,
 }
 """Upper bounds of the integer fields of :class:`~hrc.engine.config.HRCConfig`."""
 POLICY_MAXIMA: dict[str, int] = {

@@ -117,6 +117,8 @@ class HRCConfig:
     """While the goal has not appeared in D (ECE toward it undefined), ece and hybrid runs may first collect up to this many *factorial* samplings per held set (IS ∪ CS) before choosing: ``samples_per_iteration`` trajectories, each achieving IS and a random half of CS (every member in or out with probability 1/2, from the run's generator), then Δ random steps; discovery is refitted and the rule ranks on the grown D. Decision: a subgoal that needs several members of CS together only turns on in D once they are held together, and a random half puts each pair together in a quarter of the trajectories while keeping them apart in the rest, so the all-data model can tell which of them the goal needs. 0 (default): off, the tie-break decides while ECE is undefined (HRC.md §4); see the README's measured figures for why it is not the default."""
     zero_effect_resamples: int = 0
     """Decision (a choice the rule calls useless): when ECE toward the goal is defined and no candidate (no subset, for hybrid) has a non-zero ECE, the rule's own verdict is that no intervention in CS can move the goal within Δ; up to this many times per held set (IS ∪ CS) the loop then samples IS again (an ``InterventionSampled`` with ``reason``) instead of intervening, so a child of IS that one sampling did not show (the goal, once its parents are held) can still be found first. A user's choice (``step(choice=...)``) is never replaced. 0 (default): the fallback decides at once (the earlier behaviour); see the README's measured figures."""
+    stuck_horizon_growths: int = 0
+    """Decision (a finisher that needs more steps, named option): a candidate that ends ``recovery_rounds`` rounds not controllable again after a recovery with the same held set (so more data did not change its estimated parents) has the primitive horizon of its policy doubled (``policy.horizon`` × 2^k for its k-th growth), up to this many times, and its rounds count from zero. Why: when an ingredient is hidden from the agent, or its objects lie further apart than ``policy.horizon`` steps, the level-0 policy that finishes the subgoal must fetch it within its horizon and cannot succeed however long it trains. The horizon of every other subgoal is unchanged. 0 (default): off; see the README's measured figures."""
     oracle_activation_prob: float = 0.05
     """oracle-* rules in crafting worlds: probability that a random action performs a due activation in the true model's ECE rollouts."""
     n_replay: int = 3
@@ -163,7 +165,7 @@ class HRCConfig:
             if not isinstance(v, int) or isinstance(v, bool) or v <= 0:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
         for name in ("min_attempts", "goal_extra_attempts", "n_replay", "max_stall_rounds", "recovery_rounds",
-                     "goal_first_rounds", "pregoal_samplings", "zero_effect_resamples", "empty_recovery_rounds", "empty_recovery_delta",
+                     "goal_first_rounds", "pregoal_samplings", "zero_effect_resamples", "stuck_horizon_growths", "empty_recovery_rounds", "empty_recovery_delta",
                      "empty_recovery_min_positives", "empty_recovery_max_rounds"):
             v = getattr(self, name)
             if not isinstance(v, int) or v < 0:

@@ -157,6 +157,7 @@ class HRCEngine:
         ``choice`` (only in the choose phase): a subgoal name or subgoal index of a member of
         CS; the engine intervenes on it instead of the rule's pick (see :meth:`_choose`).
         """
+        self._apply_horizons()
         if self.state.phase == "done":
             raise RuntimeError(f"the run has finished ({self.state.finish_reason}); nothing left to step")
         if choice is not None:
@@ -171,6 +172,13 @@ class HRCEngine:
             event = handler()
         self.events.append(event)
         return event
+
+    def _apply_horizons(self) -> None:
+        """The runner's primitive horizons from the state (HRCConfig.stuck_horizon_growths; a load restores them)."""
+        horizon = self.runner.primitive_horizon
+        horizon[:] = self.config.policy.horizon
+        for i, h in self.state.horizons.items():
+            horizon[i] = h
 
     def _resolve_choice(self, choice: int | str) -> int:
         valid = ", ".join(self.names[i] for i in self.state.controllable)
@@ -506,7 +514,8 @@ class HRCEngine:
         self.state.phase = "evaluate"
         results = [{"subgoal": self.names[i], "attempts": self.state.stats[i].round_attempts,
                     "success": self._ratio(i), "probes": self.state.stats[i].round_probes,
-                    "accepted": i in self.state.controllable or i in self.state.intervened} for i in goals]
+                    "accepted": i in self.state.controllable or i in self.state.intervened,
+                    **({"horizon": self.state.horizons[i]} if i in self.state.horizons else {})} for i in goals]
         return SubgoalsTrained(**self._common(), results=results, controllable=[self.names[i] for i in self.state.controllable],
                                round_attempts=self.state.round_attempts)
 
@@ -674,6 +683,7 @@ class HRCEngine:
         if not cfg.recovery_rounds:
             return False
         held = self.state.held_set()
+        self._grow_stuck_horizons(pending, held)
         due = [i for i in pending if (self.state.failed_rounds[i] >= cfg.recovery_rounds or i in self.state.set_aside)
                and held and self.state.recovered_with.get(i) != held]
         if not due:
@@ -684,6 +694,25 @@ class HRCEngine:
             if i in self.state.candidates:
                 self.state.candidates.remove(i)
         return True
+
+    def _grow_stuck_horizons(self, pending: list[int], held: list[int]) -> None:
+        """HRCConfig.stuck_horizon_growths: a candidate that failed ``recovery_rounds`` rounds again after a
+        recovery with this very held set gets its primitive horizon doubled and its rounds afresh (it leaves
+        the set-aside list; the stall count restarts, as after an acceptance)."""
+        cfg, s = self.config, self.state
+        if not cfg.stuck_horizon_growths:
+            return
+        base = cfg.policy.horizon
+        for i in pending:
+            h = s.horizons.get(i, base)
+            if s.failed_rounds.get(i, 0) >= cfg.recovery_rounds and s.recovered_with.get(i) == held \
+                    and h < base * 2 ** cfg.stuck_horizon_growths:
+                s.horizons[i] = 2 * h
+                s.failed_rounds[i] = 0
+                s.set_aside.pop(i, None)
+                if i not in s.candidates:
+                    s.candidates.append(i)
+                s.stall_rounds = 0
 
     def _recover(self) -> Event:
         """Recovery sampling (see HRCConfig.recovery_rounds), then discovery is refitted and the subgoals re-queued."""

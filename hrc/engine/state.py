@@ -137,6 +137,10 @@ def _counts_per_subgoal(v, w, name) -> dict[int, int]:
     return {_key(k, w, name): check_int(x, f"{name}[{k}]") for k, x in check_dict(v, name).items()}
 
 
+def _horizons(v, w, name) -> dict[int, int]:
+    return {_key(k, w, name): check_int(x, f"{name}[{k}]", 1) for k, x in check_dict(v, name).items()}
+
+
 def _costs(v, w, name) -> dict[int, float]:
     return {_key(k, w, name): check_float(x, f"{name}[{k}]") for k, x in check_dict(v, name).items()}
 
@@ -286,6 +290,8 @@ class EngineState:
     """The next "recover" phase is a pre-goal factorial sampling."""
     zero_effect_resamples_used: dict[tuple[int, ...], int] = state_field(dict, _dump_per_held_set, _per_held_set,
                                                                           legacy=True)
+    horizons: dict[int, int] = state_field(dict, _dump_keyed, _horizons, legacy=True)
+    """Subgoals whose primitive horizon grew (HRCConfig.stuck_horizon_growths): subgoal -> steps."""
 
     # ------------------------------------------------------------------ JSON
     def to_json(self) -> dict:

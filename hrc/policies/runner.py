@@ -69,6 +69,9 @@ class HierarchicalRunner:
         self.frame_option = np.zeros((B, self.D), dtype=np.int64)     # a higher frame's current option (SELF = n)
         self.frame_option_obs = np.zeros((B, self.D, world.obs_dim), dtype=np.float32)  # obs when that option began
         self.frame_testing = np.zeros((B, self.D), dtype=bool)        # HAC subgoal testing: act greedily
+        self.primitive_horizon = np.full(n, cfg.horizon, dtype=np.int64)
+        """Primitive steps a level-0 frame pursuing each subgoal gets (``PolicyConfig.horizon``; the engine
+        lengthens a stuck subgoal's, HRCConfig.stuck_horizon_growths)."""
         self.job = np.zeros(B, dtype=np.int64)
         self._last_actions = np.zeros(B, dtype=np.int64)
         self.obs = world.reset()
@@ -280,7 +283,8 @@ class HierarchicalRunner:
             ach = items[self.arange[:, None], self.frame_goal] & in_stack
             ach_below = np.logical_or.accumulate(ach, axis=1)  # some frame at or below this depth is achieved
             top = np.maximum(self.depth - 1, 0)
-            limit = np.where(self.frame_is_higher[self.arange, top], cfg.horizon_high, cfg.horizon)
+            limit = np.where(self.frame_is_higher[self.arange, top], cfg.horizon_high,
+                             self.primitive_horizon[self.frame_goal[self.arange, top]])
             end = live & (ach_below[self.arange, top] | (self.frame_used[self.arange, top] >= limit) | over)
             e = np.flatnonzero(end)
             if e.size == 0:
