@@ -211,7 +211,7 @@ class HierarchicalRunner:
     def _tick(self, policy: np.ndarray, random: np.ndarray, explore_goals: np.ndarray, learn: bool,
               evaluation: bool) -> np.ndarray:
         """One primitive step of every env: policy envs act by their top frame, random envs uniformly."""
-        cfg, learner, rng = self.cfg, self.learner, self.rng
+        learner, rng = self.learner, self.rng
         if self.interrupt is not None and self.interrupt() and (self.job == SAMPLE).any():
             raise PhaseInterrupted()
         self._descend(policy, explore_goals, evaluation)
@@ -272,7 +272,7 @@ class HierarchicalRunner:
 
     def _ascend(self, sel: np.ndarray, over: np.ndarray, learn: bool):
         """Pop ended frames (cascading); store option transitions; return finished roots."""
-        cfg, learner, items = self.cfg, self.learner, self.items
+        cfg, items = self.cfg, self.items
         done_envs, done_goals, done_success = [], [], []  # finished attempts (root frames popped)
         for _ in range(self.D + 1):
             live = sel & (self.depth > 0)
