@@ -185,6 +185,7 @@ def test_zero_effect_resample_only_when_every_defined_ece_is_zero():
     from types import SimpleNamespace as NS
     eng = HRCEngine(small(zero_effect_resamples=1))
     eng.state.intervened, eng.state.controllable = [0], [1, 2]
+    eng._goal_chance_from_is = lambda: 0.3            # IS alone can turn the goal on (see the next test)
     cand = (lambda *eces: [NS(ece=e) for e in eces])
     assert not eng._resample_before_zero_effect_choice(NS(ece_defined=True, candidates=cand(0.0, 0.25)))
     assert not eng._resample_before_zero_effect_choice(NS(ece_defined=False, candidates=cand(0.0, 0.0)))
@@ -198,6 +199,23 @@ def test_zero_effect_resample_only_when_every_defined_ece_is_zero():
     off = HRCEngine(small())
     off.state.intervened, off.state.controllable = [0], [1, 2]
     assert not off._resample_before_zero_effect_choice(zero)          # default 0: off
+    eng.state.controllable = [2]
+    eng._goal_chance_from_is = lambda: 0.0            # an AND parent of the goal is still missing from IS
+    assert not eng._resample_before_zero_effect_choice(zero)          # no sampling of IS can show the goal
+
+
+def test_the_goal_chance_from_is_alone_holds_cs_off():
+    # Mini-Craft on the true model: wood ∧ stone → pickaxe → gold ore (the goal), 5 % per due step
+    eng = HRCEngine(small(env="minicraft", rule="oracle-hybrid", zero_effect_resamples=1, delta=20,
+                          rank_rollouts=256))
+    wood, stone, pickaxe = (eng.names.index(x) for x in ("wood", "stone", "pickaxe"))
+    eng.state.intervened, eng.state.controllable = [pickaxe], []
+    p = eng._goal_chance_from_is()
+    assert 0.5 < p < 0.8                                # 1 - 0.95^20 = 0.64, Monte-Carlo with 256 rollouts
+    eng.state.intervened, eng.state.controllable = [wood], [stone]
+    assert eng._goal_chance_from_is() == 0.0           # stone held off: the AND cannot fire
+    eng.state.intervened, eng.state.controllable = [wood, stone], []
+    assert 0.0 < eng._goal_chance_from_is() < p        # two steps of chance are needed now
 
 
 def test_a_zero_effect_resample_samples_is_again_and_says_why():

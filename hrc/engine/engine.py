@@ -249,14 +249,35 @@ class HRCEngine:
 
     def _resample_before_zero_effect_choice(self, res) -> bool:
         """HRCConfig.zero_effect_resamples: ECE is defined, the rule scored candidates, none has a non-zero
-        ECE, IS is not empty, and this held set has re-samplings left."""
-        cfg = self.config
-        if not cfg.zero_effect_resamples or res is None or not res.ece_defined or not self.state.intervened:
+        ECE, IS is not empty, this held set has re-samplings left, and the ranking model gives the goal a
+        chance within Δ from IS alone (:meth:`_goal_chance_from_is`)."""
+        cfg, s = self.config, self.state
+        if not cfg.zero_effect_resamples or res is None or not res.ece_defined or not s.intervened:
             return False
         eces = [c.ece for c in res.candidates if c.ece is not None]
         if not eces or any(abs(v) > 0 for v in eces):
             return False
-        return self._take_per_held_set(self.state.zero_effect_resamples_used, cfg.zero_effect_resamples)
+        if s.zero_effect_resamples_used.get(tuple(s.held_set()), 0) >= cfg.zero_effect_resamples:
+            return False
+        if self._goal_chance_from_is() <= 0:
+            return False
+        return self._take_per_held_set(s.zero_effect_resamples_used, cfg.zero_effect_resamples)
+
+    def _goal_chance_from_is(self) -> float:
+        """P(goal on within Δ | do(IS = 1, CS = 0)) on the ranking model, from the run's generator.
+
+        Decision: a zero-effect verdict means two different things. If IS alone can already turn the goal on
+        (its parents are held, the data has just not shown it in the clean rows discovery reads), the right
+        step is more data from IS, not an intervention; if it cannot (an AND parent is still missing), no
+        sampling of IS can show the goal and the fallback's choice is the way on (measured: re-sampling in
+        that case made and3_branches 1.27× dearer)."""
+        from hrc.ranking import estimate_effects
+
+        cfg, s = self.config, self.state
+        est = estimate_effects(self._ranking_model(), self.goal, frozenset(s.intervened),
+                               [(frozenset(), frozenset(s.controllable))], n_rollouts=cfg.rank_rollouts,
+                               horizon=cfg.delta, rng=self.rng)
+        return float(est.p_on[0])
 
     def _take_per_held_set(self, used: dict[tuple[int, ...], int], limit: int) -> bool:
         """Count one more use for the current held set (IS ∪ CS) in ``used``; False once ``limit`` are spent."""
