@@ -13,6 +13,7 @@ Public API (what the app's Cost-study page and the CLI use):
 from hrc.cost.graph import CostGraph
 from hrc.cost.rules import ALL_RULES, ERROR_MODELS, ERRORS, NO_ERRORS, RULE_VARIANTS, RULES
 from hrc.cost.simulate import RunResult, simulate_cost
+from hrc.lazy import lazy_exports
 from hrc.cost.exact import EXACT_MAX_NODES, exact_expected_cost
 from hrc.cost.sweep import SEMI_ER, TREE, SweepConfig, run_sweep
 
@@ -24,10 +25,5 @@ __all__ = [
     *_ANALYSIS,
 ]
 
-
-def __getattr__(name: str):
-    # The analysis helpers pull in scipy and plotly: load them on first use, not with the CLI.
-    if name in _ANALYSIS:
-        from hrc.cost import analysis
-        return getattr(analysis, name)
-    raise AttributeError(f"module 'hrc.cost' has no attribute {name!r}")
+# the analysis helpers pull in scipy and plotly: loaded on first use, not with the CLI
+__getattr__ = lazy_exports(__name__, {name: "hrc.cost.analysis" for name in _ANALYSIS})

@@ -19,6 +19,7 @@ from hrc.discovery.data import TransitionData, load_npz, save_npz
 from hrc.discovery.result import DiscoveryResult, Mechanisms
 from hrc.discovery.base import DiscoveryMethod, MIN_ACTIVATIONS
 from hrc.discovery.methods import METHOD_NAMES, get_method
+from hrc.lazy import lazy_exports
 
 __all__ = [
     "TransitionData", "load_npz", "save_npz", "DiscoveryResult", "Mechanisms", "DiscoveryMethod",
@@ -26,10 +27,6 @@ __all__ = [
     "collect_interventions", "CollectedData",
 ]
 
-
-def __getattr__(name):
-    # the collector needs hrc.envs; import it lazily so discovery works on files without it
-    if name in ("collect_interventions", "CollectedData"):
-        from hrc.discovery import collect
-        return getattr(collect, name)
-    raise AttributeError(name)
+# the collector needs hrc.envs: imported on first use, so discovery works on files without it
+__getattr__ = lazy_exports(__name__, {"collect_interventions": "hrc.discovery.collect",
+                                      "CollectedData": "hrc.discovery.collect"})

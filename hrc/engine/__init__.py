@@ -4,7 +4,7 @@ Names are imported on first use (PEP 562): ``hrc.engine.runs`` and ``hrc.engine.
 (read by the app and ``hrc compare``) then load without torch.
 """
 
-from importlib import import_module
+from hrc.lazy import lazy_exports
 
 _EVENTS = ("EVENT_TYPES", "Evaluated", "Event", "Finished", "GraphUpdated", "InterventionChosen",
            "InterventionSampled", "SubgoalsTrained", "event_from_dict")
@@ -12,9 +12,4 @@ _EXPORTS = {"HRCConfig": "hrc.engine.config", "HRCEngine": "hrc.engine.engine", 
             "CandidateStats": "hrc.engine.candidate_stats",
             **{name: "hrc.engine.events" for name in _EVENTS}}
 __all__ = list(_EXPORTS)
-
-
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        return getattr(import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'hrc.engine' has no attribute {name!r}")
+__getattr__ = lazy_exports(__name__, _EXPORTS)

@@ -4,7 +4,7 @@ Names are imported on first use (PEP 562), so that reading a ``PolicyConfig`` â€
 CLI command and the app's cold path do â€” does not import torch.
 """
 
-from importlib import import_module
+from hrc.lazy import lazy_exports
 
 _EXPORTS = {
     "PolicyConfig": "hrc.policies.config",
@@ -14,9 +14,4 @@ _EXPORTS = {
     "SampleOutcome": "hrc.policies.runner",
 }
 __all__ = list(_EXPORTS)
-
-
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        return getattr(import_module(_EXPORTS[name]), name)
-    raise AttributeError(f"module 'hrc.policies' has no attribute {name!r}")
+__getattr__ = lazy_exports(__name__, _EXPORTS)
