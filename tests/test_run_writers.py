@@ -55,8 +55,8 @@ def test_the_three_writers_write_the_same_curve_columns(three_runs):
 
 
 def test_shipped_runs_still_load_and_their_keys_are_part_of_the_layout(three_runs):
-    # assets/runs were recorded with the former demo layout: still readable, and every key they have is in the
-    # new layout, so a reader written for either finds what it reads
+    # every shipped run (assets/runs, re-recorded with record_demo) loads, and every key it has is in the layout
+    # the writers write today, so a reader written for that layout finds what it reads
     from app import runs as R
 
     root, _ = three_runs

@@ -299,7 +299,8 @@ class HRCEngine:
         rule = cfg.rule if rule is None else rule
         if follow_plan and self.state.plan and self.state.plan[0] in self.state.controllable:
             x = self.state.plan[0]
-            return {"x": x, "result": None, "rule": rule, "candidates": [], "plan": [names[p] for p in self.state.plan[1:]],
+            return {"x": x, "result": None, "rule": rule, "candidates": [],
+                    "plan": [names[p] for p in self.state.plan[1:]],
                     "tie_break": f"following the hybrid plan: {names[x]} is the next member of the chosen subset",
                     "ece_defined": self._goal_in_data()}
         res = rank(rule, self.state.controllable, self.state.intervened, self._ranking_model(), self.goal,
@@ -323,7 +324,8 @@ class HRCEngine:
         Every ranking here runs on a copy of the engine's generator: the run is left untouched.
         """
         if self.state.phase != "choose":
-            raise ValueError(f"preview_choice needs the engine in the choose phase; it is in the {self.state.phase!r} phase")
+            raise ValueError("preview_choice needs the engine in the choose phase; "
+                             f"it is in the {self.state.phase!r} phase")
         import copy
 
         from hrc.ranking import BASE_RULES
@@ -418,7 +420,8 @@ class HRCEngine:
             return None
         from hrc.discovery.groups import indistinguishable_groups, with_held_twins
 
-        sources = frozenset(self.state.intervened) | frozenset(self.state.recovery_held)  # recovery data held CS members too
+        # recovery data held CS members too
+        sources = frozenset(self.state.intervened) | frozenset(self.state.recovery_held)
         groups = indistinguishable_groups(self.data_x, self.data_xn)
         data = TransitionData(self.data_x, self.data_xn, self.data_a, with_held_twins(sources, groups), self.names)
         return self.method.fit(data, goal=self.goal, groups=groups)
@@ -452,7 +455,8 @@ class HRCEngine:
                             shd_true=pick(cmp["true"]) if cmp else {}, shd_discoverable=pick(cmp["discoverable"])
                             if cmp else {}, shd_marginalised=pick(cmp["marginalised"]) if cmp else {},
                             hidden=list(self.world.hidden_names),
-                            hidden_notes=self.world.notes_for([names[i] for i in reachable]), reachable=[names[i] for i in reachable],
+                            hidden_notes=self.world.notes_for([names[i] for i in reachable]),
+                            reachable=[names[i] for i in reachable],
                             levels={names[i]: self.level(i) for i in sorted(self.state.hierarchy)},
                             groups=[[names[i] for i in g] for g in getattr(res, "groups", ())],
                             fit_seconds=float(getattr(res, "fit_seconds", 0.0)) if res is not None else 0.0)
@@ -537,7 +541,8 @@ class HRCEngine:
                     "success": self._ratio(i), "probes": self.state.stats[i].round_probes,
                     "accepted": i in self.state.controllable or i in self.state.intervened,
                     **({"horizon": self.state.horizons[i]} if i in self.state.horizons else {})} for i in goals]
-        return SubgoalsTrained(**self._common(), results=results, controllable=[self.names[i] for i in self.state.controllable],
+        return SubgoalsTrained(**self._common(), results=results,
+                               controllable=[self.names[i] for i in self.state.controllable],
                                round_attempts=self.state.round_attempts)
 
     def _ratio(self, i: int) -> float:
@@ -579,27 +584,27 @@ class HRCEngine:
 
     def _after_evaluation(self) -> str:
         """Where the loop goes after a training chunk and its evaluation."""
-        cfg = self.config
-        if self.goal in self.state.controllable and (self.state.success >= cfg.goal_target_success
-                                               or self.state.goal_extra_used >= cfg.goal_extra_attempts):
+        cfg, s = self.config, self.state
+        if self.goal in s.controllable and (s.success >= cfg.goal_target_success
+                                            or s.goal_extra_used >= cfg.goal_extra_attempts):
             return self._end("goal controllable")
         if self.training_probes >= cfg.budget:
             return self._end("budget")
-        pending = [i for i in self.state.candidates if i not in self.state.controllable]
-        if self.goal in self.state.controllable:
+        pending = [i for i in s.candidates if i not in s.controllable]
+        if self.goal in s.controllable:
             return "train"  # the goal trains on (capped by goal_extra_attempts)
         if pending and self._round_open(pending):
             return "train"
         # the iteration's training budget is spent (or every candidate is controllable)
         goal_first = self._goal_trains_first(pending)
         for i in pending:
-            start = self.state.stats[i].round_start_ratio if i in self.state.stats else 0.0
+            start = s.stats[i].round_start_ratio if i in s.stats else 0.0
             rising = self._ratio(i) >= start + cfg.min_improvement
             if self._ratio(i) <= cfg.keep_threshold and not rising and not (goal_first and i == self.goal):
-                self.state.set_aside[i] = self.state.hierarchy.get(i, ())
-        self.state.candidates = [i for i in pending if i not in self.state.set_aside]
-        self.state.round_attempts = 0
-        for st in self.state.stats.values():
+                s.set_aside[i] = s.hierarchy.get(i, ())
+        s.candidates = [i for i in pending if i not in s.set_aside]
+        s.round_attempts = 0
+        for st in s.stats.values():
             st.new_round()
         if self._queue_recovery(pending):
             return "recover"
@@ -607,19 +612,19 @@ class HRCEngine:
             return "train"   # HRCConfig.goal_first_rounds: no new choice while the reachable goal trains
         if self._queue_pregoal_sampling():
             return "recover"
-        if self.state.controllable:
-            self.state.iteration += 1
+        if s.controllable:
+            s.iteration += 1
             return "choose"
-        if self.state.stall_rounds < cfg.max_stall_rounds and (pending or self.state.set_aside):
+        if s.stall_rounds < cfg.max_stall_rounds and (pending or s.set_aside):
             # nothing to intervene on: give every reachable candidate (set-aside ones too) another round
-            self.state.stall_rounds += 1
-            self.state.candidates = sorted(set(pending) | {i for i in self.state.set_aside if i in self.state.hierarchy})
-            self.state.set_aside.clear()
+            s.stall_rounds += 1
+            s.candidates = sorted(set(pending) | {i for i in s.set_aside if i in s.hierarchy})
+            s.set_aside.clear()
             return "train"
-        if self.state.stall_rounds < cfg.max_stall_rounds and self.state.intervened and not pending and not self.state.set_aside:
+        if s.stall_rounds < cfg.max_stall_rounds and s.intervened and not pending and not s.set_aside:
             # Decision: nothing reachable and nothing to intervene on: sample IS again (D grows), because a child
             # that needs every member of IS together (an AND across branches) may just not have shown up yet
-            self.state.stall_rounds += 1
+            s.stall_rounds += 1
             return "sample"
         # the stall re-samplings are spent: escalate to recovery samplings that explore to the episode's end
         if self._queue_blind_recovery():
@@ -748,7 +753,8 @@ class HRCEngine:
             plans = [[tuple(held)]] * n
             plans += [[(held[k % len(held)],)] for k in range(n)]
             plans += [[tuple(i for i in held if i != held[k % len(held)])] for k in range(n)]
-            delta = cfg.delta if self.state.recovery_queue else self._empty_recovery_delta()   # nothing reachable: explore on
+            # nothing reachable: explore on to the episode's end
+            delta = cfg.delta if self.state.recovery_queue else self._empty_recovery_delta()
         purpose = "pregoal" if self.state.pregoal_sampling_due else "recovery"
         self.state.pregoal_sampling_due = False
         out = self.runner.sample(held, len(plans), delta, learn=True, plans=plans)
@@ -801,7 +807,8 @@ class HRCEngine:
         return self._wall_offset + time.perf_counter() - self._t0
 
     def _common(self) -> dict:
-        return {"iteration": self.state.iteration, "probes": self.total_probes, "probes_by_phase": dict(self.state.probes),
+        return {"iteration": self.state.iteration, "probes": self.total_probes,
+                "probes_by_phase": dict(self.state.probes),
                 "reference_probes": self.reference_probes, "wall": round(self.wall, 3)}
 
     def describe(self) -> dict:
