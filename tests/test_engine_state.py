@@ -23,7 +23,8 @@ def busy_state() -> EngineState:
         round_attempts=7, stall_rounds=1, goal_extra_used=0, success=0.5, finish_reason=None,
         edges=[("A", "a"), ("a", "b")], trained_order=["a", "b", "c"], failed_rounds={3: 2},
         recovered_with={3: [0, 1, 2]}, recovery_queue=[3], recovery_held=[2], empty_recoveries={(0, 1): 1},
-        pregoal_samplings_used={(0, 1, 2): 1}, pregoal_sampling_due=True, zero_effect_resamples_used={(0, 1): 1})
+        pregoal_samplings_used={(0, 1, 2): 1}, pregoal_sampling_due=True, zero_effect_resamples_used={(0, 1): 1},
+        horizons={3: 30})
 
 
 def test_every_field_round_trips_through_json():
@@ -56,6 +57,7 @@ def test_a_field_added_later_takes_its_default_and_a_core_field_is_required():
     ("stats", {"3": {"window": [1], "attempts": 1, "probes": 1, "colour": 2}}, "unknown fields colour"),
     ("edges", [["a", "zz"]], "not a pair of this world's node names"),
     ("empty_recoveries", [[[0], 1, 2]], "expected \\[held subgoal indices, rounds\\]"),
+    ("horizons", {"3": 0}, "must be ≥ 1"),
 ])
 def test_bad_values_are_refused_naming_the_field(key, value, words):
     data = busy_state().to_json()
