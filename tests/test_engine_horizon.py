@@ -1,5 +1,5 @@
-"""HRCConfig.stuck_horizon_growths: a subgoal whose finisher keeps failing after a recovery gets a longer
-primitive horizon (hidden ingredients must be fetched within it), and nothing else changes."""
+"""HRCConfig.stuck_horizon: a subgoal whose finisher keeps failing after a recovery gets a longer primitive
+horizon (hidden ingredients must be fetched within it), and nothing else changes."""
 
 import numpy as np
 import pytest
@@ -25,7 +25,7 @@ def stuck(eng: HRCEngine, recovered: bool = True) -> int:
 
 
 def test_a_subgoal_stuck_after_its_recovery_gets_twice_the_horizon_up_to_the_limit():
-    eng = tiny(stuck_horizon_growths=2, recovery_rounds=2)
+    eng = tiny(stuck_horizon="on", stuck_horizon_growths=2, recovery_rounds=2)
     i = stuck(eng)
     base = eng.config.policy.horizon
     for want in (2 * base, 4 * base, 4 * base):           # two growths, then no more
@@ -39,17 +39,24 @@ def test_a_subgoal_stuck_after_its_recovery_gets_twice_the_horizon_up_to_the_lim
 
 
 def test_no_growth_before_a_recovery_or_with_the_option_off():
-    eng = tiny(stuck_horizon_growths=2, recovery_rounds=2)
+    eng = tiny(stuck_horizon="on", stuck_horizon_growths=2, recovery_rounds=2)
     i = stuck(eng, recovered=False)
     assert eng._queue_recovery([i]) and eng.state.horizons == {}       # the recovery comes first
-    off = tiny(recovery_rounds=2)
-    j = stuck(off)
-    off._queue_recovery([j])
-    assert off.state.horizons == {}
+    for off in (tiny(recovery_rounds=2), tiny(stuck_horizon="on", stuck_horizon_growths=0, recovery_rounds=2)):
+        j = stuck(off)                                 # the default "auto" is off in a world that hides nothing
+        off._queue_recovery([j])
+        assert off.state.horizons == {}
+
+
+def test_auto_grows_horizons_exactly_in_worlds_that_hide_evs():
+    assert tiny().horizon_growths == 0
+    assert tiny(env_options={"hidden": ["stone"]}).horizon_growths == 2
+    assert tiny(env_options={"hidden": ["stone"]}, stuck_horizon="off").horizon_growths == 0
+    assert tiny(stuck_horizon="on", stuck_horizon_growths=3).horizon_growths == 3
 
 
 def test_grown_horizons_survive_a_checkpoint_and_the_option_is_validated(tmp_path):
-    eng = tiny(stuck_horizon_growths=1)
+    eng = tiny(stuck_horizon="on", stuck_horizon_growths=1)
     eng.state.horizons = {3: 30}
     eng.save(tmp_path / "ck")
     back = HRCEngine.load(tmp_path / "ck")
@@ -59,6 +66,8 @@ def test_grown_horizons_survive_a_checkpoint_and_the_option_is_validated(tmp_pat
     for bad in (-1, 7):
         with pytest.raises(ValueError, match="stuck_horizon_growths"):
             HRCConfig(stuck_horizon_growths=bad).validate()
+    with pytest.raises(ValueError, match="stuck_horizon must be one of auto, on, off"):
+        HRCConfig(stuck_horizon="sometimes").validate()
 
 
 def test_a_primitive_frame_ends_at_its_own_horizon():

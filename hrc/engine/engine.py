@@ -109,6 +109,8 @@ class HRCEngine:
         hides = bool(self.world.hidden_names)
         use_memory = cfg.episode_memory == "on" or (cfg.episode_memory == "auto" and hides)
         agent_world = EpisodeMemory(self.world) if use_memory else self.world
+        grow = cfg.stuck_horizon == "on" or (cfg.stuck_horizon == "auto" and hides)
+        self.horizon_growths = cfg.stuck_horizon_growths if grow else 0   # HRCConfig.stuck_horizon
         self.learner = HierarchicalDQN(agent_world.obs_dim, self.n, self.world.n_actions, cfg.policy,
                                        seed=int(s_torch.generate_state(1)[0]))
         self.runner = HierarchicalRunner(agent_world, self.learner, cfg.policy, self.policy_rng)
@@ -174,7 +176,7 @@ class HRCEngine:
         return event
 
     def _apply_horizons(self) -> None:
-        """The runner's primitive horizons from the state (HRCConfig.stuck_horizon_growths; a load restores them)."""
+        """The runner's primitive horizons from the state (HRCConfig.stuck_horizon; a load restores them)."""
         horizon = self.runner.primitive_horizon
         horizon[:] = self.config.policy.horizon
         for i, h in self.state.horizons.items():
@@ -722,17 +724,17 @@ class HRCEngine:
         return True
 
     def _grow_stuck_horizons(self, pending: list[int], held: list[int]) -> None:
-        """HRCConfig.stuck_horizon_growths: a candidate that failed ``recovery_rounds`` rounds again after a
+        """HRCConfig.stuck_horizon: a candidate that failed ``recovery_rounds`` rounds again after a
         recovery with this very held set gets its primitive horizon doubled and its rounds afresh (it leaves
         the set-aside list; the stall count restarts, as after an acceptance)."""
         cfg, s = self.config, self.state
-        if not cfg.stuck_horizon_growths:
+        if not self.horizon_growths:
             return
         base = cfg.policy.horizon
         for i in pending:
             h = s.horizons.get(i, base)
             if s.failed_rounds.get(i, 0) >= cfg.recovery_rounds and s.recovered_with.get(i) == held \
-                    and h < base * 2 ** cfg.stuck_horizon_growths:
+                    and h < base * 2 ** self.horizon_growths:
                 s.horizons[i] = 2 * h
                 s.failed_rounds[i] = 0
                 s.set_aside.pop(i, None)

@@ -291,7 +291,7 @@ class EngineState:
     zero_effect_resamples_used: dict[tuple[int, ...], int] = state_field(dict, _dump_per_held_set, _per_held_set,
                                                                           legacy=True)
     horizons: dict[int, int] = state_field(dict, _dump_keyed, _horizons, legacy=True)
-    """Subgoals whose primitive horizon grew (HRCConfig.stuck_horizon_growths): subgoal -> steps."""
+    """Subgoals whose primitive horizon grew (HRCConfig.stuck_horizon): subgoal -> steps."""
 
     # ------------------------------------------------------------------ JSON
     def to_json(self) -> dict:
