@@ -270,9 +270,10 @@ class HRCEngine:
 
         Decision: a zero-effect verdict means two different things. If IS alone can already turn the goal on
         (its parents are held, the data has just not shown it in the clean rows discovery reads), the right
-        step is more data from IS, not an intervention; if it cannot (an AND parent is still missing), no
-        sampling of IS can show the goal and the fallback's choice is the way on (measured: re-sampling in
-        that case made and3_branches 1.27× dearer)."""
+        step is more data from IS, not an intervention; if it cannot, no sampling of IS can show the goal and
+        the fallback's choice is the way on. Measured: on and3_branches the model still gives the goal a
+        chance from IS (a missing AND parent that is not in CS can turn on by itself in the rollouts), so the
+        option costs there what it did without this check (the README's figures)."""
         from hrc.ranking import estimate_effects
 
         cfg, s = self.config, self.state
