@@ -165,6 +165,16 @@ def _pooled_goal_seen(part) -> float | None:
     return float((ok["nonzero_ece_fraction_goal_seen"] * ok["goal_seen_choices"]).sum() / total) if total else None
 
 
+def _pooled_ancestor(part) -> float | None:
+    """Fraction of the goal-seen choices with some candidate on the goal's true ancestry (where a
+    non-zero ECE is possible at all) that had a candidate with non-zero ECE, pooled over the runs."""
+    if "ancestor_choices" not in part:
+        return None
+    ok = part[part["nonzero_ece_fraction_ancestor"].notna() & (part["ancestor_choices"] > 0)]
+    total = ok["ancestor_choices"].sum()
+    return float((ok["nonzero_ece_fraction_ancestor"] * ok["ancestor_choices"]).sum() / total) if total else None
+
+
 def _cpu(r) -> dict:
     """CPU seconds per run and per 1,000 training probes, over the runs whose CPU is known
     (ended in one call; see hrc.sweep.table)."""
@@ -200,6 +210,8 @@ def summarize_world(part, budget: int, rng: np.random.Generator) -> dict:
             "nonzero_ece_fraction": _pooled(r, "nonzero_ece_fraction"),
             "nonzero_ece_fraction_goal_seen": _pooled_goal_seen(r),
             "goal_seen_choices": int(r["goal_seen_choices"].fillna(0).sum()),
+            "nonzero_ece_fraction_ancestor": _pooled_ancestor(r),
+            "ancestor_choices": int(r["ancestor_choices"].fillna(0).sum()) if "ancestor_choices" in r else None,
             "single_candidate_fraction": _pooled(r, "single_candidate_fraction"),
             "choices": int(r["choices"].sum()),
             "off_ancestry_interventions": int(r["off_ancestry"].sum()),
@@ -218,6 +230,7 @@ def summarize_world(part, budget: int, rng: np.random.Generator) -> dict:
     return {"rules": rules, "hybrid_over_random": ratio,
             "nonzero_ece_fraction": _pooled(ece_rules, "nonzero_ece_fraction"),
             "nonzero_ece_fraction_goal_seen": _pooled_goal_seen(ece_rules),
+            "nonzero_ece_fraction_ancestor": _pooled_ancestor(ece_rules),
             "single_candidate_fraction": _pooled(part, "single_candidate_fraction")}
 
 
@@ -251,6 +264,9 @@ def targets(per_world: dict, suite: list[str], semi_er: str | None) -> dict:
     out["fraction of choices with a non-zero-ECE candidate (target >= 0.5 where random play "
         "turns the goal on within delta)"] = {
         "by_world_all_choices": fr, "by_world_goal_seen_choices": seen,
+        "by_world_goal_seen_choices_with_an_ancestor_candidate": {
+            w: d["nonzero_ece_fraction_ancestor"] for w, d in per_world.items()
+            if d.get("nonzero_ece_fraction_ancestor") is not None},
         "hit": bool(seen) and all(v >= 0.5 for v in seen.values())}
     return out
 
@@ -407,7 +423,8 @@ def _print(result: dict) -> None:
             ci = f"[{r['ci95'][0]:.2f}, {r['ci95'][1]:.2f}]" if r["ci95"] else ""
             print(f"  hybrid/random {r['ratio']:.2f} {ci} ({r['pairs']} pairs{', censored' if r['censored'] else ''})")
         print(f"  choices with non-zero ECE: {d['nonzero_ece_fraction']} (once the goal was in D: "
-              f"{d.get('nonzero_ece_fraction_goal_seen')}); single candidate: {d['single_candidate_fraction']}")
+              f"{d.get('nonzero_ece_fraction_goal_seen')}; of those with a candidate on the goal's ancestry: "
+              f"{d.get('nonzero_ece_fraction_ancestor')}); single candidate: {d['single_candidate_fraction']}")
     print(f"\nload average before {result['load_average_before']}, after {result['load_average_after']}; "
           f"engine seconds of all runs {result['engine_seconds_all_runs']:.1f}")
 

@@ -112,21 +112,24 @@ def test_resume_at_a_recovery_continues_exactly(tmp_path):
 DISTRACTORS = "recipes:hrc/data/hard/distractors8.json"
 
 
-def distractors(goal_first_rounds: int) -> HRCEngine:
+def distractors(goal_first_rounds: int, **kw) -> HRCEngine:
     # eight roots, the goal (ingot = ore AND coal at the smelter) needs two of them; 300 attempts a
     # round let the roots learn but are too few for the goal, so its rounds end not controllable
     return HRCEngine(HRCConfig(env=DISTRACTORS, discovery="oracle", rule="oracle-hybrid", seed=0, budget=400_000,
                                num_envs=32, samples_per_iteration=32, delta=50, attempts_per_iteration=300,
                                train_chunk_attempts=150, eval_episodes=16, rank_rollouts=32,
-                               goal_first_rounds=goal_first_rounds))
+                               goal_first_rounds=goal_first_rounds, **kw))
 
 
-def run_until_goal_rounds(eng: HRCEngine, rounds: int) -> list:
-    """Step until the goal has ended ``rounds`` training rounds not controllable (or the run ends)."""
-    events = []
+def choices_while_the_goal_trains(eng: HRCEngine, rounds: int) -> list[str]:
+    """Step until the goal has ended ``rounds`` training rounds not controllable (or the run ends);
+    return the choices made once the goal had ended at least one of them (it was reachable)."""
+    chosen = []
     while not eng.finished and eng.state.failed_rounds.get(eng.goal, 0) < rounds and eng.goal not in eng.state.controllable:
-        events.append(eng.step())
-    return events
+        ev = eng.step()
+        if isinstance(ev, InterventionChosen) and eng.state.failed_rounds.get(eng.goal, 0) > 0:
+            chosen.append(ev.chosen)
+    return chosen
 
 
 @pytest.mark.slow
@@ -135,12 +138,11 @@ def test_the_reachable_goal_trains_before_any_further_choice():
     # parents all in IS, every candidate left is off the goal's ancestry (the oracle's 14 choices off
     # the ancestry on this world). With it, no choice is made for goal_first_rounds rounds.
     ancestry = {"ore", "coal"}
-    eager = distractors(0)
-    chosen = [e.chosen for e in run_until_goal_rounds(eager, 3) if isinstance(e, InterventionChosen)]
-    assert set(chosen[:2]) == ancestry and set(chosen[2:]) - ancestry, chosen
+    eager = distractors(0, zero_effect_sampling="off")
+    chosen = choices_while_the_goal_trains(eager, 3)
+    assert chosen and not set(chosen) & ancestry, chosen       # its parents are held: every choice is off the way
     first = distractors(4)
-    chosen = [e.chosen for e in run_until_goal_rounds(first, 3) if isinstance(e, InterventionChosen)]
-    assert set(chosen) == ancestry and len(chosen) == 2
+    assert choices_while_the_goal_trains(first, 3) == []
     assert first.state.failed_rounds[first.goal] == 3 and not first.finished
     with pytest.raises(ValueError, match="goal_first_rounds"):
         distractors(-1).config.validate()
@@ -183,7 +185,7 @@ def test_pregoal_sampling_holds_random_halves_of_cs_before_the_first_choice(tmp_
 
 def test_zero_effect_resample_only_when_every_defined_ece_is_zero():
     from types import SimpleNamespace as NS
-    eng = HRCEngine(small(zero_effect_resamples=1))
+    eng = HRCEngine(small(zero_effect_sampling="on", zero_effect_resamples=1))
     eng.state.intervened, eng.state.controllable = [0], [1, 2]
     eng._goal_chance_from_is = lambda: 0.3            # IS alone can turn the goal on (see the next test)
     cand = (lambda *eces: [NS(ece=e) for e in eces])
@@ -196,12 +198,26 @@ def test_zero_effect_resample_only_when_every_defined_ece_is_zero():
     assert not eng._resample_before_zero_effect_choice(zero)          # once per held set
     eng.state.controllable = [1]
     assert eng._resample_before_zero_effect_choice(zero)              # a new held set
-    off = HRCEngine(small())
+    off = HRCEngine(small(discovery="ssd", rule="hybrid"))
     off.state.intervened, off.state.controllable = [0], [1, 2]
-    assert not off._resample_before_zero_effect_choice(zero)          # default 0: off
+    off._goal_chance_from_is = lambda: 0.3
+    assert not off._resample_before_zero_effect_choice(zero)          # default auto: off on a learned model
     eng.state.controllable = [2]
     eng._goal_chance_from_is = lambda: 0.0            # an AND parent of the goal is still missing from IS
     assert not eng._resample_before_zero_effect_choice(zero)          # no sampling of IS can show the goal
+
+
+def test_zero_effect_sampling_auto_is_on_exactly_with_the_true_model():
+    # auto: the "goal has a chance from IS alone" check is exact only on the true model
+    learned = dict(discovery="ssd", rule="hybrid")
+    assert HRCEngine(small(**learned)).zero_effect_resamples == 0
+    assert HRCEngine(small(**learned, zero_effect_sampling="on")).zero_effect_resamples == 3
+    assert HRCEngine(small(discovery="ssd", rule="oracle-hybrid")).zero_effect_resamples == 3
+    assert HRCEngine(small(discovery="oracle", rule="hybrid")).zero_effect_resamples == 3
+    assert HRCEngine(small(rule="oracle-hybrid", zero_effect_sampling="off")).zero_effect_resamples == 0
+    assert HRCEngine(small(rule="oracle-hybrid", zero_effect_resamples=0)).zero_effect_resamples == 0
+    with pytest.raises(ValueError, match="zero_effect_sampling must be one of auto, on, off"):
+        small(zero_effect_sampling="sometimes").validate()
 
 
 def test_the_goal_chance_from_is_alone_holds_cs_off():
@@ -219,7 +235,7 @@ def test_the_goal_chance_from_is_alone_holds_cs_off():
 
 
 def test_a_zero_effect_resample_samples_is_again_and_says_why():
-    eng = HRCEngine(small(rule="ece", zero_effect_resamples=1))
+    eng = HRCEngine(small(rule="ece", zero_effect_sampling="on", zero_effect_resamples=1))
     while eng.state.phase != "choose":                                      # the first choice is next
         eng.step()
     eng._resample_before_zero_effect_choice = lambda res: True        # as if every ECE were 0

@@ -74,8 +74,23 @@ def test_choice_statistics_by_hand():
     # the goal was in D, so of the 3 made once it was, 1 had a non-zero ECE.
     assert st == {"choices": 4, "nonzero_ece_fraction": pytest.approx(1 / 4),
                   "goal_seen_choices": 3, "nonzero_ece_fraction_goal_seen": pytest.approx(1 / 3),
+                  "ancestor_choices": None, "nonzero_ece_fraction_ancestor": None,
                   "single_candidate_fraction": pytest.approx(1 / 4)}
     assert choice_statistics([])["nonzero_ece_fraction"] is None
+
+
+def test_choice_statistics_over_choices_with_a_candidate_on_the_goals_ancestry():
+    events = [{"kind": "InterventionChosen", "candidates": [{"subgoal": "ore", "ece": 0.5}, {"subgoal": "reed", "ece": 0.0}]},
+              {"kind": "InterventionChosen", "candidates": [{"subgoal": "reed", "ece": 0.0}]},     # none on the way
+              {"kind": "InterventionChosen", "candidates": [{"subgoal": "coal", "ece": 0.0}, {"subgoal": "bone", "ece": 0.0}]},
+              {"kind": "InterventionChosen", "ece_defined": False,
+               "candidates": [{"subgoal": "ore", "ece": 0.0}]}]                                    # goal not in D yet
+    st = choice_statistics(events, ancestors={"ore", "coal"})
+    # of the 3 goal-seen choices, 2 had an ancestor among the candidates and 1 of those a non-zero ECE;
+    # the choice among distractors alone has a true ECE of 0 and is not counted there
+    assert st["goal_seen_choices"] == 3 and st["ancestor_choices"] == 2
+    assert st["nonzero_ece_fraction_ancestor"] == pytest.approx(1 / 2)
+    assert choice_statistics(events[1:2], ancestors={"ore"})["nonzero_ece_fraction_ancestor"] is None
 
 
 def test_resume_skips_finished_and_continues_unfinished(tmp_path, in_process, monkeypatch):

@@ -15,7 +15,7 @@ from hrc.limits import CONFIG_MAXIMA, MAX_HIDDEN_LAYERS, MAX_HIDDEN_UNITS, POLIC
 from hrc.policies.config import PolicyConfig
 
 EPISODE_MEMORY = ("auto", "on", "off")
-"""Values of HRCConfig.episode_memory and HRCConfig.stuck_horizon."""
+"""Values of HRCConfig.episode_memory, stuck_horizon and zero_effect_sampling."""
 ORACLE_DISCOVERY = "oracle"
 """Discovery name meaning "use the true graph" (tests, upper bounds)."""
 
@@ -115,8 +115,10 @@ class HRCConfig:
     """While the goal has not appeared in D (ECE toward it undefined): ``fallback`` (the tie-break decides) or ``frontier`` (the effect on the observed, not yet controllable variables decides first; hrc.ranking.frontier). Decision: fallback, the frontier score did not win the benchmark (the README's measured figures)."""
     pregoal_samplings: int = 0
     """While the goal has not appeared in D (ECE toward it undefined), ece and hybrid runs may first collect up to this many *factorial* samplings per held set (IS ∪ CS) before choosing: ``samples_per_iteration`` trajectories, each achieving IS and a random half of CS (every member in or out with probability 1/2, from the run's generator), then Δ random steps; discovery is refitted and the rule ranks on the grown D. Decision: a subgoal that needs several members of CS together only turns on in D once they are held together, and a random half puts each pair together in a quarter of the trajectories while keeping them apart in the rest, so the all-data model can tell which of them the goal needs. 0 (default): off, the tie-break decides while ECE is undefined (HRC.md §4); see the README's measured figures for why it is not the default."""
-    zero_effect_resamples: int = 0
-    """Decision (a choice the rule calls useless): when ECE toward the goal is defined and no candidate (no subset, for hybrid) has a non-zero ECE, the rule's own verdict is that no intervention in CS can move the goal within Δ; up to this many times per held set (IS ∪ CS) the loop then samples IS again (an ``InterventionSampled`` with ``reason``) instead of intervening, so a child of IS that one sampling did not show (the goal, once its parents are held) can still be found first; only where the ranking model gives the goal a chance within Δ from IS alone (CS held off), since otherwise no sampling of IS can show it. A user's choice (``step(choice=...)``) is never replaced. 0 (default): the fallback decides at once (the earlier behaviour); see the README's measured figures."""
+    zero_effect_sampling: str = "auto"
+    """Decision (a choice the rule calls useless): when ECE toward the goal is defined and no candidate (no subset, for hybrid) has a non-zero ECE, the rule's own verdict is that no intervention in CS can move the goal within Δ. If the ranking model also gives the goal a chance within Δ from IS alone (CS held off), the goal's parents are held already and only the data has not shown it: the loop then samples IS again (an ``InterventionSampled`` with ``reason``, up to ``zero_effect_resamples`` times per held set IS ∪ CS) instead of intervening off the goal's way; otherwise no sampling of IS can show it and the fallback decides at once. A user's choice (``step(choice=...)``) is never replaced. ``auto`` (default): on exactly when the ranking model is the true model (oracle-* rules, oracle discovery), where "a chance from IS alone" is exact; ``on``: for every rule that scores ECE; ``off``. Why not on for learned models: measured, a learned all-data model can give the goal a chance from IS through spurious parents (and3_branches: 1.27× dearer with it), while on the true model it removed the oracle rule's interventions off the goal's ancestry on distractors8 (the README's figures)."""
+    zero_effect_resamples: int = 3
+    """How many times per held set (IS ∪ CS) ``zero_effect_sampling`` may sample IS again; 0 turns it off too."""
     stuck_horizon: str = "auto"
     """Decision (a finisher that needs more steps): ``auto`` (default: on exactly in worlds that hide EVs), ``on`` or ``off``. When on, a candidate that ends ``recovery_rounds`` rounds not controllable again after a recovery with the same held set (so more data did not change its estimated parents) has the primitive horizon of its own policy doubled (``policy.horizon`` × 2^k for its k-th growth, up to ``stuck_horizon_growths``) and its rounds count from zero; every other subgoal keeps ``policy.horizon``. Why: when an ingredient is hidden from the agent, the level-0 policy that finishes its child must fetch it within its horizon and cannot succeed however long it trains (measured: 29 of 30 hidden-EV runs of 2D-Minecraft iron and diamond reach success 0.5 with it, 26 without; the README's figures). ``auto`` keys on the world's configuration (it hides EVs), never on which items are hidden: the trigger is the candidate's own failure. Off in fully observed worlds until measured there."""
     stuck_horizon_growths: int = 2
@@ -177,7 +179,7 @@ class HRCConfig:
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or not 0 <= v <= 1:
                 raise ValueError(f"{name} must lie in [0, 1], got {v!r}")
-        for name in ("episode_memory", "stuck_horizon"):
+        for name in ("episode_memory", "stuck_horizon", "zero_effect_sampling"):
             if getattr(self, name) not in EPISODE_MEMORY:
                 raise ValueError(f"{name} must be one of {', '.join(EPISODE_MEMORY)}, got {getattr(self, name)!r}")
         if self.keep_threshold > self.controllable_threshold:

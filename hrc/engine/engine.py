@@ -111,6 +111,9 @@ class HRCEngine:
         agent_world = EpisodeMemory(self.world) if use_memory else self.world
         grow = cfg.stuck_horizon == "on" or (cfg.stuck_horizon == "auto" and hides)
         self.horizon_growths = cfg.stuck_horizon_growths if grow else 0   # HRCConfig.stuck_horizon
+        true_model = cfg.rule.startswith("oracle-") or cfg.discovery == ORACLE_DISCOVERY
+        resample = cfg.zero_effect_sampling == "on" or (cfg.zero_effect_sampling == "auto" and true_model)
+        self.zero_effect_resamples = cfg.zero_effect_resamples if resample else 0   # HRCConfig.zero_effect_sampling
         self.learner = HierarchicalDQN(agent_world.obs_dim, self.n, self.world.n_actions, cfg.policy,
                                        seed=int(s_torch.generate_state(1)[0]))
         self.runner = HierarchicalRunner(agent_world, self.learner, cfg.policy, self.policy_rng)
@@ -232,7 +235,7 @@ class HRCEngine:
         if choice is None and self._resample_before_zero_effect_choice(res):
             ev = self._sample()
             ev.reason = ("every candidate's ECE toward the goal is 0: IS was sampled again before choosing "
-                         f"(HRCConfig.zero_effect_resamples); the rule would have chosen {names[x_rule]}")
+                         f"(HRCConfig.zero_effect_sampling); the rule would have chosen {names[x_rule]}")
             return ev
         if res is None:                  # following the hybrid plan
             self.state.plan.pop(0)
@@ -250,20 +253,20 @@ class HRCEngine:
                                   ece_defined=pick["ece_defined"])
 
     def _resample_before_zero_effect_choice(self, res) -> bool:
-        """HRCConfig.zero_effect_resamples: ECE is defined, the rule scored candidates, none has a non-zero
+        """HRCConfig.zero_effect_sampling: ECE is defined, the rule scored candidates, none has a non-zero
         ECE, IS is not empty, this held set has re-samplings left, and the ranking model gives the goal a
         chance within Δ from IS alone (:meth:`_goal_chance_from_is`)."""
-        cfg, s = self.config, self.state
-        if not cfg.zero_effect_resamples or res is None or not res.ece_defined or not s.intervened:
+        s, limit = self.state, self.zero_effect_resamples
+        if not limit or res is None or not res.ece_defined or not s.intervened:
             return False
         eces = [c.ece for c in res.candidates if c.ece is not None]
         if not eces or any(abs(v) > 0 for v in eces):
             return False
-        if s.zero_effect_resamples_used.get(tuple(s.held_set()), 0) >= cfg.zero_effect_resamples:
+        if s.zero_effect_resamples_used.get(tuple(s.held_set()), 0) >= limit:
             return False
         if self._goal_chance_from_is() <= 0:
             return False
-        return self._take_per_held_set(s.zero_effect_resamples_used, cfg.zero_effect_resamples)
+        return self._take_per_held_set(s.zero_effect_resamples_used, limit)
 
     def _goal_chance_from_is(self) -> float:
         """P(goal on within Δ | do(IS = 1, CS = 0)) on the ranking model, from the run's generator.
@@ -272,8 +275,9 @@ class HRCEngine:
         (its parents are held, the data has just not shown it in the clean rows discovery reads), the right
         step is more data from IS, not an intervention; if it cannot, no sampling of IS can show the goal and
         the fallback's choice is the way on. Measured: on and3_branches the model still gives the goal a
-        chance from IS (a missing AND parent that is not in CS can turn on by itself in the rollouts), so the
-        option costs there what it did without this check (the README's figures)."""
+        chance from IS (the learned model is wrong there in a way this check cannot see), so the option costs
+        there what it did without this check; on the true model the check is exact, which is why
+        ``zero_effect_sampling=auto`` turns it on only there (the README's figures)."""
         from hrc.ranking import estimate_effects
 
         cfg, s = self.config, self.state

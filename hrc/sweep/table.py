@@ -9,6 +9,10 @@ Columns (:data:`COLUMNS`):
   controllable", "budget"), ``training_probes`` (total), ``wall_seconds``;
 * ``choices``: InterventionChosen events; ``nonzero_ece_fraction``: the fraction of them
   with a candidate whose ECE is non-zero (empty when the rule computed no ECE, e.g. random);
+  ``goal_seen_choices`` / ``nonzero_ece_fraction_goal_seen``: the same over the choices made
+  once the goal had turned on in D; ``ancestor_choices`` / ``nonzero_ece_fraction_ancestor``:
+  over those of them where some candidate is an ancestor of the goal (see
+  :func:`choice_statistics`);
   ``single_candidate_fraction``: the fraction with exactly one candidate (a forced choice);
 * ``interventions``: subgoals intervened on; ``off_ancestry``: how many of them are not
   ancestors of the goal in the true graph (never needed for it);
@@ -37,16 +41,24 @@ TABLE_JSON = "table.json"
 NEVER = "never"
 COLUMNS = ("world", "rule", "discovery", "seed", "probes_to_success", "final_success",
            "finish_reason", "nonzero_ece_fraction", "goal_seen_choices", "nonzero_ece_fraction_goal_seen",
-           "single_candidate_fraction", "choices",
+           "ancestor_choices", "nonzero_ece_fraction_ancestor", "single_candidate_fraction", "choices",
            "interventions", "off_ancestry", "training_probes", "wall_seconds", "cpu_seconds", "run")
 
 
-def choice_statistics(events: Sequence[dict]) -> dict:
-    """Counts over the InterventionChosen events of one run (dicts, as in events.jsonl)."""
+def choice_statistics(events: Sequence[dict], ancestors: Iterable[str] | None = None) -> dict:
+    """Counts over the InterventionChosen events of one run (dicts, as in events.jsonl).
+
+    With ``ancestors`` (the goal's ancestors in the true graph, by name), ``ancestor_choices``
+    counts the choices made with ECE defined where at least one candidate is such an ancestor
+    (a non-zero ECE is possible at all: with every candidate off the goal's ancestry the true
+    ECE is 0) and ``nonzero_ece_fraction_ancestor`` the fraction of them with a non-zero ECE.
+    """
     chosen = [e for e in events if e.get("kind") == "InterventionChosen"]
+    anc = None if ancestors is None else set(ancestors)
     with_ece = 0
     nonzero = 0
     seen = seen_nonzero = 0
+    on_way = on_way_nonzero = 0
     single = 0
     for e in chosen:
         cands = e.get("candidates") or []
@@ -58,23 +70,27 @@ def choice_statistics(events: Sequence[dict]) -> dict:
         if eces and e.get("ece_defined", True):   # the goal had turned on in D (random play reached it)
             seen += 1
             seen_nonzero += hit
+            if anc is not None and any(c.get("subgoal") in anc for c in cands):
+                on_way += 1
+                on_way_nonzero += hit
         single += len(cands) == 1
     n = len(chosen)
     return {"choices": n,
             "nonzero_ece_fraction": nonzero / n if n and with_ece else None,
             "goal_seen_choices": seen if with_ece else None,
             "nonzero_ece_fraction_goal_seen": seen_nonzero / seen if seen else None,
+            "ancestor_choices": on_way if with_ece and anc is not None else None,
+            "nonzero_ece_fraction_ancestor": on_way_nonzero / on_way if on_way else None,
             "single_candidate_fraction": single / n if n else None}
 
 
-def off_ancestry(world: str, goal: str | None, intervened: Sequence[str]) -> list[str]:
-    """The intervened subgoals that are not ancestors of ``goal`` in the world's true graph."""
+def goal_ancestors(world: str, goal: str | None) -> set[str]:
+    """The names of the ancestors of ``goal`` (default: the world's) in the world's true graph."""
     from hrc.envs import ground_truth_graph
     g = ground_truth_graph(world)
     if goal is not None and goal in g.names:
         g = g.with_goal(goal)
-    ancestors = {g.names[i] for i in g.ancestors(g.goal)}
-    return [x for x in intervened if x not in ancestors]
+    return {g.names[i] for i in g.ancestors(g.goal)}
 
 
 def row_for_run(task) -> dict:
@@ -86,14 +102,15 @@ def row_for_run(task) -> dict:
     s = run.summary
     to_success = s.get("training_probes_to_success")
     intervened = list(s.get("intervention_order") or [])
+    ancestors = goal_ancestors(task.world, s.get("goal"))
     return {
         "world": task.world, "rule": task.rule, "discovery": task.discovery, "seed": task.seed,
         "probes_to_success": NEVER if to_success is None else to_success,
         "final_success": s.get("final_success"),
         "finish_reason": s.get("finish_reason") or ("stopped" if not s.get("finished") else ""),
-        **choice_statistics(run.events),
+        **choice_statistics(run.events, ancestors),
         "interventions": len(intervened),
-        "off_ancestry": len(off_ancestry(task.world, s.get("goal"), intervened)),
+        "off_ancestry": len([x for x in intervened if x not in ancestors]),
         "training_probes": s.get("training_probes"),
         "wall_seconds": s.get("wall_seconds"),
         "run": run_name(task),
