@@ -151,9 +151,11 @@ def test_the_reachable_goal_trains_before_any_further_choice():
 @pytest.mark.slow
 def test_pregoal_sampling_holds_random_halves_of_cs_before_the_first_choice(tmp_path):
     # the goal (ingot) has not turned on in D when the eight roots are controllable: with
-    # pregoal_samplings=1 a hybrid run first samples IS plus a random half of CS, once per held set
+    # pregoal_samplings=1 a hybrid run first samples IS plus a random half of CS, once per held set.
+    # 600 attempts a round: with 300 a first round could end with a single root accepted (measured on
+    # one machine), and one candidate is no choice to sample for
     cfg = dict(env=DISTRACTORS, discovery="oracle", rule="hybrid", seed=0, budget=400_000, num_envs=32,
-               samples_per_iteration=32, delta=50, attempts_per_iteration=300, train_chunk_attempts=150,
+               samples_per_iteration=32, delta=50, attempts_per_iteration=600, train_chunk_attempts=150,
                eval_episodes=16, rank_rollouts=32)
     eng = HRCEngine(HRCConfig(**cfg, pregoal_samplings=1))
     before = []
