@@ -180,7 +180,7 @@ def read_sweep(directory: str | Path) -> pd.DataFrame:
     df["reached"] = reached.astype(bool)
     df["run_dir"] = [str(d / r) for r in df["run"]]
     for col in ("final_success", "nonzero_ece_fraction", "goal_seen_choices", "nonzero_ece_fraction_goal_seen",
-                "single_candidate_fraction",
+                "ancestor_choices", "nonzero_ece_fraction_ancestor", "single_candidate_fraction",
                 "training_probes", "wall_seconds", "cpu_seconds"):
         df[col] = pd.to_numeric(df[col], errors="coerce").astype(float)   # one dtype whatever the rows hold
     return df
