@@ -19,7 +19,8 @@ shortest-path as well on the synthetic worlds and the suite (every world that is
 Reported per world and rule, paired by seed: training probes to success 0.5 (mean and 95 %
 bootstrap interval, with unfinished seeds listed and counted at the budget, a lower bound;
 the mean over reached seeds beside it), the hybrid/random ratio of means with its paired
-bootstrap interval, the fraction of choices with a non-zero-ECE candidate and with a single
+bootstrap interval, the fraction of choices with a non-zero-ECE candidate (all; once the goal
+was in D; of those, the ones with a candidate on the goal's true ancestry) and with a single
 candidate, oracle-hybrid's interventions off the goal's ancestry, final success, time per
 run. JSON to benchmarks/results/targeting.json (``--smoke``: targeting_smoke.json), an SVG
 plot beside it; load average before and after.
