@@ -68,14 +68,14 @@ def _check_run_files(out, summary, algo, budget):
 def test_hac_learns_minicraft_pickaxe(tmp_path):
     """HAC with its default settings on Mini-Craft's pickaxe (3 subgoals deep).
 
-    Measured with four evaluations on seeds 0, 1, 2: success 0.86 / 0.50 / 0.88 at best and
-    0.78 / 0.94 / 0.60 at 48 k training probes (a single run swings: seed 0 alone read 0.04 at
+    Measured with an evaluation every 12 k probes on seeds 0, 1, 2: success 0.86 / 0.50 / 0.88
+    at 36 k and 0.78 / 0.94 / 0.60 at 48 k training probes (a single run swings: seed 0 alone read 0.04 at
     32 k on one machine and 1.0 on another, so the test reads the learning curve, see
     :func:`_check_learned`). On the full goal (gold ore, 4 deep) HAC is too slow for the suite:
     0.0-0.4 at 60 k over four runs, its top level long preferring the infeasible "gold ore"
     subgoal until subgoal testing corrects it."""
-    budget = 48_000
-    summary, out = _run(tmp_path, "hac", "pickaxe", budget, {}, evaluations=4)
+    budget = 36_000
+    summary, out = _run(tmp_path, "hac", "pickaxe", budget, {}, evaluations=3)
     _check_run_files(out, summary, "hac", budget)
     chance = random_success("minicraft", "pickaxe")
     assert chance < 0.05

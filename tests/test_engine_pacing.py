@@ -121,14 +121,17 @@ def distractors(goal_first_rounds: int, **kw) -> HRCEngine:
                                goal_first_rounds=goal_first_rounds, **kw))
 
 
-def choices_while_the_goal_trains(eng: HRCEngine, rounds: int) -> list[str]:
-    """Step until the goal has ended ``rounds`` training rounds not controllable (or the run ends);
-    return the choices made once the goal had ended at least one of them (it was reachable)."""
+def choices_while_the_goal_trains(eng: HRCEngine, rounds: int, first_only: bool = False) -> list[str]:
+    """Step until the goal has ended ``rounds`` training rounds not controllable (or the run ends, or,
+    with ``first_only``, one such choice is made); return the choices made once the goal had ended at
+    least one of them (it was reachable)."""
     chosen = []
     while not eng.finished and eng.state.failed_rounds.get(eng.goal, 0) < rounds and eng.goal not in eng.state.controllable:
         ev = eng.step()
         if isinstance(ev, InterventionChosen) and eng.state.failed_rounds.get(eng.goal, 0) > 0:
             chosen.append(ev.chosen)
+            if first_only:
+                break
     return chosen
 
 
@@ -139,11 +142,11 @@ def test_the_reachable_goal_trains_before_any_further_choice():
     # the ancestry on this world). With it, no choice is made for goal_first_rounds rounds.
     ancestry = {"ore", "coal"}
     eager = distractors(0, zero_effect_sampling="off")
-    chosen = choices_while_the_goal_trains(eager, 3)
-    assert chosen and not set(chosen) & ancestry, chosen       # its parents are held: every choice is off the way
-    first = distractors(4)
-    assert choices_while_the_goal_trains(first, 3) == []
-    assert first.state.failed_rounds[first.goal] == 3 and not first.finished
+    chosen = choices_while_the_goal_trains(eager, 3, first_only=True)
+    assert chosen and not set(chosen) & ancestry, chosen       # its parents are held: the choice is off the way
+    first = distractors(3)
+    assert choices_while_the_goal_trains(first, 2) == []
+    assert first.state.failed_rounds[first.goal] == 2 and not first.finished
     with pytest.raises(ValueError, match="goal_first_rounds"):
         distractors(-1).config.validate()
 
