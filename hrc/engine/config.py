@@ -30,6 +30,9 @@ def discovery_names() -> tuple[str, ...]:
     return tuple(METHOD_NAMES) + (ORACLE_DISCOVERY,)
 
 
+RECOVERY_DESIGNS = ("targeted", "members")
+"""Values of ``HRCConfig.recovery_design``."""
+
 PACING_MODES = ("per-candidate", "shared")
 """Values of ``HRCConfig.pacing``."""
 
@@ -83,6 +86,8 @@ class HRCConfig:
     """Decision: a candidate at or below keep_threshold is still kept when its success ratio rose by at least this during the iteration (it is learning, not blocked by a wrong parent set)."""
     recovery_rounds: int = 2
     """Decision (recovery): a candidate that ends this many training rounds not controllable with the same estimated parents (or is set aside, judged blocked, sooner) triggers a recovery: one extra sampling of 3 × ``samples_per_iteration`` trajectories holding the members of IS ∪ CS (a third all together, a third one member alone, a third all but one member in turn, so a confounded AND parent is seen off while the rest is on), then a refit with those CS members counted as intervened, and the candidate is re-queued. At most one recovery per candidate per held set (IS ∪ CS); 0 disables."""
+    recovery_design: str = "targeted"
+    """Decision (what a recovery holds): ``targeted`` (default): every trajectory of a recovery due to failing candidates holds one of them's estimated parents (in turn) and each other member of IS ∪ CS with probability 1/2 (from the run's generator), in level order. A candidate whose training fails with its estimated parents most often lacks an AND parent that SSD could not tell apart because it was held in every row beside the others; with the estimated parents always on, each other held member is then on in half the trajectories and off in the other half, the contrast that decides it. ``members``: the earlier design, a third holding all of IS ∪ CS, a third one member alone, a third all but one member (with k held members each member is off beside the rest in only 1/(3k) of the trajectories: measured on distractors8, the oracle rule's ingot kept its estimated parents {coal} through that recovery on 4 of 8 seeds). A recovery with nothing reachable (no candidate queued) uses ``members`` either way. ``targeted`` also makes the goal's recovery due after its first blocked round (at or below keep_threshold and not rising) while it trains first (goal_first_rounds), as a set-aside candidate's is; with ``members`` it waited ``recovery_rounds`` rounds (measured on distractors8: two rounds of 1000 attempts, about 0.22 M probes, with success 0.00–0.04 before the recovery that found the missing parent)."""
     goal_first_rounds: int = 6
     """Decision (the goal trains first): once the final goal is reachable (its estimated parents all in IS) and not yet controllable, the rule does not choose again until the goal has ended this many training rounds not controllable with the same estimated parents; each round gives it ``attempts_per_iteration`` attempts, and the recoveries of ``recovery_rounds`` run meanwhile. A further intervention cannot help a goal whose estimated parents are right (every one is held already), and the subgoals it makes reachable share the training budget with the goal; measured on the suite's distractors8 (4 seeds): the oracle rule intervened on 14 items off the goal's ancestry, all of them while the goal was reachable and training. 0: the rule chooses as soon as the round ends (the earlier behaviour)."""
     empty_recovery_rounds: int = 2
@@ -179,6 +184,8 @@ class HRCConfig:
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or not 0 <= v <= 1:
                 raise ValueError(f"{name} must lie in [0, 1], got {v!r}")
+        if self.recovery_design not in RECOVERY_DESIGNS:
+            raise ValueError(f"unknown recovery_design {self.recovery_design!r}; valid: {', '.join(RECOVERY_DESIGNS)}")
         for name in ("episode_memory", "stuck_horizon", "zero_effect_sampling"):
             if getattr(self, name) not in EPISODE_MEMORY:
                 raise ValueError(f"{name} must be one of {', '.join(EPISODE_MEMORY)}, got {getattr(self, name)!r}")

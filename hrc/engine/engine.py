@@ -604,16 +604,21 @@ class HRCEngine:
             return "train"
         # the iteration's training budget is spent (or every candidate is controllable)
         goal_first = self._goal_trains_first(pending)
+        blocked = []
         for i in pending:
             start = s.stats[i].round_start_ratio if i in s.stats else 0.0
             rising = self._ratio(i) >= start + cfg.min_improvement
-            if self._ratio(i) <= cfg.keep_threshold and not rising and not (goal_first and i == self.goal):
-                s.set_aside[i] = s.hierarchy.get(i, ())
+            if self._ratio(i) <= cfg.keep_threshold and not rising:
+                if not (goal_first and i == self.goal):
+                    s.set_aside[i] = s.hierarchy.get(i, ())
+                    blocked.append(i)
+                elif cfg.recovery_design == "targeted":
+                    blocked.append(i)   # the goal trains on, but its recovery is due now
         s.candidates = [i for i in pending if i not in s.set_aside]
         s.round_attempts = 0
         for st in s.stats.values():
             st.new_round()
-        if self._queue_recovery(pending):
+        if self._queue_recovery(pending, blocked):
             return "recover"
         if goal_first:
             return "train"   # HRCConfig.goal_first_rounds: no new choice while the reachable goal trains
@@ -708,8 +713,10 @@ class HRCEngine:
                    for i in pending)
 
     # ------------------------------------------------------------------ recover
-    def _queue_recovery(self, pending: list[int]) -> bool:
-        """Count a failed round for every pending candidate; queue those due a recovery (HRCConfig.recovery_rounds)."""
+    def _queue_recovery(self, pending: list[int], blocked: tuple[int, ...] | list[int] = ()) -> bool:
+        """Count a failed round for every pending candidate; queue those due a recovery (HRCConfig.recovery_rounds):
+        after that many failed rounds, or at once when the round left it ``blocked`` (at or below keep_threshold
+        and not rising; the goal training first under goal_first_rounds is blocked without being set aside)."""
         cfg = self.config
         for i in pending:
             self.state.failed_rounds[i] = self.state.failed_rounds.get(i, 0) + 1
@@ -717,7 +724,7 @@ class HRCEngine:
             return False
         held = self.state.held_set()
         self._grow_stuck_horizons(pending, held)
-        due = [i for i in pending if (self.state.failed_rounds[i] >= cfg.recovery_rounds or i in self.state.set_aside)
+        due = [i for i in pending if (self.state.failed_rounds[i] >= cfg.recovery_rounds or i in blocked)
                and held and self.state.recovered_with.get(i) != held]
         if not due:
             return False
@@ -756,6 +763,8 @@ class HRCEngine:
         n = cfg.samples_per_iteration
         if self.state.pregoal_sampling_due:     # HRCConfig.pregoal_samplings: IS and a random half of CS
             plans, delta = self._pregoal_plans(), cfg.delta
+        elif self.state.recovery_queue and cfg.recovery_design == "targeted":
+            plans, delta = self._targeted_recovery_plans(held, 3 * n), cfg.delta
         else:
             plans = [[tuple(held)]] * n
             plans += [[(held[k % len(held)],)] for k in range(n)]
@@ -781,6 +790,17 @@ class HRCEngine:
                                held=[names[i] for i in held], trajectories=out.trajectories,
                                transitions=int(len(out.action)), probes_spent=out.reach_probes + out.explore_probes,
                                reach_probes=out.reach_probes, explore_probes=out.explore_probes)
+
+    def _targeted_recovery_plans(self, held: list[int], count: int) -> list[list[tuple[int, ...]]]:
+        """HRCConfig.recovery_design "targeted": trajectory k holds the estimated parents of the k-th queued
+        candidate (in turn) and every other held member with probability 1/2, in the held set's level order."""
+        queue = self.state.recovery_queue
+        coin = self.rng.random((count, len(held))) < 0.5
+        plans = []
+        for k in range(count):
+            parents = set(self.state.hierarchy.get(queue[k % len(queue)], ()))
+            plans.append([tuple(i for i, c in zip(held, coin[k]) if c or i in parents)])
+        return plans
 
     def _end(self, reason: str) -> str:
         self.state.finish_reason = reason
