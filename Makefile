@@ -21,8 +21,10 @@ browser:
 run: $(STAMP)
 	$(BIN)/streamlit run app/main.py --browser.gatherUsageStats false
 
+# The tests run on TEST_WORKERS processes (pytest-xdist); the two Ray tests share one of them.
+TEST_WORKERS ?= 2
 test: $(STAMP) browser
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
 
 # The inner loop: everything except the tests marked slow or browser (see pyproject.toml).
 test-fast: $(STAMP)

@@ -60,6 +60,7 @@ def ray_instance():
     ray.shutdown()
 
 
+@pytest.mark.xdist_group("ray")   # one local Ray instance at a time under pytest-xdist
 def test_ray_equals_local(ray_instance, local_semi_er):
     on_ray = run_sweep(SweepConfig(**SER_CFG, ray="auto"))
     assert ray_instance.is_initialized()   # an instance the caller started is left running

@@ -147,6 +147,9 @@ def test_the_reachable_goal_trains_before_any_further_choice():
     first = distractors(3)
     assert choices_while_the_goal_trains(first, 2) == []
     assert first.state.failed_rounds[first.goal] == 2 and not first.finished
+    # its first round ended blocked (success at 0, not rising): its targeted recovery ran after that
+    # round, not after recovery_rounds (2) of them
+    assert first.goal in first.state.recovered_with
     with pytest.raises(ValueError, match="goal_first_rounds"):
         distractors(-1).config.validate()
 
@@ -250,3 +253,57 @@ def test_a_zero_effect_resample_samples_is_again_and_says_why():
     assert eng.state.intervened == is_before and eng.state.phase == "discover"
     back = HRCEngine.load(eng.save(Path(tempfile.mkdtemp()) / "ck"))
     assert back.state.zero_effect_resamples_used == eng.state.zero_effect_resamples_used
+
+
+def stuck_goal_engine(design: str) -> tuple[HRCEngine, list[int], list[int]]:
+    """A run whose goal g = AND(r0, r1, r2) is queued for recovery with the estimated parents (r1, r2):
+    its AND parent r0 was missed. Returns (engine, held set, estimated parents)."""
+    env = four_roots(Path(tempfile.mkdtemp()))
+    eng = HRCEngine(small(env=env, discovery="ssd", recovery_design=design))
+    r = [eng.names.index(f"r{i}") for i in range(4)]
+    eng.state.intervened = list(r)
+    eng.state.hierarchy[eng.goal] = (r[1], r[2])
+    eng.state.recovery_queue = [eng.goal]
+    return eng, eng.state.held_set(), [r[1], r[2]]
+
+
+def test_a_targeted_recovery_holds_the_estimated_parents_and_each_other_member_half_the_time():
+    # with the parents always held, the missed AND parent r0 is on in about half the trajectories and
+    # off in the rest: the contrast SSD needs. 300 plans: each share has a standard error of 0.03.
+    eng, held, parents = stuck_goal_engine("targeted")
+    plans = eng._targeted_recovery_plans(held, 300)
+    assert all(len(p) == 1 for p in plans)
+    segments = [p[0] for p in plans]
+    assert all(set(parents) <= set(s) for s in segments)
+    assert all(list(s) == [i for i in held if i in s] for s in segments)       # the held set's level order
+    for i in set(held) - set(parents):
+        assert 0.38 <= sum(i in s for s in segments) / 300 <= 0.62
+    # the run's one generator draws them: the same seed gives the same plans
+    again, held2, _ = stuck_goal_engine("targeted")
+    assert again._targeted_recovery_plans(held2, 300) == plans
+
+
+def test_the_recovery_design_decides_what_the_recovery_samples(monkeypatch):
+    # what _recover hands the sampler: targeted plans always hold the goal's estimated parents; the
+    # members design holds r1 and r2 together with r0 off in only the all-but-one third (1 in 4 of those)
+    seen = {}
+    for design in ("targeted", "members"):
+        eng, held, parents = stuck_goal_engine(design)
+        real = eng.runner.sample
+
+        def capture(targets, n, delta, **kw):
+            seen[design] = kw["plans"]
+            return real(targets, n, delta, **kw)
+
+        monkeypatch.setattr(eng.runner, "sample", capture)
+        ev = eng._recover()
+        assert ev.kind == "RecoveryStarted" and ev.subgoals == ["g"] and ev.parents == {"g": ["r1", "r2"]}
+        r0 = held[0]
+        contrast = [p for p in seen[design] if set(parents) <= set(p[0]) and r0 not in p[0]]
+        share = len(contrast) / len(seen[design])
+        if design == "targeted":
+            assert len(seen[design]) == 3 * eng.config.samples_per_iteration and 0.35 <= share <= 0.65
+        else:
+            assert share < 0.1
+    with pytest.raises(ValueError, match="recovery_design"):
+        small(recovery_design="everything").validate()

@@ -99,3 +99,33 @@ def test_fit_refuses_bad_shapes_and_handles_empty_data():
         AllDataModel.fit(x, xn, a, NAMES, "iron")
     empty = AllDataModel.fit(np.zeros((0, 6)), np.zeros((0, 6)), np.zeros(0), NAMES, "goal")
     assert not empty.seen_on and np.all(empty.prob_on(np.zeros((2, 6), bool)) == 0)
+
+
+# The goal turned on once, with a and b on (a was held, b picked up by chance); c is a distractor
+# often on. Too few activations for BIC to admit a parent.
+THIN = [
+    ((), (), 200), ((), ("a",), 20), ((), ("b",), 20), ((), ("c",), 20),
+    (("a",), ("a",), 300), (("a",), ("a", "b"), 10), (("a",), ("a", "c"), 10),
+    (("a", "b"), ("a", "b"), 40), (("a", "b"), ("a", "b", "goal"), 1),
+    (("a", "c"), ("a", "c"), 150), (("b",), ("b",), 100), (("c",), ("c",), 200),
+]
+
+
+def test_a_goal_seen_once_gets_the_most_specific_and_of_the_state_it_turned_on_in():
+    x, xn, a = hand_made(THIN)
+    goal = NAMES.index("goal")
+    bic = AllDataModel.fit(x, xn, a, NAMES, "goal", thin_evidence="bic")
+    assert bic.graph.parents[goal] == () and bic.fits[goal].activations == 1    # a constant rate
+    model = AllDataModel.fit(x, xn, a, NAMES, "goal")
+    assert set(model.graph.parents[goal]) == idx("a", "b")
+    # it turns on only with both on, at the rate D shows there: 1 in 41 rows, with the weak prior
+    assert model.fits[goal].table.tolist() == [0.0, 0.0, 0.0, pytest.approx(1 / 42)]
+    # with a held (IS = {a}), b is the one candidate that can move the goal; under "bic" none can
+    treat = [(idx(v), frozenset()) for v in ("b", "c")]
+    ece = {name: estimate_effects(m, goal, idx("a"), treat, n_rollouts=512, horizon=50,
+                                  rng=np.random.default_rng(0)).ece.tolist() for name, m in (("ms", model), ("bic", bic))}
+    assert ece["ms"][0] > 0.2 and ece["ms"][1] == 0.0 and ece["bic"] == [0.0, 0.0]
+    # a root seen turning on from the empty state keeps no parent
+    assert model.graph.parents[NAMES.index("b")] == ()
+    with pytest.raises(ValueError, match="thin_evidence"):
+        AllDataModel.fit(x, xn, a, NAMES, "goal", thin_evidence="guess")

@@ -139,6 +139,7 @@ def test_resume_skips_finished_and_continues_unfinished(tmp_path, in_process, mo
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("ray")   # one local Ray instance at a time under pytest-xdist
 def test_process_pool_and_ray_give_the_in_process_table(tmp_path, in_process):
     ray = pytest.importorskip("ray")
     _, reference = in_process

@@ -52,13 +52,15 @@ DATA_FILES = FILES[1:]
 
 LEGACY_CONFIG = {"rank_model": "clean-rows", "episode_memory": "off", "goal_first_rounds": 0,
                  "stuck_horizon": "on", "stuck_horizon_growths": 0,
-                 "zero_effect_sampling": "on", "zero_effect_resamples": 0, "recovery_design": "members"}
+                 "zero_effect_sampling": "on", "zero_effect_resamples": 0, "recovery_design": "members",
+                 "rank_thin_evidence": "bic"}
 """What a run recorded before these settings existed ran with (not today's defaults): runs
 checkpointed before rank_model ranked on the clean-row model, before episode_memory had none, and
 before goal_first_rounds ranked as soon as a round ended; before stuck_horizon, the growths alone
 said whether horizons grew (0 before they existed); before zero_effect_sampling, the count alone
 said whether IS was sampled again (0 before it existed); before recovery_design, recoveries held
-the members of IS ∪ CS all together, alone and all but one.
+the members of IS ∪ CS all together, alone and all but one; before rank_thin_evidence, a variable
+too rarely seen for BIC had a constant rate in the ranking model.
 Every other setting added since defaults to the behaviour it had before it existed."""
 
 

@@ -114,6 +114,8 @@ class HRCConfig:
     """Hybrid rule: exhaustive subset search up to this many relevant controllable subgoals, greedy beyond."""
     rank_model: str = "all-data"
     """Model the ECE rollouts of the ece/hybrid rules read: ``all-data`` (every EV, fitted on every row of D, hrc.ranking.data_model) or ``clean-rows`` (the discovery result's clean-row mechanisms, the earlier behaviour). Decision: all-data, see hrc.ranking.data_model."""
+    rank_thin_evidence: str = "most-specific"
+    """The all-data ranking model's mechanism for a variable D has seen turning on too rarely for BIC to admit any parent: ``most-specific`` (AND of the variables on in every row where it turned on) or ``bic`` (a constant rate, the earlier behaviour). Decision: most-specific, see hrc.ranking.data_model."""
     tie_break: str = "lowest-g"
     """Ranking fallback when the rule's own score cannot decide: ``lowest-g`` (f = g + h, then g) or ``first-accepted`` (the published stable sort). Decision: lowest-g, see hrc.ranking.rules."""
     pregoal_score: str = "fallback"
@@ -153,6 +155,9 @@ class HRCConfig:
             raise ValueError(f"unknown rule {self.rule!r}; valid: {', '.join(rules)}")
         if self.rank_model not in RANK_MODELS:
             raise ValueError(f"unknown rank_model {self.rank_model!r}; valid: {', '.join(RANK_MODELS)}")
+        from hrc.ranking.data_model import THIN_EVIDENCE
+        if self.rank_thin_evidence not in THIN_EVIDENCE:
+            raise ValueError(f"unknown rank_thin_evidence {self.rank_thin_evidence!r}; valid: {', '.join(THIN_EVIDENCE)}")
         from hrc.ranking import TIE_BREAKS
         if self.tie_break not in TIE_BREAKS:
             raise ValueError(f"unknown tie_break {self.tie_break!r}; valid: {', '.join(TIE_BREAKS)}")

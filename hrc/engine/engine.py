@@ -374,7 +374,8 @@ class HRCEngine:
             return LearnedModel(self.result.graph, self.result.mechanisms)
         cached = self._data_model
         if cached is None or cached[0] != len(self.data_a):
-            model = AllDataModel.fit(self.data_x, self.data_xn, self.data_a, self.names, self.goal)
+            model = AllDataModel.fit(self.data_x, self.data_xn, self.data_a, self.names, self.goal,
+                                     thin_evidence=self.config.rank_thin_evidence)
             self._data_model = cached = (len(self.data_a), model)
         return cached[1]
 
