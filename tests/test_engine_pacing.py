@@ -268,16 +268,21 @@ def stuck_goal_engine(design: str) -> tuple[HRCEngine, list[int], list[int]]:
 
 
 def test_a_targeted_recovery_holds_the_estimated_parents_and_each_other_member_half_the_time():
-    # with the parents always held, the missed AND parent r0 is on in about half the trajectories and
-    # off in the rest: the contrast SSD needs. 300 plans: each share has a standard error of 0.03.
+    # with the parents held, the missed AND parent r0 is on in about half the trajectories and off in
+    # the rest: the contrast SSD needs; every third trajectory leaves one estimated parent out in turn,
+    # the contrast that keeps them. 300 plans: each share has a standard error below 0.03.
     eng, held, parents = stuck_goal_engine("targeted")
     plans = eng._targeted_recovery_plans(held, 300)
     assert all(len(p) == 1 for p in plans)
     segments = [p[0] for p in plans]
-    assert all(set(parents) <= set(s) for s in segments)
     assert all(list(s) == [i for i in held if i in s] for s in segments)       # the held set's level order
+    full = [s for k, s in enumerate(segments) if k % 3 != 2]
+    assert all(set(parents) <= set(s) for s in full)
+    for p in parents:                                                           # each left out in turn
+        out = [s for k, s in enumerate(segments) if k % 3 == 2 and p not in s]
+        assert len(out) == 50 and all(set(parents) - {p} <= set(s) for s in out)
     for i in set(held) - set(parents):
-        assert 0.38 <= sum(i in s for s in segments) / 300 <= 0.62
+        assert 0.38 <= sum(i in s for s in full) / len(full) <= 0.62
     # the run's one generator draws them: the same seed gives the same plans
     again, held2, _ = stuck_goal_engine("targeted")
     assert again._targeted_recovery_plans(held2, 300) == plans
@@ -301,8 +306,8 @@ def test_the_recovery_design_decides_what_the_recovery_samples(monkeypatch):
         r0 = held[0]
         contrast = [p for p in seen[design] if set(parents) <= set(p[0]) and r0 not in p[0]]
         share = len(contrast) / len(seen[design])
-        if design == "targeted":
-            assert len(seen[design]) == 3 * eng.config.samples_per_iteration and 0.35 <= share <= 0.65
+        if design == "targeted":      # two thirds hold both parents, r0 in half of those
+            assert len(seen[design]) == 3 * eng.config.samples_per_iteration and 0.2 <= share <= 0.5
         else:
             assert share < 0.1
     with pytest.raises(ValueError, match="recovery_design"):

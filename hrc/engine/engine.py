@@ -793,14 +793,16 @@ class HRCEngine:
                                reach_probes=out.reach_probes, explore_probes=out.explore_probes)
 
     def _targeted_recovery_plans(self, held: list[int], count: int) -> list[list[tuple[int, ...]]]:
-        """HRCConfig.recovery_design "targeted": trajectory k holds the estimated parents of the k-th queued
-        candidate (in turn) and every other held member with probability 1/2, in the held set's level order."""
+        """HRCConfig.recovery_design "targeted", for the queued candidates in turn: every held member outside
+        the candidate's estimated parents with probability 1/2; the parents all held in two trajectories of
+        three, and in the third all but one of them (each left out in turn); in the held set's level order."""
         queue = self.state.recovery_queue
         coin = self.rng.random((count, len(held))) < 0.5
         plans = []
         for k in range(count):
-            parents = set(self.state.hierarchy.get(queue[k % len(queue)], ()))
-            plans.append([tuple(i for i, c in zip(held, coin[k]) if c or i in parents)])
+            parents = [i for i in held if i in set(self.state.hierarchy.get(queue[k % len(queue)], ()))]
+            left_out = parents[(k // 3) % len(parents)] if parents and k % 3 == 2 else None
+            plans.append([tuple(i for i, c in zip(held, coin[k]) if i != left_out and (c or i in parents))])
         return plans
 
     def _end(self, reason: str) -> str:
