@@ -800,7 +800,8 @@ class HRCEngine:
         coin = self.rng.random((count, len(held))) < 0.5
         plans = []
         for k in range(count):
-            parents = [i for i in held if i in set(self.state.hierarchy.get(queue[k % len(queue)], ()))]
+            estimated = set(self.state.hierarchy.get(queue[k % len(queue)], ()))
+            parents = [i for i in held if i in estimated]
             left_out = parents[(k // 3) % len(parents)] if parents and k % 3 == 2 else None
             plans.append([tuple(i for i, c in zip(held, coin[k]) if i != left_out and (c or i in parents))])
         return plans
