@@ -1,8 +1,7 @@
 """Run directories in the app: the shipped recorded runs, uploaded run zips, downloads.
 
 Runs are read only through ``hrc.engine.runs.load_run`` (the project's one reader of
-``events.jsonl`` / ``curve.csv`` / ``summary.json``); a local reader of the same files stands in
-while the engine package is absent. Uploaded zips are validated member by member (size, count,
+``events.jsonl`` / ``curve.csv`` / ``summary.json``), shipped runs and uploads alike. Uploaded zips are validated member by member (size, count,
 names, no paths outside the folder) and only JSON / CSV text is read: nothing is unpickled, and
 checkpoint files in an upload are ignored.
 
@@ -93,56 +92,29 @@ class LoadedRun:
 
 
 # ------------------------------------------------------------------------- reading
-def _local_load(directory: Path) -> tuple[list[dict], pd.DataFrame, dict]:
-    events = []
-    with open(directory / "events.jsonl", encoding="utf-8") as fh:
-        for lineno, line in enumerate(fh, 1):
-            if line.strip():
-                try:
-                    events.append(json.loads(line))
-                except json.JSONDecodeError as e:
-                    raise RunError(f"events.jsonl line {lineno} is not valid JSON: {e.msg}") from None
-    curve = pd.read_csv(directory / "curve.csv") if (directory / "curve.csv").exists() else pd.DataFrame()
-    summary = json.loads((directory / "summary.json").read_text(encoding="utf-8")) \
-        if (directory / "summary.json").exists() else {}
-    return events, curve, summary
+def load_run_dir(directory: str | Path, name: str | None = None) -> LoadedRun:
+    """Load a run directory through the library's reader (``hrc.engine.runs.load_run``, with its
+    full validation; it needs no torch, so the cold path pays nothing for it); RunError on bad data,
+    under the run's name."""
+    from hrc.engine.runs import load_run
 
-
-def load_run_dir(directory: str | Path, name: str | None = None, strict: bool = True) -> LoadedRun:
-    """Load a run directory; RunError on bad data.
-
-    ``strict=True`` (uploads, Compare) reads through the engine's ``load_run`` with its full
-    validation. ``strict=False`` is for the runs shipped with the app: a light reader of the same
-    files, because importing ``hrc.engine`` pulls in torch (seconds) and the Explore page must open
-    in under 3 s.
-
-    Decision: shipped runs are trusted data made by this project, so the cold path skips the
-    engine's reader; every user-supplied run still goes through it.
-    """
     d = Path(directory)
     if not (d / "events.jsonl").is_file():
         raise RunError(f"{d.name!r} is not a run folder: events.jsonl is missing")
     try:
-        if strict:
-            from hrc.engine.runs import load_run
-            try:
-                rec = load_run(d)
-            except RunError as e:   # the engine reader's message, under the run's name
-                raise RunError(f"run {d.name!r} could not be read: {e}") from None
-            events, curve, summary = list(rec.events), rec.curve, dict(rec.summary)
-        else:
-            events, curve, summary = _local_load(d)
-    except RunError:
-        raise
+        rec = load_run(d)
+    except RunError as e:
+        raise RunError(f"run {d.name!r} could not be read: {e}") from None
     except (ValueError, KeyError, TypeError, OSError, pd.errors.ParserError) as e:
         raise RunError(f"run {d.name!r} could not be read: {e}") from None
-    if not isinstance(events, list) or not all(isinstance(e, dict) and "kind" in e for e in events):
+    events, curve, summary = list(rec.events), rec.curve, dict(rec.summary)
+    if not all(isinstance(e, dict) and "kind" in e for e in events):
         raise RunError(f"run {d.name!r}: every line of events.jsonl must be an event object with a 'kind'")
     if not events:
         raise RunError(f"run {d.name!r} has no events")
     if curve is None or not isinstance(curve, pd.DataFrame):
         curve = pd.DataFrame()
-    return LoadedRun(name or summary.get("name") or d.name, events, curve, summary if isinstance(summary, dict) else {})
+    return LoadedRun(name or summary.get("name") or d.name, events, curve, summary)
 
 
 def shipped_runs() -> list[str]:
@@ -189,7 +161,7 @@ def benchmark_groups() -> dict[str, dict[str, list[Path]]]:
 def load_shipped(name: str) -> LoadedRun:
     if name not in shipped_runs():
         raise RunError(f"no recorded run named {name!r}")
-    return load_run_dir(RUNS_DIR / name, name, strict=False)
+    return load_run_dir(RUNS_DIR / name, name)
 
 
 def no_shipped_run_message() -> str:

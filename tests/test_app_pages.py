@@ -317,7 +317,7 @@ def test_live_run_saves_a_run_folder_the_engine_reads(tmp_path):
     for _ in range(5):
         live.step()
     out = live.save(tmp_path / "run")
-    back = R.load_run_dir(out, strict=True)  # through hrc.engine.runs.load_run
+    back = R.load_run_dir(out)  # through hrc.engine.runs.load_run
     assert back.events == live.events
     assert (out / "checkpoint").is_dir()
     # And the zip the app offers for download loads back the same events.
