@@ -5,16 +5,13 @@ from __future__ import annotations
 
 import json
 import re
-import sys
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from app.screens.explore_panels.graph import pane_captions  # noqa: E402
-from app.views import graph_view as G  # noqa: E402
-from hrc.graphs import discoverable_parents, tree_graph  # noqa: E402
+from app.screens.explore_panels.graph import pane_captions
+from app.views import graph_view as G
+from hrc.graphs import discoverable_parents, tree_graph
 
 
 @pytest.fixture(scope="module")

@@ -9,60 +9,21 @@ from __future__ import annotations
 
 import io
 import json
-import sys
 import zipfile
 from pathlib import Path
 
 import pytest
-import streamlit as st
-from streamlit.testing.v1 import AppTest
 
-REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
+from tests.app_helpers import SMALL_TREE, TIMEOUT, markdown, moment, page, status, whole_app
 
-MAIN = str(REPO / "app" / "main.py")
-TIMEOUT = 90  # seconds: the first Step imports torch and builds the engine
-SMALL_TREE = {"ex_world": "Synthetic tree", "ex_tree_b": 2, "ex_tree_d": 3}
-
-
-@pytest.fixture(autouse=True)
-def _clear_caches():
-    st.cache_data.clear()
-    st.cache_resource.clear()
-    yield
-
-
-def _page(module: str, before: str = "") -> AppTest:
-    """An AppTest of one page module (with the router's stylesheet), optional setup code first."""
-    script = f"""
-import sys
-sys.path.insert(0, {str(REPO)!r})
-import streamlit as st
-from app.screens import {module} as page
-{before}
-page.render()
-"""
-    return AppTest.from_string(script, default_timeout=TIMEOUT)
-
-
-def _markdown(at: AppTest) -> str:
-    return "\n".join(m.value for m in at.markdown)
-
-
-def _moment_slider(at: AppTest):
-    """The Moment slider (its widget key carries the run and the event count, so find it by label)."""
-    return next(s for s in at.slider if s.label == "Moment (event)")
-
-
-def _status(at: AppTest) -> str:
-    return next(m.value for m in at.markdown if m.value.startswith('<div class="hrc-strip">'))
+pytestmark = pytest.mark.usefixtures("fresh_caches")
 
 
 # ------------------------------------------------------------------ Explore
 def test_explore_opens_on_the_recorded_run():
-    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    at = whole_app()
     assert not at.exception
-    text = _markdown(at)
+    text = markdown(at)
     assert "recorded" in text and "Why this intervention?" in text
     # The graph: discovered and truth side by side, each an in-line pyvis page (srcdoc).
     frames = at.get("iframe")
@@ -92,21 +53,21 @@ def test_explore_without_a_shipped_run_says_how_to_record_one(tmp_path, monkeypa
     monkeypatch.setattr(R, "RUNS_DIR", tmp_path)
     with pytest.raises(R.RunError, match="app.record_demo"):
         R.load_default_run()
-    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    at = whole_app()
     assert not at.exception, at.exception
     assert [i.value for i in at.info] == [R.no_shipped_run_message()]
     assert str(tmp_path) in R.no_shipped_run_message()
-    assert "Why this intervention?" not in _markdown(at)  # no panels drawn from invented events
+    assert "Why this intervention?" not in markdown(at)  # no panels drawn from invented events
     for k, v in SMALL_TREE.items():
         at.session_state[k] = v
     at.run()
     at.button(key="btn_step").click().run()
     assert not at.exception, at.exception
-    assert "event 1 of 1" in _status(at)
+    assert "event 1 of 1" in status(at)
 
 
 def test_step_changes_the_shown_state():
-    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    at = whole_app()
     # Through the widget, as a user would: the 2D-Minecraft goal widget disappears, and its value
     # must survive for the callbacks (a regression: every other Step failed on the missing key).
     at.selectbox(key="ex_world").set_value("Synthetic tree").run()
@@ -114,14 +75,14 @@ def test_step_changes_the_shown_state():
     at.button(key="btn_step").click().run()
     assert not at.exception, at.exception
     assert not at.error, [e.value for e in at.error]
-    assert "live" in _markdown(at)
-    assert "event 1 of 1" in _status(at)
+    assert "live" in markdown(at)
+    assert "event 1 of 1" in status(at)
     at.button(key="btn_step").click().run()
-    assert "event 2 of 2" in _status(at)
+    assert "event 2 of 2" in status(at)
     live = at.session_state["explore_live"]
     assert [e["kind"] for e in live.events][:2] == ["InterventionSampled", "GraphUpdated"]
     # After discovery the roots of the tree are reachable: the strip names x0 (the tree's root).
-    assert "x0" in _status(at)
+    assert "x0" in status(at)
     at.button(key="btn_next").click().run()
     assert live.events[-1]["kind"] in ("InterventionSampled", "Finished")
     # Reset applies the sidebar: a new live run with its settings, no events yet; the recorded run
@@ -130,11 +91,11 @@ def test_step_changes_the_shown_state():
     fresh = at.session_state["explore_live"]
     assert fresh is not live and fresh.settings == live.settings and not fresh.events
     at.button(key="btn_show_recorded").click().run()
-    assert "recorded" in _markdown(at) and at.session_state["explore_source"] == "recorded"
+    assert "recorded" in markdown(at) and at.session_state["explore_source"] == "recorded"
 
 
 def test_run_to_end_in_the_background():
-    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    at = whole_app()
     for k, v in SMALL_TREE.items():
         at.session_state[k] = v
     at.run()
@@ -145,20 +106,20 @@ def test_run_to_end_in_the_background():
     at.run()
     assert not at.exception
     assert live.events[-1]["kind"] == "Finished"
-    assert "finished" in _markdown(at)
+    assert "finished" in markdown(at)
 
 
 def test_moment_slider_shows_the_past():
-    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
-    n = _moment_slider(at).value
+    at = whole_app()
+    n = moment(at).value
     assert n > 5
-    _moment_slider(at).set_value(2).run()
-    assert f"event 2 of {n}" in _status(at)
+    moment(at).set_value(2).run()
+    assert f"event 2 of {n}" in status(at)
     assert at.session_state["explore_follow"] is False
 
 
 def test_bad_world_upload_gives_the_message():
-    at = _page("explore", "page._init_state(); page.handle_world_upload('broken.json', b'{\"nodes\": 3')").run()
+    at = page("explore", "page._init_state(); page.handle_world_upload('broken.json', b'{\"nodes\": 3')").run()
     assert not at.exception
     errors = " ".join(e.value for e in at.error)
     assert "broken.json" in errors and "not valid JSON" in errors
@@ -168,7 +129,7 @@ def test_cyclic_graph_upload_names_the_cycle():
     bad = {"nodes": [{"id": "A"}, {"id": "x"}, {"id": "y"}],
            "edges": [{"source": "A", "target": "x"}, {"source": "x", "target": "y"}, {"source": "y", "target": "x"}],
            "graph": {"goal": "y"}}
-    at = _page("explore", f"page._init_state(); page.handle_world_upload('loop.json', {json.dumps(bad).encode()!r})")
+    at = page("explore", f"page._init_state(); page.handle_world_upload('loop.json', {json.dumps(bad).encode()!r})")
     at.run()
     assert "cycle" in " ".join(e.value for e in at.error)
 
@@ -176,7 +137,7 @@ def test_cyclic_graph_upload_names_the_cycle():
 def test_valid_graph_upload_becomes_the_world():
     from run_fixtures import iron_chain_graph
     raw = json.dumps(iron_chain_graph().to_dict()).encode()
-    at = _page("explore", f"page._init_state(); page.handle_world_upload('mine.json', {raw!r})").run()
+    at = page("explore", f"page._init_state(); page.handle_world_upload('mine.json', {raw!r})").run()
     assert not at.exception and not at.error
     assert at.session_state["ex_world"] == "Uploaded file"
     assert at.session_state["explore_upload"][1].startswith("graph:")
@@ -186,13 +147,13 @@ def test_bad_run_zip_gives_the_message():
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w") as zf:
         zf.writestr("run/curve.csv", "probes,training_probes,success\n")
-    at = _page("explore", f"page._init_state(); page.handle_run_upload('run.zip', {buf.getvalue()!r})").run()
+    at = page("explore", f"page._init_state(); page.handle_run_upload('run.zip', {buf.getvalue()!r})").run()
     assert "events.jsonl is missing" in " ".join(e.value for e in at.error)
 
 
 def test_sessions_do_not_share_state():
-    a = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
-    b = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    a = whole_app()
+    b = whole_app()
     for k, v in SMALL_TREE.items():
         a.session_state[k] = v
     a.run()
@@ -200,12 +161,12 @@ def test_sessions_do_not_share_state():
     b.run()
     assert a.session_state["explore_live"] is not None
     assert b.session_state["explore_live"] is None  # b never stepped: it still shows the recorded run
-    assert "recorded" in _markdown(b) and "live" not in _markdown(b).split("Explore", 1)[1][:300]
+    assert "recorded" in markdown(b) and "live" not in markdown(b).split("Explore", 1)[1][:300]
 
 
 # ------------------------------------------------------------------ other pages
 def test_compare_overlays_the_shipped_runs():
-    at = _page("compare").run()
+    at = page("compare").run()
     assert not at.exception, at.exception
     assert len(at.get("plotly_chart")) == 1
     table = at.dataframe[0].value
@@ -220,7 +181,7 @@ def test_compare_adds_every_seed_of_a_benchmark_method():
     methods = groups["minecraft-iron"]
     # HRC_h and every baseline of the comparison are there (bench_baselines.py --ship).
     assert {"hybrid+ssd", "cdhrl", "ppo", "dqn-her", "hac"} <= set(methods)
-    at = _page("compare").run()
+    at = page("compare").run()
     at.multiselect(key="compare_pick").set_value([]).run()  # the benchmark runs alone (no recorded demo runs)
     at.multiselect(key="compare_bench").set_value(["hybrid+ssd", "cdhrl"]).run()
     assert not at.exception, at.exception
@@ -252,12 +213,12 @@ def test_the_same_run_picked_twice_counts_once():
 
 
 def test_compare_refuses_a_bad_zip():
-    at = _page("compare", "page.add_run_zip('junk.zip', b'not a zip')").run()
+    at = page("compare", "page.add_run_zip('junk.zip', b'not a zip')").run()
     assert "junk.zip" in " ".join(e.value for e in at.error)
 
 
 def test_play_moves_the_agent_and_the_oracle_reaches_the_goal():
-    at = _page("play").run()
+    at = page("play").run()
     assert not at.exception
     world = at.session_state["play_world"]
     t0 = int(world.t[0])
@@ -271,7 +232,7 @@ def test_play_moves_the_agent_and_the_oracle_reaches_the_goal():
 
 
 def test_cost_study_shows_the_small_sweep_and_runs_a_larger_one():
-    at = _page("cost_study").run()
+    at = page("cost_study").run()
     assert not at.exception, at.exception
     fig = at.get("plotly_chart")[0].proto.spec
     assert "slope" in fig  # every curve's legend names its fitted log-log slope
@@ -287,7 +248,7 @@ def test_cost_study_shows_the_small_sweep_and_runs_a_larger_one():
 
 
 def test_compare_runs_rules_in_the_background():
-    at = _page("compare").run()
+    at = page("compare").run()
     at.multiselect(key="compare_rules").set_value(["random"]).run()
     at.number_input(key="compare_seeds").set_value(1).run()
     at.button(key="compare_run").click().run()
@@ -304,7 +265,7 @@ def test_compare_runs_rules_in_the_background():
     assert tree == {"tree-random-seed0"}
     assert any("tree-random-s1" in t for t in tables)
     assert len(at.get("plotly_chart")) == 2
-    heads = _markdown(at)
+    heads = markdown(at)
     assert "World: tree:b=2,d=4,seed=0" in heads and "World: tree:b=3,d=3" in heads
 
 
@@ -328,8 +289,8 @@ def test_recorded_run_zip_loads_into_explore():
     from app import runs as R
 
     raw = R.zip_directory(R.RUNS_DIR / "tree-random")
-    at = _page("explore", f"page._init_state(); page.handle_run_upload('tree-random.zip', {raw!r})").run()
+    at = page("explore", f"page._init_state(); page.handle_run_upload('tree-random.zip', {raw!r})").run()
     assert not at.exception and not at.error
-    assert "tree-random" in _markdown(at)
+    assert "tree-random" in markdown(at)
     labels = {b.label for b in at.get("download_button")}
     assert {"Events (JSONL)", "Curve (CSV)", "Estimated graph (JSON)", "Run folder (.zip)"} <= labels

@@ -8,60 +8,18 @@ browser's own reports are imitated by setting a widget to the value a browser wo
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pytest
-import streamlit as st
 from streamlit.testing.v1 import AppTest
 
-REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
+from tests.app_helpers import REPO, SMALL_TREE, TIMEOUT, markdown, moment, router, script, status, whole_app
 
-MAIN = str(REPO / "app" / "main.py")
-TIMEOUT = 120
-SMALL_TREE = {"ex_world": "Synthetic tree", "ex_tree_b": 2, "ex_tree_d": 3}
-
-
-@pytest.fixture(autouse=True)
-def _clear_caches():
-    st.cache_data.clear()
-    st.cache_resource.clear()
-    yield
-
-
-def _markdown(at: AppTest) -> str:
-    return "\n".join(m.value for m in at.markdown)
-
-
-def _status(at: AppTest) -> str:
-    return next(m.value for m in at.markdown if m.value.startswith('<div class="hrc-strip">'))
-
-
-def _moment(at: AppTest):
-    return next(s for s in at.slider if s.label == "Moment (event)")
-
-
-def _router(before: str = "") -> AppTest:
-    """The router's job for two pages (the app's own main.py picks pages by URL, which AppTest
-    cannot set): keep the Explore sidebar's state, then draw the page named in session state."""
-    script = f"""
-import sys
-sys.path.insert(0, {str(REPO)!r})
-import streamlit as st
-from app.screens import compare, draw, explore, tour
-{before}
-explore.keep_sidebar_state()
-pages = {{"explore": explore, "compare": compare, "draw": draw, "tour": tour}}
-pages[st.session_state.get("page", "explore")].render()
-"""
-    return AppTest.from_string(script, default_timeout=TIMEOUT)
+pytestmark = pytest.mark.usefixtures("fresh_caches")
 
 
 # ------------------------------------------------------------------ 1. Run to end lands on the end
 @pytest.mark.slow  # a real tree run in the worker process (~5-20 s)
 def test_run_to_end_follows_live_to_the_last_event():
-    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    at = whole_app()
     for k, v in SMALL_TREE.items():
         at.session_state[k] = v
     at.run()
@@ -75,7 +33,7 @@ def test_run_to_end_follows_live_to_the_last_event():
         if n > 1 and not live.running:
             break
         if n > 1:
-            slider = _moment(at)
+            slider = moment(at)
             # A new slider is created at the shown moment (the latest event), not at event 1:
             # a browser that reports the new widget's default back must change nothing.
             assert slider.value == slider.max
@@ -91,8 +49,8 @@ def test_run_to_end_follows_live_to_the_last_event():
     n = len(live.events)
     assert live.events[-1]["kind"] == "Finished"
     # The end: the last event, the finished headline, the final state in the status strip.
-    assert _moment(at).value == n and f"event {n} of {n}" in _status(at)
-    assert list(_moment(at).proto.default) == [n]  # created at the end, not at event 1
+    assert moment(at).value == n and f"event {n} of {n}" in status(at)
+    assert list(moment(at).proto.default) == [n]  # created at the end, not at event 1
     headline = next(m.value for m in at.markdown if m.value.startswith("**") and "finished" in m.value.lower())
     assert "finished" in headline.lower()
     curves = [c for c in at.get("plotly_chart") if str(getattr(c, "key", "")).startswith("ex_fig_")]
@@ -100,17 +58,17 @@ def test_run_to_end_follows_live_to_the_last_event():
 
 
 def test_moving_the_slider_back_turns_follow_off_and_its_end_turns_it_on():
-    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
-    n = int(_moment(at).max)
-    _moment(at).set_value(2).run()
-    assert at.session_state["explore_follow"] is False and f"event 2 of {n}" in _status(at)
-    _moment(at).set_value(n).run()
-    assert at.session_state["explore_follow"] is True and f"event {n} of {n}" in _status(at)
+    at = whole_app()
+    n = int(moment(at).max)
+    moment(at).set_value(2).run()
+    assert at.session_state["explore_follow"] is False and f"event 2 of {n}" in status(at)
+    moment(at).set_value(n).run()
+    assert at.session_state["explore_follow"] is True and f"event {n} of {n}" in status(at)
 
 
 @pytest.mark.slow  # a real Mini-Craft run in the worker process, stopped
 def test_stop_says_where_it_stopped():
-    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    at = whole_app()
     at.session_state["ex_world"] = "Mini-Craft"
     at.run()
     at.button(key="btn_reset").click().run()
@@ -130,18 +88,18 @@ def test_stop_says_where_it_stopped():
     k = live.n_events
     assert not live.finished
     assert any(f"Stopped at event {k} " in i.value for i in at.info), [i.value for i in at.info]
-    assert f"event {k} of {k}" in _status(at)
+    assert f"event {k} of {k}" in status(at)
 
 
 # ------------------------------------------------------------------ 2. one source of truth
 def test_changed_settings_are_marked_until_reset_applies_them():
-    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    at = whole_app()
     assert not [w for w in at.sidebar.warning if "changed" in w.value]  # the sidebar is the shown run's
     shown = at.session_state["explore_recorded"].name
     at.selectbox(key="ex_world").set_value("Synthetic tree").run()
     marks = [w.value for w in at.sidebar.warning]
     assert any(m.startswith("changed: Reset to apply") and "world" in m for m in marks), marks
-    assert shown in _markdown(at)  # the panels still show the recorded run, and say so
+    assert shown in markdown(at)  # the panels still show the recorded run, and say so
     at.button(key="btn_reset").click().run()
     assert not at.exception, at.exception
     live = at.session_state["explore_live"]
@@ -157,7 +115,7 @@ def test_changed_settings_are_marked_until_reset_applies_them():
 
 
 def test_another_page_keeps_the_sidebar_and_the_run():
-    at = _router().run()
+    at = router().run()
     for k, v in SMALL_TREE.items():
         at.session_state[k] = v
     at.run()
@@ -171,14 +129,14 @@ def test_another_page_keeps_the_sidebar_and_the_run():
     at.session_state["page"] = "explore"
     at.run()
     assert at.session_state["ex_world"] == "Synthetic tree" and at.session_state["ex_tree_d"] == 3
-    assert at.session_state["explore_live"] is live and "event 1 of 1" in _status(at)
+    assert at.session_state["explore_live"] is live and "event 1 of 1" in status(at)
     assert not [w for w in at.sidebar.warning if "changed" in w.value]
 
 
 def test_run_hrc_on_a_drawn_world_starts_its_run_with_the_preset():
     from app.screens.explore_settings import preset_for
 
-    at = _router("st.session_state.setdefault('page', 'draw')").run()
+    at = router("st.session_state.setdefault('page', 'draw')").run()
     at.session_state["page"] = "explore"
     at.run()  # Mini-Craft's recorded run on screen first
     at.session_state["page"] = "draw"
@@ -201,7 +159,7 @@ def test_a_message_belongs_to_its_run():
     from app.screens.explore_panels.state import K_RUN_MSG, live_key
     from app.screens.explore_panels.teach import K_BRANCH_MSG
 
-    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    at = whole_app()
     for k, v in SMALL_TREE.items():
         at.session_state[k] = v
     at.run()
@@ -224,14 +182,14 @@ def _show_first_choice(at: AppTest, run: str) -> None:
     at.selectbox(key="ex_recorded_pick").set_value(run).run()
     events = at.session_state["explore_recorded"].events
     k = next(i for i, e in enumerate(events) if e["kind"] == "InterventionChosen")
-    _moment(at).set_value(k + 1).run()
+    moment(at).set_value(k + 1).run()
 
 
 def test_a_blind_choice_says_so_with_dashes():
-    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    at = whole_app()
     _show_first_choice(at, "minecraft-iron-hybrid")  # iteration 1: iron is not yet in the data
     assert not at.exception, at.exception
-    text = _markdown(at)
+    text = markdown(at)
     assert ("Blind choice: the goal has not appeared in the data yet, so ECE is undefined; the tie-break "
             "(shortest-path over single subgoals) decided.") in text
     assert "Every candidate has ECE 0" not in text
@@ -265,7 +223,7 @@ def test_be_the_rule_headline_in_both_cases():
 
 @pytest.mark.slow  # a live tree engine stepped to its first choice through the page
 def test_be_the_rule_choosing_the_rules_pick_says_so_on_the_page():
-    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    at = whole_app()
     for k, v in SMALL_TREE.items():
         at.session_state[k] = v
     at.run()
@@ -282,14 +240,14 @@ def test_be_the_rule_choosing_the_rules_pick_says_so_on_the_page():
     at.button(key="btn_be_rule").click().run()
     assert not at.exception, at.exception
     assert live.events[-1]["chosen_by"] == "user" and live.events[-1]["rule_pick"] == rule_pick
-    assert f"**You** chose **{rule_pick}** at iteration" in _markdown(at)
-    assert "as rule **hybrid** would have." in _markdown(at)
-    assert "Rule **hybrid** chose" not in _markdown(at)
+    assert f"**You** chose **{rule_pick}** at iteration" in markdown(at)
+    assert "as rule **hybrid** would have." in markdown(at)
+    assert "Rule **hybrid** chose" not in markdown(at)
 
 
 # ------------------------------------------------------------------ 3. Compare lists every run
 def test_compare_lists_every_run_of_the_session_and_the_same_choices():
-    at = _router().run()
+    at = router().run()
     for k, v in SMALL_TREE.items():
         at.session_state[k] = v
     at.run()
@@ -335,7 +293,7 @@ def test_same_choice_notes_need_the_same_world_and_sequence():
 
 # ------------------------------------------------------------------ 5. rough edges
 def test_a_synthetic_world_shows_named_subgoals_not_a_blurry_frame():
-    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    at = whole_app()
     for k, v in SMALL_TREE.items():
         at.session_state[k] = v
     at.run()
@@ -355,7 +313,7 @@ def test_upload_boxes_say_the_real_limits():
     from app.runs import MAX_ZIP_BYTES
     from app.screens.explore_settings import MAX_UPLOAD_BYTES
 
-    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    at = whole_app()
     at.session_state["ex_world"] = "Uploaded file"
     at.run()
     limits = {u.proto.label: u.proto.max_upload_size_mb for u in at.get("file_uploader")}
@@ -395,7 +353,7 @@ def test_the_tour_walks_real_states_of_a_shipped_run():
 
     events = recorded_events("semi-er20-hybrid")
     rnd = recorded_events("semi-er20-random")
-    at = _router("st.session_state.setdefault('page', 'tour')").run()
+    at = router("st.session_state.setdefault('page', 'tour')").run()
     assert not at.exception, at.exception
     seen, titles = [], []
     for k in range(12):
@@ -405,7 +363,7 @@ def test_the_tour_walks_real_states_of_a_shipped_run():
         n_stops = int(head.split(" of ", 1)[1].split("**", 1)[0])
         event = int(head.split("event ", 1)[1].split(" of ", 1)[0])
         # The status strip is the run as it was after that event: a real state, not a made-up one.
-        assert f"event {event} of {len(events)}" in _status(at)
+        assert f"event {event} of {len(events)}" in status(at)
         if k + 1 == n_stops:
             break
         at.button(key="tour_next").click().run()
@@ -416,7 +374,7 @@ def test_the_tour_walks_real_states_of_a_shipped_run():
     assert any(t.startswith("### Why intervene on") for t in titles)
     assert any("discovery" in t.lower() for t in titles)
     assert at.button(key="tour_next").disabled
-    text = _markdown(at)
+    text = markdown(at)
     r_probes = int(rnd[-1]["probes"])
     assert f"{r_probes:,} probes" in text and "Rule random on the same world" in text
     assert f"{int(events[-1]['probes']):,} system probes" in text
@@ -426,7 +384,7 @@ def test_the_tour_walks_real_states_of_a_shipped_run():
 
 def _small_tree_run_to_end():
     """A live run of the small tree (Reset applies it), Run to end, its worker joined: (app, live run)."""
-    at = AppTest.from_file(MAIN, default_timeout=TIMEOUT).run()
+    at = whole_app()
     for k, v in SMALL_TREE.items():
         at.session_state[k] = v
     at.run()
@@ -458,16 +416,10 @@ def test_a_stale_stop_click_after_the_end_is_answered():
     at, live = _small_tree_run_to_end()
     at.run()  # the page has collected the end
     assert not at.session_state["explore_was_running"]
-    script = f"""
-import sys
-sys.path.insert(0, {str(REPO)!r})
-import streamlit as st
-from app.screens import explore
+    after = script("""from app.screens import explore
 from app.screens.explore_panels import progress
 progress._do_stop()
-explore.render()
-"""
-    after = AppTest.from_string(script, default_timeout=TIMEOUT)
+explore.render()""")
     for key in ("explore_live", "explore_source", "explore_was_running", "explore_recorded", "explore_truth"):
         after.session_state[key] = at.session_state[key]
     after.run()

@@ -3,16 +3,14 @@ h and g + h as the decision used them, "be the rule" overrides, branches and dra
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-from app.screens.explore_panels.ranking import INFINITY, candidate_rows, headline  # noqa: E402
-from app.views.compare_groups import branch_label, with_world_groups, world_of  # noqa: E402
+from app.screens.explore_panels.ranking import INFINITY, candidate_rows, headline
+from app.views.compare_groups import branch_label, with_world_groups, world_of
+from tests.app_helpers import page, script, whole_app
 
 
 # ------------------------------------------------------------------ Compare grouping
@@ -171,14 +169,9 @@ def test_app_text_uses_no_emoji():
 
 # ------------------------------------------------------------------ the pages (AppTest)
 @pytest.mark.slow  # a live engine on a 7-node tree, stepped through the page, then a branch of it
+@pytest.mark.usefixtures("fresh_caches")
 def test_be_the_rule_then_branch_then_compare():
-    import streamlit as st
-    from streamlit.testing.v1 import AppTest
-
-    st.cache_data.clear()
-    st.cache_resource.clear()
-    repo = Path(__file__).resolve().parent.parent
-    at = AppTest.from_file(str(repo / "app" / "main.py"), default_timeout=120).run()
+    at = whole_app()
     at.selectbox(key="ex_world").set_value("Synthetic tree").run()
     at.number_input(key="ex_tree_d").set_value(3).run()
     at.button(key="btn_step").click().run()
@@ -216,16 +209,8 @@ def test_be_the_rule_then_branch_then_compare():
     assert len(runs) == 2  # the original (as far as it went) and the branch
 
     # Compare: both on one world, the branch a group of its own.
-    script = f"""
-import sys
-sys.path.insert(0, {str(repo)!r})
-import streamlit as st
-st.session_state.setdefault("compare_uploaded", {runs!r})
-st.session_state.setdefault("compare_pick", [])
-from app.screens import compare as page
-page.render()
-"""
-    cp = AppTest.from_string(script, default_timeout=60).run()
+    cp = page("compare", f"""st.session_state.setdefault("compare_uploaded", {runs!r})
+st.session_state.setdefault("compare_pick", [])""").run()
     assert not cp.exception, cp.exception
     tables = [d.value for d in cp.dataframe if "run" in d.value.columns]
     assert len(tables) == 1  # one world
@@ -263,30 +248,19 @@ def test_drawn_table_is_checked_by_the_graph_file_reader(tmp_path):
     assert D.split_parents(float("nan")) == [] and D.split_parents(" a ; b,") == ["a", "b"]
 
 
+@pytest.mark.usefixtures("fresh_caches")
 def test_draw_page_shows_the_message_then_hands_the_world_to_explore():
-    import streamlit as st
-    from streamlit.testing.v1 import AppTest
-
-    st.cache_data.clear()
-    repo = Path(__file__).resolve().parent.parent
-    script = f"""
-import sys
-sys.path.insert(0, {str(repo)!r})
-import streamlit as st
-from app.screens import draw as page
-if st.session_state.get("bad"):
-    st.session_state.setdefault("draw_rows", [{{"subgoal": "a", "type": "and", "parents": "b"}},
-                                              {{"subgoal": "b", "type": "or", "parents": "a"}}])
-page.render()
-"""
-    bad = AppTest.from_string(script, default_timeout=60)
+    before = """if st.session_state.get("bad"):
+    st.session_state.setdefault("draw_rows", [{"subgoal": "a", "type": "and", "parents": "b"},
+                                              {"subgoal": "b", "type": "or", "parents": "a"}])"""
+    bad = page("draw", before)
     bad.session_state["bad"] = True
     bad.run()
     assert not bad.exception, bad.exception
     # The graph-file reader's own message, labelled as the drawn world.
     assert len(bad.error) == 1 and bad.error[0].value.startswith("drawn world: the graph has a cycle:")
     assert not bad.get("iframe")  # nothing drawn for a table that is not a graph
-    at = AppTest.from_string(script, default_timeout=60).run()
+    at = page("draw", before).run()
     assert not at.exception, at.exception
     html = at.get("iframe")[0].proto.srcdoc
     assert "house" in html and "vis.DataSet" in html
@@ -310,19 +284,9 @@ def test_frame_counters_never_pass_their_limit():
     assert '{**layout, "max_steps": len(steps)}' in src  # the replay counts against its trajectory length
 
 
+@pytest.mark.usefixtures("fresh_caches")
 def test_play_aims_at_the_new_worlds_goal_and_keeps_the_whole_log():
-    import streamlit as st
-    from streamlit.testing.v1 import AppTest
-
-    st.cache_data.clear()
-    repo = Path(__file__).resolve().parent.parent
-    script = f"""
-import sys
-sys.path.insert(0, {str(repo)!r})
-from app.screens import play as page
-page.render()
-"""
-    at = AppTest.from_string(script, default_timeout=60).run()
+    at = page("play").run()
     names = list(at.session_state["play_world"].subgoal_graph.names)
     shared = next(n for n in ("wood", "stone", "stick") if n in names)
     at.selectbox(key="play_target").set_value(shared).run()
@@ -342,25 +306,15 @@ page.render()
 
 
 @pytest.mark.slow  # builds an engine on the drawn world and steps it to its first intervention
+@pytest.mark.usefixtures("fresh_caches")
 def test_a_drawn_world_runs_in_explore():
-    import streamlit as st
-    from streamlit.testing.v1 import AppTest
-
-    st.cache_data.clear()
-    repo = Path(__file__).resolve().parent.parent
-    script = f"""
-import sys
-sys.path.insert(0, {str(repo)!r})
-import streamlit as st
-from app.screens import draw, explore
+    at = script("""from app.screens import draw, explore
 from app.views import drawn_world as D
 if not st.session_state.get("handed"):
     draw._run_in_explore(D.graph_file_bytes(D.graph_from_table(D.EXAMPLE, D.EXAMPLE_GOAL)))
     st.session_state["handed"] = True
     st.session_state.pop("draw_go_explore", None)  # AppTest runs one page: no switch_page
-explore.render()
-"""
-    at = AppTest.from_string(script, default_timeout=180).run()
+explore.render()""", timeout=180).run()
     assert at.session_state["ex_world"] == "Uploaded file"
     for _ in range(3):
         at.button(key="btn_next").click().run()

@@ -5,22 +5,19 @@ from __future__ import annotations
 
 import io
 import json
-import sys
 import threading
 import zipfile
-from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from app import runs as R  # noqa: E402
-from app.screens import explore_settings as ES  # noqa: E402
-from app.session import LiveRun  # noqa: E402
-from app.views import graph_view as G  # noqa: E402
-from app.views import snapshot as S  # noqa: E402
-from hrc.graphs import SubgoalGraph, discoverable_parents, semi_er_graph  # noqa: E402
-from run_fixtures import iron_chain_graph, recorded_events, recorded_run_names  # noqa: E402
+from app import runs as R
+from app.screens import explore_settings as ES
+from app.session import LiveRun
+from app.views import graph_view as G
+from app.views import snapshot as S
+from hrc.graphs import SubgoalGraph, discoverable_parents, semi_er_graph
+from run_fixtures import iron_chain_graph, recorded_events, recorded_run_names
 
 
 # ------------------------------------------------------------------ snapshots

@@ -6,7 +6,7 @@ import json
 import pytest
 
 from hrc.engine import HRCEngine, InterventionChosen
-from tests.test_engine_loop import small, stream
+from tests.engine_fixtures import small, stream
 
 
 def at_choice(engine: HRCEngine, n_choices: int = 0) -> HRCEngine:

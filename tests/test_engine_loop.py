@@ -5,30 +5,7 @@ import json
 import pytest
 
 from hrc.engine import (EVENT_TYPES, Evaluated, Finished, GraphUpdated, HRCConfig, HRCEngine, InterventionChosen)
-from hrc.policies import PolicyConfig
-
-VOLATILE = ("wall", "fit_seconds")  # timings: the only fields allowed to differ between identical runs
-
-
-def small(env="tree:b=2,d=3", **kw) -> HRCConfig:
-    """A configuration small enough for a test: few worlds, short phases."""
-    base = dict(env=env, discovery="oracle", rule="hybrid", seed=3, budget=40_000, num_envs=16,
-                samples_per_iteration=16, delta=10, attempts_per_iteration=200, train_chunk_attempts=100,
-                eval_episodes=16, rank_rollouts=32, goal_extra_attempts=200,
-                policy=PolicyConfig(replay_capacity=20_000, replay_capacity_high=5_000))
-    base.update(kw)
-    return HRCConfig(**base)
-
-
-def stream(events) -> list[dict]:
-    out = []
-    for ev in events:
-        d = ev.to_dict() if hasattr(ev, "to_dict") else dict(ev)
-        for k in VOLATILE:
-            d.pop(k, None)
-        out.append(d)
-    return out
-
+from tests.engine_fixtures import small, stream
 
 COMMON = {"kind", "iteration", "probes", "probes_by_phase", "reference_probes", "wall"}
 SPECIFIC = {

@@ -9,7 +9,7 @@ import pytest
 from hrc.engine import HRCConfig, HRCEngine
 from hrc.engine.checkpoint import CHECKPOINT_VERSION, CheckpointError
 from hrc.engine.migration import LATER_TAG, TAG, RetiredSetting, migrate_config
-from tests.test_engine_loop import small
+from tests.engine_fixtures import small
 
 REPO = Path(__file__).resolve().parents[1]
 # what a run of the engine before the cleanup recorded with every retired setting at today's behaviour

@@ -4,18 +4,11 @@
 import pytest
 
 from hrc.engine import HRCConfig, HRCEngine
-from hrc.policies import PolicyConfig
-from tests.engine_fixtures import assert_resume_is_exact
+from tests.engine_fixtures import assert_resume_is_exact, small_wide
 
 
 def small(**kw) -> HRCConfig:
-    # a tree b=3, d=2 on the true graph: 9 leaves (roots of the subgoal graph), 3 middle nodes, 1 goal
-    base = dict(env="tree:b=3,d=2", discovery="oracle", rule="random", seed=1, budget=80_000, num_envs=16,
-                samples_per_iteration=16, delta=10, attempts_per_iteration=60, train_chunk_attempts=30,
-                eval_episodes=16, rank_rollouts=16, goal_extra_attempts=60, reachable_training="on-demand",
-                policy=PolicyConfig(replay_capacity=20_000, replay_capacity_high=5_000))
-    base.update(kw)
-    return HRCConfig(**base)
+    return small_wide(**{"budget": 80_000, "reachable_training": "on-demand", **kw})
 
 
 def trained_subgoals(events) -> list[str]:

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from hrc.engine import HRCConfig, HRCEngine, InterventionChosen, SubgoalsTrained
-from hrc.policies import PolicyConfig
+from tests.engine_fixtures import small_wide as small
 
 TWINS = "recipes:hrc/data/hard/twin_products.json"
 
@@ -19,15 +19,6 @@ def four_roots(tmp_path) -> str:
     path = tmp_path / "four_roots.json"
     path.write_text(json.dumps({"directed": True, "graph": {"goal": "g"}, "nodes": nodes, "edges": edges}))
     return f"graph:{path}"
-
-
-def small(**kw) -> HRCConfig:
-    base = dict(env="tree:b=3,d=2", discovery="oracle", rule="random", seed=1, budget=60_000, num_envs=16,
-                samples_per_iteration=16, delta=10, attempts_per_iteration=60, train_chunk_attempts=30,
-                eval_episodes=16, rank_rollouts=16, goal_extra_attempts=60,
-                policy=PolicyConfig(replay_capacity=20_000, replay_capacity_high=5_000))
-    base.update(kw)
-    return HRCConfig(**base)
 
 
 def forced_choices(events, budget) -> int:

@@ -7,7 +7,7 @@ import pytest
 from hrc.engine import HRCConfig, HRCEngine, InterventionChosen
 from hrc.ranking.data_model import AllDataModel
 from tests.engine_fixtures import assert_resume_is_exact
-from tests.test_engine_loop import small
+from tests.engine_fixtures import small
 
 
 def test_defaults_and_bad_values():

@@ -203,12 +203,8 @@ def test_truth_pane_greys_hidden_nodes_and_dashes_marginalised_edges():
 
 
 def test_resumed_hidden_run_continues_exactly(tmp_path):
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).parent))
-    from test_engine_loop import small, stream
     from hrc.engine import HRCEngine
+    from tests.engine_fixtures import small, stream
 
     # the hidden set is drawn again from the config's seed on load: nothing new to checkpoint
     cfg = small(env="tree:b=2,d=3,types=and,hidden=0.2", budget=8_000)

@@ -6,7 +6,7 @@ import pytest
 from hrc.engine import HRCEngine, InterventionChosen
 from hrc.graphs import AND, SubgoalGraph
 from hrc.ranking import RULES, UNDEFINED_ECE, TrueModel, rank
-from tests.test_engine_loop import small
+from tests.engine_fixtures import small
 
 
 def rng(seed=0):

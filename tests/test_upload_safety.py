@@ -15,9 +15,9 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
 
-from app import runs as R  # noqa: E402
+from app import runs as R
+from tests.app_helpers import page
 
 EVENTS = '{"kind": "Evaluated", "iteration": 0, "probes": 10, "training_probes": 10, "success": 0.0}\n'
 CURVE = "probes,training_probes,success\n10,10,0.0\n"
@@ -159,17 +159,7 @@ def test_zipped_run_folder_leaves_the_lock_file_out(tmp_path):
 
 # ----------------------------------------------------------------------------------------- the Explore page
 def _page(before: str):
-    from streamlit.testing.v1 import AppTest
-
-    script = f"""
-import sys
-sys.path.insert(0, {str(REPO)!r})
-import streamlit as st
-from app.screens import explore as page
-{before}
-page.render()
-"""
-    return AppTest.from_string(script, default_timeout=120)
+    return page("explore", before)
 
 
 @pytest.mark.slow  # builds a live engine (imports torch): ~2 s warm, ~30 s cold on a loaded machine
