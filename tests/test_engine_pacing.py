@@ -96,11 +96,11 @@ DISTRACTORS = "recipes:hrc/data/hard/distractors8.json"
 
 
 def distractors(goal_first_rounds: int, **kw) -> HRCEngine:
-    # eight roots, the goal (ingot = ore AND coal at the smelter) needs two of them; 300 attempts a
+    # eight roots, the goal (ingot = ore AND coal at the smelter) needs two of them; 150 attempts a
     # round let the roots learn but are too few for the goal, so its rounds end not controllable
     return HRCEngine(HRCConfig(env=DISTRACTORS, discovery="oracle", rule="oracle-hybrid", seed=0, budget=400_000,
-                               num_envs=32, samples_per_iteration=32, delta=50, attempts_per_iteration=300,
-                               train_chunk_attempts=150, eval_episodes=16, rank_rollouts=32,
+                               num_envs=32, samples_per_iteration=32, delta=50, attempts_per_iteration=150,
+                               train_chunk_attempts=75, eval_episodes=16, rank_rollouts=32,
                                goal_first_rounds=goal_first_rounds, **kw))
 
 

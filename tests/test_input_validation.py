@@ -231,7 +231,7 @@ def test_sweep_ray_address_that_does_not_answer_fails_fast(tmp_path, monkeypatch
 def test_a_world_past_the_run_subgoal_bound_is_refused_before_allocation(tmp_path):
     from hrc.graphs import save_graph, semi_er_graph
     path = tmp_path / "big.json"
-    save_graph(semi_er_graph(9_999, 0.05, seed=0), path)
+    save_graph(semi_er_graph(limits.MAX_RUN_SUBGOALS + 10, 0.001, seed=0), path)  # sparse: quick to write and read
     refused(["run", "--env", f"graph:{path}", "--out", tmp_path / "r", "--budget", 10, "--quiet"],
             f"the limit is {limits.MAX_RUN_SUBGOALS:,}")
     with pytest.raises(ValueError, match="replay buffers of this run would take"):
