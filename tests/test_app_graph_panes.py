@@ -125,3 +125,23 @@ def test_tree_labels_read_at_14_px_in_a_side_by_side_pane():
         xs = sorted(n.x for n in row)
         widest = max(G.label_width(n.name) for n in row)
         assert all(b - a >= widest for a, b in zip(xs, xs[1:]))
+
+
+def test_no_edge_is_drawn_on_top_of_another():
+    # An edge and its reverse (a discovered edge the wrong way round beside the missing true one)
+    # would share one vertical curve, and an edge that skips a level would run over the edges
+    # through the level between: both are drawn as arcs; every other edge keeps the shared curve.
+    from hrc.graphs import graph_from_json
+    g = graph_from_json({"directed": True, "graph": {"goal": "c"},
+                         "nodes": [{"id": "A"}, {"id": "a", "type": "and"}, {"id": "b", "type": "and"},
+                                   {"id": "c", "type": "and"}],
+                         "edges": [{"source": "A", "target": "a"}, {"source": "a", "target": "b"},
+                                   {"source": "b", "target": "c"}, {"source": "a", "target": "c"}]})
+    view = G.overlay_view(g, discoverable_parents(g), [("A", "a"), ("b", "a"), ("b", "c"), ("a", "c")],
+                          show="overlay")
+    html = G.graph_to_html(view)
+    edges = {(e["from"], e["to"]): e for e in
+             json.loads(re.search(r"edges = new vis\.DataSet\((\[.*?\])\);", html, re.S).group(1))}
+    arcs = {k for k, e in edges.items() if e.get("smooth", {}).get("type") == "curvedCW"}
+    assert arcs == {("a", "b"), ("b", "a"), ("a", "c")}, arcs
+    assert edges[("a", "b")]["dashes"]          # the missing true edge, dashed, now beside its reverse

@@ -395,6 +395,23 @@ def _template_env(fresh):
     return _TEMPLATE_ENVS[folder]
 
 
+def bent_edges(view: GraphView) -> dict[tuple[str, str], dict]:
+    """The edges drawn as arcs instead of the vertical curve every other edge takes, so that no edge
+    lies on top of another: an edge whose reverse is in the view (the two would share one curve),
+    and an edge that skips a level (its straight course runs over the edges through the level
+    between). ``curvedCW`` bends each edge to the right of its own direction, so an edge and its
+    reverse part to opposite sides."""
+    level = {n.name: n.level for n in view.nodes}
+    pairs = {(e.source, e.target) for e in view.edges}
+    out = {}
+    for s, t in pairs:
+        if (t, s) in pairs:
+            out[(s, t)] = {"enabled": True, "type": "curvedCW", "roundness": 0.25}
+        elif level.get(s) is not None and level.get(t) is not None and abs(level[t] - level[s]) > 1:
+            out[(s, t)] = {"enabled": True, "type": "curvedCW", "roundness": 0.3}
+    return out
+
+
 def graph_to_html(view: GraphView) -> str:
     """A self-contained HTML page (pyvis / vis-network, in line, no external resources)."""
     from pyvis.network import Network  # imported here: only pages that draw graphs pay for it
@@ -409,8 +426,11 @@ def graph_to_html(view: GraphView) -> str:
         d = styled(hidden_style.node_dict(_node_dict, n, x, y, big), n.style)
         nid = d.pop("id")
         net.add_node(nid, **d)
+    bent = {} if big else bent_edges(view)
     for e in view.edges:
         d = styled(hidden_style.edge_dict(_edge_dict, e, big), e.style)
+        if (e.source, e.target) in bent:
+            d.setdefault("smooth", bent[(e.source, e.target)])
         net.add_edge(d.pop("from"), d.pop("to"), **d)
     options = {
         "physics": {"enabled": False},
