@@ -61,6 +61,77 @@ def family_worlds(family: str, n: int) -> list[str]:
     raise ValueError(f"unknown family {family!r}; valid: dev, eval")
 
 
+def geometric_mean(log_ratios, rng: np.random.Generator) -> dict:
+    """exp(mean log ratio) over pairs, with a 95 % bootstrap interval over the pairs (None below 2)."""
+    x = np.asarray(log_ratios, dtype=float)
+    out = {"geometric_mean": float(np.exp(x.mean())) if len(x) else None, "pairs": int(len(x)), "ci95": None}
+    if len(x) >= 2:
+        idx = rng.integers(0, len(x), (BOOTSTRAP, len(x)))
+        means = np.exp(x[idx].mean(1))
+        out["ci95"] = [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
+    return out
+
+
+def world_traits(world: str) -> dict:
+    """What a generated world's structure says, for slicing the family (never used by a run): the
+    size of the goal's ancestry, whether an OR is on it, and how many distractors need an ancestor."""
+    from hrc.envs.generated import world_roles
+    from hrc.envs.specs import book_for, parse_env_spec
+    from hrc.graphs import OR
+    book = book_for(parse_env_spec(world))
+    roles = world_roles(book)
+    g = book.subgoal_graph()
+    return {"ancestry": len(roles["ancestry"]),
+            "or_on_ancestry": any(g.types[g.names.index(n)] == OR for n in roles["ancestry"] if n in g.names),
+            "needs_ancestor": len(roles["needs_ancestor"])}
+
+
+def slices(per_pair: list[dict], rng: np.random.Generator) -> dict:
+    """hybrid / random on slices of the family: where targeting can matter or not, an OR on the goal's
+    ancestry or not, a small or large ancestry (split at the family's median), distractors that need
+    an ancestor or none. A slice is significantly worse when its whole interval lies above 1."""
+    if not per_pair:
+        return {}
+    traits = {p["world"]: world_traits(p["world"]) for p in per_pair}
+    median = float(np.median([t["ancestry"] for t in traits.values()]))
+    tests = {
+        "targeting matters (oracle ≤ 0.8 × random)": lambda p, t: p.get("targeting_matters", False),
+        "targeting cannot matter": lambda p, t: not p.get("targeting_matters", False),
+        "an OR on the ancestry": lambda p, t: t["or_on_ancestry"],
+        "AND-only ancestry": lambda p, t: not t["or_on_ancestry"],
+        f"ancestry ≤ {median:g} items": lambda p, t: t["ancestry"] <= median,
+        f"ancestry > {median:g} items": lambda p, t: t["ancestry"] > median,
+        "distractors need an ancestor": lambda p, t: t["needs_ancestor"] > 0,
+        "no distractor needs an ancestor": lambda p, t: t["needs_ancestor"] == 0,
+    }
+    out = {}
+    for name, keep in tests.items():
+        part = [p for p in per_pair if keep(p, traits[p["world"]])]
+        geo = geometric_mean([math.log(p["hybrid"] / p["random"]) for p in part], rng)
+        geo["significantly_worse"] = bool(geo["ci95"] and geo["ci95"][0] > 1)
+        out[name] = geo
+    return out
+
+
+def versus(variants: dict, reference: str, rng: np.random.Generator) -> dict:
+    """Each variant's hybrid against the reference variant's (the published loop's) hybrid and random,
+    paired by (world, seed): whether the variant beats the loop it would replace, not only its own
+    random runs (a variant can lower hybrid / random by slowing random down)."""
+    out = {}
+    ref = variants.get(reference, {}).get("probes", {})
+    for name, v in variants.items():
+        if name == reference:
+            continue
+        mine = v.get("probes", {}).get("hybrid", {})
+        for rule in ("hybrid", "random"):
+            theirs = ref.get(rule, {})
+            common = sorted(set(mine) & set(theirs))
+            if common:
+                out[f"{name} hybrid / {reference} {rule}"] = geometric_mean(
+                    [math.log(mine[k] / theirs[k]) for k in common], rng)
+    return out
+
+
 def _probes(row, budget: int) -> tuple[float, bool]:
     p = row["probes_to_success"]
     reached = bool(row["reached"])
@@ -93,12 +164,10 @@ def summarize(table, budget: int, rng: np.random.Generator) -> dict:
             gap["off_random"] += int(r["off_ancestry"])
             entry["targeting_matters"] = True
         per_pair.append(entry)
-    x = np.array(log_ratio)
-    geo = {"geometric_mean": float(np.exp(x.mean())) if len(x) else None, "pairs": len(x), "ci95": None}
-    if len(x) >= 2:
-        idx = rng.integers(0, len(x), (BOOTSTRAP, len(x)))
-        means = np.exp(x[idx].mean(1))
-        geo["ci95"] = [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
+    geo = geometric_mean(log_ratio, rng)
+    probes = {}
+    for (w, sd, rule), row in by.items():
+        probes.setdefault(rule, {})[f"{w}|{sd}"] = _probes(row, budget)[0]
     closes = gap["hybrid_saved"] / gap["oracle_saved"] if gap["oracle_saved"] > 0 else None
     blind = {}
     for rule, part in table.groupby("rule"):
@@ -116,7 +185,8 @@ def summarize(table, budget: int, rng: np.random.Generator) -> dict:
             "mean_probes_to_success": float(np.mean([_probes(r, budget)[0] for _, r in part.iterrows()])),
             "runs": int(len(part)),
         }
-    return {"hybrid_over_random": geo, "unfinished": unfinished,
+    return {"hybrid_over_random": geo, "unfinished": unfinished, "probes": probes,
+            "slices": slices(per_pair, rng),
             "gap_closed": {"share": closes, "pairs": gap["pairs"],
                            "off_ancestry_hybrid_over_random": gap["off_hybrid"] / gap["off_random"]
                            if gap["off_random"] else None},
@@ -154,6 +224,8 @@ def main() -> int:
                          "then the rows the first lacks from the next)")
     ap.add_argument("--label", action="append", default=[], metavar="NAME=TEXT",
                     help="with --from-sweeps: what each variant's sweeps ran (its settings), shown in the table")
+    ap.add_argument("--reference", default="base", help="the variant every other one is compared with "
+                    "(its hybrid and random runs, paired by world and seed)")
     ap.add_argument("--results", default=None, help="JSON to write (default benchmarks/results/pregoal_<family>.json)")
     args = ap.parse_args()
 
@@ -183,13 +255,18 @@ def main() -> int:
         geo = summary["hybrid_over_random"]
         print(f"{name}: hybrid/random geometric mean {geo['geometric_mean']} "
               f"(95 % {geo['ci95']}) over {geo['pairs']} pairs; gap closed {summary['gap_closed']}")
+        for slice_name, g in summary["slices"].items():
+            print(f"  slice {slice_name}: {g['geometric_mean']} ({g['ci95']}) over {g['pairs']} pairs"
+                  + ("  SIGNIFICANTLY WORSE" if g["significantly_worse"] else ""))
         for rule, b in sorted(summary["blind_phase"].items()):
             print(f"  {rule:>14}: mean probes {b['mean_probes_to_success']:,.0f}; blind share of probes "
                   f"{b['probes_share_before_goal_seen']}, of choices {b['choices_share_before_goal_seen']}; "
                   f"off-ancestry training before/after {b['training_probes_off_ancestry_before']:,}/"
                   f"{b['training_probes_off_ancestry_after']:,}")
-    result = {"family": args.family, "budget": args.budget, "variants": variants,
+    result = {"family": args.family, "budget": args.budget, "variants": variants, "versus": versus(variants, args.reference, rng),
               "provenance": provenance.finish(record)}
+    for name, g in result["versus"].items():
+        print(f"{name}: {g['geometric_mean']} ({g['ci95']}) over {g['pairs']} pairs")
     results_path.write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {results_path}; {provenance.describe(result['provenance'])}")
     return 0

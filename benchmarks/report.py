@@ -284,24 +284,51 @@ def cli_help(_data=None) -> str:
 
 def pregoal_table(data: dict) -> str:
     """benchmarks/bench_pregoal.py: one row per loop variant on one family of generated worlds."""
-    rows = ["| variant | settings | hybrid / random, geometric mean (95 % CI) | random → oracle gap closed "
-            "(pairs where targeting matters) | off-ancestry, hybrid / random there | mean probes: hybrid, "
-            "random, oracle-hybrid | hybrid's blind share of probes / of choices |",
-            "|---|---|---|---|---|---|---|"]
+    rows = ["| variant | settings | hybrid / random, geometric mean (95 % CI) | hybrid / base's hybrid (95 % CI) "
+            "| random → oracle gap closed (pairs where targeting matters) | off-ancestry, hybrid / random there "
+            "| mean probes: hybrid, random, oracle-hybrid | hybrid's blind share of probes / of choices |",
+            "|---|---|---|---|---|---|---|---|"]
+    versus = data.get("versus", {})
     for name, v in data["variants"].items():
         geo, gap, blind = v["hybrid_over_random"], v["gap_closed"], v["blind_phase"]
         mean = (lambda r: _int(round(blind[r]["mean_probes_to_success"])) if r in blind else "—")
         hb = blind.get("hybrid", {})
         share = (lambda x: _f2(x) if x is not None else "—")
         settings = ", ".join(v.get("settings") or []) or v.get("label") or "defaults"
+        vs = versus.get(f"{name} hybrid / base hybrid")
+        vs_text = f"{_f2(vs['geometric_mean'])}{_ci(vs['ci95'])}, {vs['pairs']} pairs" if vs else "—"
         rows.append(f"| {name} | {settings} | {_f2(geo['geometric_mean'])}{_ci(geo['ci95'])}, "
-                    f"{geo['pairs']} pairs | {share(gap['share'])} ({gap['pairs']}) | "
+                    f"{geo['pairs']} pairs | {vs_text} | {share(gap['share'])} ({gap['pairs']}) | "
                     f"{share(gap['off_ancestry_hybrid_over_random'])} | {mean('hybrid')}, {mean('random')}, "
                     f"{mean('oracle-hybrid')} | {share(hb.get('probes_share_before_goal_seen'))} / "
                     f"{share(hb.get('choices_share_before_goal_seen'))} |")
-    worlds = sorted({p["world"] for v in data["variants"].values() for p in v["per_pair"]})
+    worlds = sorted({p["world"] for v in data["variants"].values() for p in v["per_pair"]},
+                    key=lambda w: int(w.rsplit("=", 1)[-1]) if w.rsplit("=", 1)[-1].isdigit() else 0)
     rows.append("")
-    rows.append(f"Family {data['family']}: {', '.join(worlds)}; budget {_int(data['budget'])}.")
+    rows.append(f"Family {data['family']} ({len(worlds)} worlds): {', '.join(worlds)}; run seed(s) "
+                f"{_seed_text(sorted({p['seed'] for v in data['variants'].values() for p in v['per_pair']}))}; "
+                f"budget {_int(data['budget'])}.")
+    return "\n".join(rows)
+
+
+def pregoal_slices(data: dict) -> str:
+    """benchmarks/bench_pregoal.py: hybrid / random on slices of the family, per variant."""
+    variants = [(n, v) for n, v in data["variants"].items() if v.get("slices")]
+    if not variants:
+        return "No slices recorded."
+    names = list(variants[0][1]["slices"])
+    rows = ["| slice | " + " | ".join(f"{n}: hybrid / random (95 % CI), pairs" for n, _ in variants) + " |",
+            "|---|" + "---|" * len(variants)]
+    for sl in names:
+        cells = []
+        for _, v in variants:
+            g = v["slices"].get(sl)
+            if not g or not g["pairs"]:
+                cells.append("—")
+                continue
+            text = f"{_f2(g['geometric_mean'])}{_ci(g['ci95'])}, {g['pairs']}"
+            cells.append(f"**{text} (worse)**" if g.get("significantly_worse") else text)
+        rows.append(f"| {sl} | " + " | ".join(cells) + " |")
     return "\n".join(rows)
 
 
@@ -327,6 +354,8 @@ BLOCKS: dict[str, tuple[str | None, Callable[[dict], str]]] = {
                                hidden_table("diamond", "With longer horizons for stuck candidates")),
     "hidden_horizon_reach": ("hidden_horizon.json", hidden_reach_summary),
     "pregoal_dev": ("pregoal_dev.json", pregoal_table),
+    "pregoal_eval": ("pregoal_eval.json", pregoal_table),
+    "pregoal_eval_slices": ("pregoal_eval.json", pregoal_slices),
     "episode_memory": ("episode_memory.json", memory_table),
     "limits": (None, limits_table),
     "cli": (None, cli_help),
