@@ -3,7 +3,7 @@
 Decision: a worker *process* (multiprocessing's forkserver, with ``hrc.engine`` preloaded once
 per server process), not a thread in the server. The engine's stepping is Python and numpy that
 holds the GIL; in a thread it shares one interpreter with Streamlit's script runs (every panel
-refresh, every other browser session), and the issue measured a run 7-12x slower than plain
+refresh, every other browser session), and a run measured 7-12x slower there than in plain
 Python. In its own process it runs at plain-Python speed on its own core, and the page can
 redraw every panel every couple of seconds without slowing it. Forkserver, not fork: the
 Streamlit server is multi-threaded (forking it can copy held locks); the fork server is a

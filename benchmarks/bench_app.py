@@ -1,4 +1,4 @@
-"""App speed figures (issue 6), written to benchmarks/results/app.json and printed.
+"""App speed figures, written to benchmarks/results/app.json and printed.
 
 1. Cold start: ``streamlit run app/main.py`` is started; once ``/_stcore/health`` answers ("server
    up") Debian's Chromium opens the Explore page; the clock stops when the script is idle and the
@@ -249,7 +249,7 @@ def big_graph() -> dict:
             "smooth_fps_target": SMOOTH_FPS, "met": fps >= SMOOTH_FPS}
 
 
-# ------------------------------------------------------------------ live runs (issue 12 items 1 and 3)
+# ------------------------------------------------------------------ live runs: speed, panel refresh, Stop
 LIVE_WORLDS = {"tree": "Synthetic tree", "minicraft": "Mini-Craft", "minecraft": "2D-Minecraft"}
 LIVE_TARGET_RATIO = 1.3
 PANEL_REFRESH_TARGET_S = 2.0

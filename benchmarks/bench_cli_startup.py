@@ -1,12 +1,12 @@
-"""CLI start-up (issue 13 item 12): wall and CPU seconds of ``hrc envs`` and of ``import hrc``.
+"""CLI start-up: wall and CPU seconds of ``hrc envs`` and of ``import hrc``.
 
-``import hrc`` now registers the Gymnasium ids; this measures that the command line did not
-get slower. Each figure is the minimum over REPEATS fresh processes (the least disturbed on
+``import hrc`` registers the Gymnasium ids; this measures that the command line stays fast
+all the same. Each figure is the minimum over REPEATS fresh processes (the least disturbed on
 a shared machine), as wall-clock seconds and as the child's user+system CPU seconds; the
-load average is recorded. Pass other source trees to compare, e.g. a checkout of the commit
-before the change::
+load average is recorded. Pass other source trees to compare, e.g. a checkout of another
+commit::
 
-    git archive 1b19a97 | tar -x -C /tmp/base
+    git archive COMMIT | tar -x -C /tmp/base
     python benchmarks/bench_cli_startup.py /tmp/base .
 
 Writes benchmarks/results/cli_startup.json (one entry per source tree, merged into what is

@@ -1,4 +1,4 @@
-"""Benchmark of the training-cost study (issue 5, docs/method.md §5).
+"""Benchmark of the training-cost study (docs/method.md §5).
 
 Runs the default full sweep (trees b=3 depth 3…9, 10 trials; semi-ER n=10…500, c ∈ {0.5, 1},
 100 graphs, parentless nodes as roots (the sweep's default, docs/cost_study.md); every rule, the ece-limit variant included, and every error model) on a local process pool, and prints / writes to
@@ -159,7 +159,7 @@ def main() -> int:
 
     summary = summarize(df)
     ratios = ratios_to_random(summary, n=100)
-    print("\nmean cost / random's at semi-ER n=100 (issue 11 target: ece error-free ≤ 0.12):")
+    print("\nmean cost / random's at semi-ER n=100 (target: ece error-free ≤ 0.12):")
     for r in ratios:
         print(f"  c={r['c']:g} {r['rule']:14s} {r['error_model']:6s} {r['ratio']:.3f}")
     result = {

@@ -1,4 +1,4 @@
-"""Causal-discovery figures (issue 3): SSD, SSD-L0 and SDI against the ground truth.
+"""Causal-discovery figures: SSD, SSD-L0 and SDI against the ground truth.
 
     .venv/bin/python benchmarks/bench_discovery.py            # full grid (about 10 min on 2 cores)
     .venv/bin/python benchmarks/bench_discovery.py --quick    # a subset (about 2 min)

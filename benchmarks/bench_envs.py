@@ -1,4 +1,4 @@
-"""Environment speed (issue 2): random-action steps per second and reset cost.
+"""Environment speed: random-action steps per second and reset cost.
 
 Targets on the project's 2-core machine: one Minecraft2D Gymnasium env ≥ 50,000 steps/s;
 the batched world with 1,024 worlds ≥ 1,000,000 env-steps/s. Actions are drawn before

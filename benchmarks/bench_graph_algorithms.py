@@ -1,4 +1,4 @@
-"""Hand-written graph algorithms vs networkx on a 500-node semi-ER graph (issue 14).
+"""Hand-written graph algorithms vs networkx on a 500-node semi-ER graph.
 
 Times (best of REPEATS, timeit) each algorithm the project writes by hand in
 ``hrc.graphs.model`` and ``hrc.cost.graph`` against the networkx call that does the same,

@@ -1,4 +1,4 @@
-"""A loop option against the default, paired by seed (issue 11: a named option becomes a default
+"""A loop option against the default, paired by seed (a named option becomes a default
 only if it wins the targeting benchmark).
 
     .venv/bin/python benchmarks/bench_loop_options.py --set reachable_training=on-demand \

@@ -1,4 +1,4 @@
-"""Benchmark of targeted interventions (issue 11, "Evidence"): rules × worlds × ≥ 8 seeds.
+"""Benchmark of targeted interventions, the evidence for the rules: rules × worlds × ≥ 8 seeds.
 
 Built on ``hrc sweep`` (:mod:`hrc.sweep`): every run is a standard run directory under
 --out (default benchmarks/results/targeting_runs/, git-ignored), so a killed benchmark is
@@ -164,7 +164,7 @@ def _pooled(part, column: str) -> float | None:
 
 def _pooled_goal_seen(part) -> float | None:
     """Fraction of the choices made once the goal had turned on in D (ECE defined) that had a candidate
-    with non-zero ECE, pooled over the runs (the issue's "where random play turns the goal on")."""
+    with non-zero ECE, pooled over the runs (the target's "where random play turns the goal on")."""
     ok = part[part["nonzero_ece_fraction_goal_seen"].notna() & (part["goal_seen_choices"] > 0)]
     total = ok["goal_seen_choices"].sum()
     return float((ok["nonzero_ece_fraction_goal_seen"] * ok["goal_seen_choices"]).sum() / total) if total else None
@@ -240,7 +240,7 @@ def summarize_world(part, budget: int, rng: np.random.Generator) -> dict:
 
 
 def targets(per_world: dict, suite: list[str], semi_er: str | None) -> dict:
-    """The issue's targets, each hit / missed / not measured, with the figure."""
+    """The benchmark's targets, each hit / missed / not measured, with the figure."""
     out: dict = {}
     ratio_worlds = [w for w in per_world if w == semi_er or "distractor" in w]
     for w in ratio_worlds:

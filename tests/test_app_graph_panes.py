@@ -1,4 +1,4 @@
-"""Discovered and truth side by side (issue 12, item 4): one layout for every pane, truth mode
+"""Discovered and truth side by side: one layout for every pane, truth mode
 marks only discovered edges as correct, and style overrides reach the drawn page."""
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ def test_truth_mode_marks_only_discovered_edges_correct(tree):
     truth = G.overlay_view(g, d, est, show="truth")
     by = {(e.source, e.target): e.status for e in truth.edges}
     assert set(by) == set(true)  # the truth pane draws the true edges, and only those
-    # Reason: the bug drew every true edge "correct" (24 correct with 10 discovered).
+    # Reason: a true edge that was not discovered is never "correct" (never 24 correct with 10 discovered).
     assert truth.counts["correct"] == len(set(est) & set(true)) == 10
     assert truth.counts["missing"] + truth.counts["undiscoverable"] == len(true) - 10
     assert truth.counts["extra"] == 0
@@ -101,7 +101,7 @@ def test_wide_graphs_get_shorter_panes(tree):
     g, d = tree
     a, b = G.side_by_side_views(g, d, [])
     # A tree's 8-leaf row is 7 gaps wide: fitted to a half-width pane it needs far less height
-    # than the level count alone asks for (the picture was a thin strip in a tall canvas).
+    # than the level count alone asks for (otherwise the picture is a thin strip in a tall canvas).
     assert a.height == b.height < G.overlay_view(g, d, []).height
     deep = tree_graph(1, 8, seed=0)  # a chain: narrow, so its panes keep the full height
     a, _ = G.side_by_side_views(deep, discoverable_parents(deep), [])
@@ -109,7 +109,7 @@ def test_wide_graphs_get_shorter_panes(tree):
 
 
 def test_tree_labels_read_at_14_px_in_a_side_by_side_pane():
-    # Reason: the 8 leaves of the classroom tree were drawn about 8 px high on a projector. Rows are
+    # Reason: unfitted, the 8 leaves of the classroom tree come out about 8 px high on a projector. Rows are
     # compressed and staggered so the fitted drawing keeps every label at 14 px or more.
     for g in (tree_graph(2, 4, seed=0), tree_graph(2, 5, seed=0), tree_graph(3, 4, seed=0)):
         _, truth = G.side_by_side_views(g, discoverable_parents(g), [])

@@ -69,7 +69,7 @@ def test_explore_without_a_shipped_run_says_how_to_record_one(tmp_path, monkeypa
 def test_step_changes_the_shown_state():
     at = whole_app()
     # Through the widget, as a user would: the 2D-Minecraft goal widget disappears, and its value
-    # must survive for the callbacks (a regression: every other Step failed on the missing key).
+    # must survive for the callbacks (without it every other Step fails on the missing key).
     at.selectbox(key="ex_world").set_value("Synthetic tree").run()
     at.number_input(key="ex_tree_d").set_value(3).run()
     at.button(key="btn_step").click().run()
@@ -259,7 +259,7 @@ def test_compare_runs_rules_in_the_background():
     assert not at.exception, at.exception
     # The new tree run (b=2, d=4) gets a world of its own: its own plot and table, never pooled with
     # the shipped runs picked by default, those of the world with the most runs (the b=3, d=3 tree;
-    # the bug put a new run into their "random+ssd" group).
+    # a new run must never join their "random+ssd" group).
     tables = [set(d.value["run"]) for d in at.dataframe if "run" in d.value.columns]
     tree = next(t for t in tables if "tree-random-seed0" in t)
     assert tree == {"tree-random-seed0"}

@@ -34,7 +34,7 @@ def test_compare_never_pools_worlds_and_keeps_branches_apart():
              _info("t0b", "tree:b=2,d=4,seed=0", "hybrid", 0, branch={"iteration": 3, "choice": "x4", "of": "t0"})]
     worlds = with_world_groups(infos)
     assert list(worlds) == ["minecraft · goal iron", "tree:b=2,d=4,seed=0"]
-    # Same method on two worlds: two groups, one per world (the bug pooled them as "5 seeds").
+    # Same method on two worlds: two groups, one per world (never pooled as one group of 5 seeds).
     assert {i.group for i in worlds["minecraft · goal iron"]} == {"hybrid+ssd"}
     tree_groups = [i.group for i in worlds["tree:b=2,d=4,seed=0"]]
     # A branch is not another seed of its original: it is a group of its own.
@@ -50,9 +50,9 @@ def test_ranking_table_shows_the_h_and_f_the_decision_used():
     rows = candidate_rows(choice)
     assert [r["candidate"] for r in rows] == ["b", "a"]  # chosen first
     assert rows[0]["h"] == "2" and rows[0]["g + h"] == "6" and rows[0][""] == "★"
-    # No estimated path: ∞, never a made-up h = 1 and g + h = 4 (the contradiction of issue 12).
+    # No estimated path: ∞, never a made-up h = 1 and g + h = 4 (h = 1 would contradict having no path).
     assert rows[1]["h"] == INFINITY and rows[1]["g + h"] == INFINITY
-    # An old event without f: summed as before.
+    # An event recorded without f: g + h is the sum of g and h.
     old = candidate_rows({"chosen": "a", "candidates": [{"subgoal": "a", "g": 3, "h": 1}]})
     assert old[0]["g + h"] == "4"
 
@@ -300,7 +300,7 @@ def test_play_aims_at_the_new_worlds_goal_and_keeps_the_whole_log():
     assert log and "got wood" in log[0]
     at.session_state["play_log"] = log = log + [f"step {100 + k}: got item{k}" for k in range(6)]
     at.run()
-    assert len(log) > 8  # more than the 8 entries the log used to keep
+    assert len(log) > 8  # more than 8 entries: the log is never cut short
     text = "\n".join(m.value for m in at.markdown)
     assert f"**Collected** ({len(log)}): " + " · ".join(log) in text  # every entry, oldest first
 

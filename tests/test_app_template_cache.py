@@ -1,8 +1,9 @@
-"""The graph page's compiled-template cache is private to the process (issue 13, item 1).
+"""The graph page's compiled-template cache is private to the process.
 
 Compiled jinja2 templates are code the app runs. A folder that someone else prepared in the shared
 temp dir must never be read: here an attacker plants a compiled "template" whose code writes a
-marker file, in the folder the app used to use, and the app draws a graph page in a fresh process.
+marker file, in a fixed shared folder (hrc-app-jinja-cache) of the temp dir, and the app draws a
+graph page in a fresh process.
 """
 
 from __future__ import annotations
@@ -61,7 +62,7 @@ def test_a_planted_template_cache_is_never_run(tmp_path):
     out = subprocess.run([sys.executable, "-c", PLANT, str(tmp_path), str(marker)], capture_output=True,
                          text=True, env=_env(tmp_path), timeout=60)
     assert out.returncode == 0, out.stderr
-    assert int(out.stdout.strip()) == 1  # the payload really is in place, where the app used to look
+    assert int(out.stdout.strip()) == 1  # the payload really is in place, where a fixed shared cache would look
     # Sanity: the planted payload would run if a bytecode cache on that folder were used.
     drew = subprocess.run([sys.executable, "-c", DRAW], capture_output=True, text=True, env=_env(tmp_path),
                           cwd=ROOT, timeout=120)

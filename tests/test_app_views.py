@@ -152,7 +152,7 @@ def test_run_zip_round_trip(tmp_path):
     ("x" * 80, "x" * 60),                      # folder names stay short
 ])
 def test_slug_is_one_safe_file_name(text, expected):
-    # One slug for run zips, upload folders and branch folders (it was written twice).
+    # One slug for run zips, upload folders and branch folders (one function, never two copies that drift).
     assert R.slug(text) == expected
 
 

@@ -1,7 +1,7 @@
-"""Fuzz of the package's writers (issue 24, item 2): random old and new contents × a failure at a random
+"""Fuzz of the package's writers: random old and new contents × a failure at a random
 point (a full disk after k bytes, the kernel's file-size limit at k bytes, a failing fsync, a read-only file system at the
 rename or at the temporary file's creation, the writer's own code raising mid-stream), each with a
-symbolic link to a file outside the folder planted at the old fixed temporary name. After every case the
+symbolic link to a file outside the folder planted at the predictable temporary name (NAME.tmp). After every case the
 target holds its old bytes (the write failed) or its complete new bytes (it succeeded), never part of
 either; no temporary file is left; the file outside is unchanged.
 
@@ -134,7 +134,7 @@ def fuzz_writers(writer, failure, old, new, cut, err):
         outside = Path(top) / "outside.txt"
         outside.write_bytes(b"outside the folder\n")
         target = folder / TARGET_NAMES[writer]
-        os.symlink(outside, folder / (target.name + ".tmp"))   # the fixed name writers used to open
+        os.symlink(outside, folder / (target.name + ".tmp"))   # the predictable name a naive writer would open
         if old is not None:
             target.write_bytes(old)
         # a run's writer is open before the write, as during a run (its lock and files are not under test here)

@@ -1,4 +1,4 @@
-"""Every write is atomic and stays inside its folder (issue 24, item 2).
+"""Every write is atomic and stays inside its folder.
 
 One test per defect: a failing write (a full disk, a file-size limit, a read-only file system) leaves
 the old file byte-identical with no temporary file behind; a symbolic link placed at a temporary or
@@ -184,8 +184,8 @@ def test_a_file_size_limit_leaves_every_old_file_byte_identical(tmp_path):
 
 # ------------------------------------------------------------------------ links at temporary names
 def test_symlinked_temporary_names_are_not_followed_by_a_resume(run_a, tmp_path, capsys):
-    # The reported attack: events.jsonl.tmp (and curve.csv.tmp, summary.json.tmp) linking outside made
-    # `hrc run --resume` overwrite the outside file and turn events.jsonl into a link to it.
+    # The attack: events.jsonl.tmp (and curve.csv.tmp, summary.json.tmp) linking outside must never make
+    # `hrc run --resume` overwrite the outside file or turn events.jsonl into a link to it.
     outside = tmp_path / "outside"
     outside.mkdir()
     (outside / "dir").mkdir()

@@ -98,7 +98,7 @@ AND3 = "recipes:hrc/data/hard/and3_branches.json"
 def test_three_parent_and_across_branches_is_discovered_by_default():
     # lantern = AND(plank, brick, glass), each parent on its own branch. The default growing
     # chain holds all three together before random steps make a lantern; holding at most two
-    # (chain=2, the former default) never makes one, so its parents cannot be found.
+    # (chain=2) never makes one, so its parents cannot be found.
     w = make_batched(AND3, num_envs=64, seed=0)
     g = w.subgoal_graph
     every = list(range(g.n))

@@ -1,4 +1,4 @@
-"""The user choice override: preview_choice() and step(choice=...) (HRCEngine, issue 12 "be the rule")."""
+"""The user choice override: preview_choice() and step(choice=...) (HRCEngine): the user can be the rule."""
 
 import copy
 import json

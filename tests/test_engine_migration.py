@@ -12,7 +12,7 @@ from hrc.engine.migration import LATER_TAG, TAG, RetiredSetting, migrate_config
 from tests.engine_fixtures import small
 
 REPO = Path(__file__).resolve().parents[1]
-# what a run of the engine before the cleanup recorded with every retired setting at today's behaviour
+# a recorded configuration with every retired setting at the behaviour the engine keeps
 TODAYS_RETIRED = {"rank_model": "all-data", "rank_thin_evidence": "most-specific", "recovery_design": "targeted",
                   "pacing": "per-candidate", "pregoal_samplings": 0, "zero_effect_sampling": "off",
                   "zero_effect_resamples": 3, "stuck_horizon": "on", "pregoal_score": "fallback",

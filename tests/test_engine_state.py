@@ -1,4 +1,4 @@
-"""EngineState: the loop state's one home and its JSON codec (issue 14, "typed state")."""
+"""EngineState: the loop state's one home and its JSON codec, every field typed."""
 
 import json
 from dataclasses import fields
@@ -40,7 +40,7 @@ def test_a_field_added_later_takes_its_default_and_a_core_field_is_required():
     data = busy_state().to_json()
     legacy = {f.name for f in fields(EngineState) if f.metadata["codec"].legacy}
     assert {"failed_rounds", "memory_shown", "horizons"} <= legacy
-    old = {k: v for k, v in data.items() if k not in legacy}       # a checkpoint from before recovery existed
+    old = {k: v for k, v in data.items() if k not in legacy}       # a checkpoint without the recovery fields
     back = EngineState.from_json(old, WORLD)
     assert back.failed_rounds == {} and back.memory_shown is False and back.intervened == [0, 1]
     with pytest.raises(KeyError, match="controllable"):

@@ -1,7 +1,7 @@
-"""Issue 13, items 7-9, 11 (input side) and 12: every bad input is one line and exit 2, every
+"""Every bad input is one line and exit 2, every
 bound lives in hrc.limits and is stated in its error, and `import hrc` registers the Gymnasium ids.
 
-Each test reproduces a reported defect (the issue's wording is in the test's comment)."""
+Each test pins one input that must never crash, hang or be accepted silently; its comment names it."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ from hrc.discovery.data import TransitionData, load_npz
 from hrc.graphs import GraphError, load_graph, save_graph, semi_er_graph, tree_graph
 
 ROOT = Path(__file__).resolve().parents[1]
-DEEP = "[" * 100_000 + "]" * 100_000  # RecursionError in json.loads before the fix
+DEEP = "[" * 100_000 + "]" * 100_000  # a RecursionError in json.loads without the depth check
 
 
 def run_cli(capsys, *argv) -> tuple[int, str]:
@@ -40,10 +40,10 @@ def assert_one_line(code: int, err: str, *needles: str, exit_code: int = 2) -> N
         assert n in lines[0], lines[0]
 
 
-# ---------------------------------------------------------------- item 8: tracebacks instead of one line
+# ---------------------------------------------------------------- one line, never a traceback
 @pytest.mark.parametrize("kind", ["graph", "recipes"])
 def test_deeply_nested_json_in_env_files_is_one_line(tmp_path, capsys, kind):
-    # issue: deeply nested JSON (RecursionError) in graph: and recipes:
+    # deeply nested JSON in graph: and recipes: files: one line, never a RecursionError
     f = tmp_path / "deep.json"
     f.write_text(DEEP)
     code, err = run_cli(capsys, "graph", "--env", f"{kind}:{f}", "--out", str(tmp_path / "o.json"))
@@ -51,7 +51,7 @@ def test_deeply_nested_json_in_env_files_is_one_line(tmp_path, capsys, kind):
 
 
 def test_deeply_nested_json_in_config_and_truth(tmp_path, capsys):
-    # issue: deeply nested JSON in --config and --truth
+    # the same for deeply nested JSON in --config and --truth
     f = tmp_path / "deep.json"
     f.write_text(DEEP)
     code, err = run_cli(capsys, "run", "--env", "minicraft", "--config", str(f), "--out", str(tmp_path / "r"))
@@ -64,7 +64,7 @@ def test_deeply_nested_json_in_config_and_truth(tmp_path, capsys):
 
 
 def test_deeply_nested_upload_is_an_upload_error(tmp_path):
-    # issue: ... and app uploads
+    # ... and in app uploads
     from app.screens.explore_settings import UploadError, validate_upload
 
     with pytest.raises(UploadError, match="levels deep"):
@@ -72,21 +72,21 @@ def test_deeply_nested_upload_is_an_upload_error(tmp_path):
 
 
 def test_tree_seed_that_is_not_a_number(tmp_path, capsys):
-    # issue: tree:b=3,d=3,seed=abc (TypeError)
+    # tree:b=3,d=3,seed=abc: one line, never a TypeError
     code, err = run_cli(capsys, "graph", "--env", "tree:b=3,d=3,seed=abc", "--out", str(tmp_path / "o.json"))
     assert_one_line(code, err, "seed", "'abc'")
 
 
 @pytest.mark.parametrize("value", ["nan", "NaN", "Infinity", "[1]", "\"0.1\""])
 def test_set_policy_lr_not_a_finite_number(tmp_path, capsys, value):
-    # issue: --set policy.lr=nan (TypeError); NaN refused as well
+    # --set policy.lr=nan: one line, never a TypeError; NaN and infinities are refused
     code, err = run_cli(capsys, "run", "--env", "minicraft", "--set", f"policy.lr={value}",
                         "--out", str(tmp_path / "r"))
     assert_one_line(code, err, "policy.lr", "finite number")
 
 
 def test_config_holding_a_list(tmp_path, capsys):
-    # issue: --config holding a list (TypeError)
+    # --config holding a list: one line, never a TypeError
     f = tmp_path / "c.json"
     f.write_text("[1, 2]")
     code, err = run_cli(capsys, "run", "--env", "minicraft", "--config", str(f), "--out", str(tmp_path / "r"))
@@ -97,13 +97,13 @@ def test_config_holding_a_list(tmp_path, capsys):
 
 
 def test_set_budget_true_is_refused(tmp_path, capsys):
-    # issue: --set budget=true silently runs with budget 1
+    # --set budget=true is refused, never run silently with budget 1
     code, err = run_cli(capsys, "run", "--env", "minicraft", "--set", "budget=true", "--out", str(tmp_path / "r"))
     assert_one_line(code, err, "budget", "integer", "True")
 
 
 def test_config_built_in_python_is_type_checked_too():
-    # the library path: HRCConfig(budget=True) used to validate (True is an int)
+    # the library path: HRCConfig(budget=True) fails validation too (True is an int, yet no budget)
     from hrc.engine import HRCConfig
     from hrc.policies.config import PolicyConfig
 
@@ -116,13 +116,13 @@ def test_config_built_in_python_is_type_checked_too():
 
 @pytest.mark.parametrize("value", ["-1", "0"])
 def test_max_probes_must_be_positive(tmp_path, capsys, value):
-    # issue: --max-probes -1 accepted
+    # --max-probes below 1 is refused
     code, err = run_cli(capsys, "run", "--env", "minicraft", "--max-probes", value, "--out", str(tmp_path / "r"))
     assert_one_line(code, err, "--max-probes", "≥ 1")
 
 
 def test_unwritable_or_full_out_is_one_line(tmp_path, capsys, monkeypatch):
-    # issue: every unwritable or full --out (OSError)
+    # every unwritable or full --out: one line, never an OSError traceback
     blocker = tmp_path / "file"
     blocker.write_text("x")
     code, err = run_cli(capsys, "graph", "--env", "minicraft", "--out", str(blocker / "sub" / "g.json"))
@@ -183,7 +183,7 @@ def test_the_engine_module_entry_uses_the_same_boundary(tmp_path, capsys):
     assert code == 2 and "budget" in capsys.readouterr().err
 
 
-# ---------------------------------------------------------------- item 9: bounds, one place, stated
+# ---------------------------------------------------------------- bounds, one place, stated
 @pytest.mark.parametrize("argv,needle", [
     (["discover", "--env", "minicraft", "--num-envs", "100000000"], f"limit is {limits.MAX_NUM_ENVS:,}"),
     (["discover", "--env", "minicraft", "--delta", "1000000000"], f"limit is {limits.MAX_DELTA:,}"),
@@ -196,8 +196,8 @@ def test_the_engine_module_entry_uses_the_same_boundary(tmp_path, capsys):
      f"limit is {limits.MAX_EPISODE_STEPS:,}"),
 ])
 def test_upper_bounds_are_refused_with_the_bound(tmp_path, capsys, monkeypatch, argv, needle):
-    # issue: --num-envs 100000000, --delta 1000000000, tree:b=2,d=14 run for minutes;
-    # hrc graph --env semi-er:n=100000 takes 3 min 44 s
+    # without bounds --num-envs 100000000, --delta 1000000000 and tree:b=2,d=14 run for minutes and
+    # hrc graph --env semi-er:n=100000 for about 4 min: each is refused at once
     monkeypatch.chdir(tmp_path)
     code, err = run_cli(capsys, *argv)
     assert_one_line(code, err, needle)
@@ -215,7 +215,7 @@ def test_run_settings_have_the_same_bounds(tmp_path, capsys, setting, limit):
 
 @pytest.mark.slow  # about 6 s: generates, writes and reads a 10,000-node graph
 def test_the_largest_generated_graph_is_readable_by_graph_spec(tmp_path, capsys):
-    # issue: hrc graph writes a 41 MB file that graph: then refuses (20 MiB limit)
+    # hrc graph never writes a file that graph: then refuses (a 41 MB file against the 20 MiB limit)
     n = limits.MAX_GRAPH_NODES
     g = semi_er_graph(n, 1.0, seed=0)  # the densest family at the largest size
     for ext in (".json", ".graphml"):
@@ -244,7 +244,7 @@ def test_graph_file_node_bound(tmp_path):
         load_graph(f)
 
 
-# ---------------------------------------------------------------- item 7: npz decompressed size
+# ---------------------------------------------------------------- npz decompressed size
 def _npz_with_zeros(path: Path, nbytes: int) -> None:
     n = 2
     rows = nbytes // (2 * n)
@@ -254,7 +254,8 @@ def _npz_with_zeros(path: Path, nbytes: int) -> None:
 
 
 def test_npz_bomb_is_refused_before_decompression(tmp_path, monkeypatch, capsys):
-    # issue: a 3 MB file that expands to 3 GiB reached 6.4 GB and a MemoryError (hrc discover --data).
+    # a 3 MB file that expands to 3 GiB is refused before decompression (unbounded, hrc discover --data
+    # reaches 6.4 GB and a MemoryError).
     # The same file shape, 1,000x smaller: the bound is lowered so the test stays fast.
     monkeypatch.setattr(limits, "MAX_NPZ_DECOMPRESSED_BYTES", 2 * limits.MiB)
     f = tmp_path / "bomb.npz"
@@ -294,7 +295,7 @@ def _rewrite_manifest(folder: Path) -> None:
 
 
 def test_checkpoint_arrays_npz_bomb_is_refused(tmp_path, monkeypatch):
-    # issue: "the same for a checkpoint's arrays.npz"
+    # the same bound for a checkpoint's arrays.npz
     from hrc.engine import HRCConfig, HRCEngine
 
     eng = HRCEngine(HRCConfig(env="tree:b=2,d=2", discovery="oracle", num_envs=4, samples_per_iteration=4,
@@ -317,7 +318,7 @@ def test_checkpoint_arrays_npz_bomb_is_refused(tmp_path, monkeypatch):
         HRCEngine.load(arrays.parent)
 
 
-# ---------------------------------------------------------------- item 11 (input side)
+# ---------------------------------------------------------------- goals and labels
 def _book(count: int) -> dict:
     return {"name": "kitchen", "grid": {"height": 6, "width": 6}, "max_steps": 50, "goal": "meal",
             "objects": [{"name": "field", "kind": "resource", "count": 1},
@@ -329,7 +330,7 @@ def _book(count: int) -> dict:
 
 
 def test_graph_and_discover_refuse_an_unreachable_goal(tmp_path, capsys):
-    # issue: hrc graph / hrc discover accept an unreachable goal silently (only hrc run reports it)
+    # hrc graph and hrc discover refuse an unreachable goal, as hrc run does, never silently
     f = tmp_path / "k.json"
     f.write_text(json.dumps(_book(count=0)))  # no stove on the map: meal can never be made
     code, err = run_cli(capsys, "graph", "--env", f"recipes:{f}", "--out", str(tmp_path / "o.json"))
@@ -342,7 +343,7 @@ def test_graph_and_discover_refuse_an_unreachable_goal(tmp_path, capsys):
 
 
 def test_spec_goal_and_goal_option_must_agree(tmp_path, capsys):
-    # issue: recipes:K,goal=pizza --goal lunch silently uses lunch while printing pizza
+    # recipes:K,goal=pizza --goal lunch is refused, never run with lunch while printing pizza
     f = tmp_path / "k.json"
     f.write_text(json.dumps(_book(count=1)))
     code, err = run_cli(capsys, "graph", "--env", f"recipes:{f},goal=meal", "--goal", "lunch",
@@ -354,7 +355,7 @@ def test_spec_goal_and_goal_option_must_agree(tmp_path, capsys):
 
 
 def test_recipe_book_errors_name_the_book_once(tmp_path):
-    # issue: doubled labels ("recipe book 'x.json': recipe book 'kitchen': ...")
+    # no doubled labels ("recipe book 'x.json': recipe book 'kitchen': ...")
     from hrc.envs.recipes import load_recipe_book
 
     book = _book(1)
@@ -368,7 +369,7 @@ def test_recipe_book_errors_name_the_book_once(tmp_path):
 
 
 def test_edge_counts_agree_with_shd(tmp_path, capsys):
-    # issue: "N edges" counts action-root edges while SHD does not
+    # "N edges" counts the edges SHD counts (between subgoals), the action-root ones apart
     out = tmp_path / "d.json"
     assert main(["discover", "--env", "minicraft", "--method", "ssd-l0", "--samples", "32", "--num-envs", "8",
                  "--out", str(out)]) == 0
@@ -384,7 +385,7 @@ def test_edge_counts_agree_with_shd(tmp_path, capsys):
     '<graph edgedefault="undirected"><node id="A"/><node id="x"/><edge source="A" target="x"/></graph></graphml>',
 ])
 def test_undirected_graphml_is_refused(tmp_path, text):
-    # issue: undirected GraphML read as directed without a word
+    # undirected GraphML is refused, never read as directed without a word
     f = tmp_path / "u.graphml"
     f.write_text(text)
     with pytest.raises(GraphError, match="undirected"):
@@ -405,7 +406,7 @@ def test_dot_files_are_refused_by_name(tmp_path):
 
 @pytest.mark.parametrize("spec", ["minecraft,goal=diamond", "minecraft:goal=diamond"])
 def test_both_goal_forms_of_hrc_envs_work(tmp_path, capsys, spec):
-    # issue: hrc envs says "add ,goal=NAME" but --env minecraft,goal=diamond is refused
+    # hrc envs says "add ,goal=NAME": --env minecraft,goal=diamond works, as minecraft:goal=diamond does
     assert main(["graph", "--env", spec, "--out", str(tmp_path / "g.json")]) == 0
     assert load_graph(tmp_path / "g.json").goal_name == "diamond"
 
@@ -416,9 +417,9 @@ def test_hrc_envs_advice_names_forms_that_work(capsys):
     assert "minecraft:goal=iron" in out and "minecraft,goal=iron" in out
 
 
-# ---------------------------------------------------------------- item 12: ecosystem
+# ---------------------------------------------------------------- ecosystem
 def test_import_hrc_registers_the_gymnasium_ids():
-    # issue: gym.make("hrc/Minecraft2D-v0") after `import hrc` raises NamespaceNotFound
+    # gym.make("hrc/Minecraft2D-v0") works after `import hrc`, never NamespaceNotFound
     code = ("import sys, hrc, gymnasium as gym\n"
             "env = gym.make('hrc/Minecraft2D-v0'); obs, _ = env.reset(seed=0)\n"
             "assert obs.shape[0] > 0\n"
@@ -443,7 +444,7 @@ DIST_OF_MODULE = {"PIL": "pillow", "sklearn": "scikit-learn", "stable_baselines3
 
 
 def test_every_imported_package_is_declared():
-    # issue: scipy, Pillow and jinja2 are imported but not declared in pyproject.toml
+    # every imported package is declared in pyproject.toml (scipy, Pillow and jinja2 included)
     import ast
     import re
     import tomllib

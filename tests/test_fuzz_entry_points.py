@@ -1,4 +1,4 @@
-"""Property-based fuzz of the entry points issue 24 named (``--set`` values of every type, the
+"""Property-based fuzz of the entry points that take free-form values (``--set`` values of every type, the
 config fields of an uploaded run, sweep folders edited between resumes): whatever the value, the
 entry point accepts it or raises one clean ValueError (exit code 2 at the CLI boundary); never
 another exception, never a hang. Derandomized (same cases every run); ``HRC_FUZZ_RANDOM=1``

@@ -1,4 +1,4 @@
-"""Property-based fuzz test of every loader (issue 13): whatever the input, a loader returns a
+"""Property-based fuzz test of every loader: whatever the input, a loader returns a
 valid result or raises a clean error (ValueError, of which GraphError, RunError and UploadError
 are subclasses, with a message); never another exception, never a traceback.
 
@@ -77,7 +77,7 @@ SCALARS = (st.none() | st.booleans() | st.integers(-3, 40) | st.integers() | st.
            | st.text(max_size=12) | st.sampled_from(["A", "and", "or", "goal", "x0", "x1", "wood", "iron", ""]))
 DEEP_TEXT = st.integers(1, 20_000).map(lambda k: "[" * k + "]" * k) | st.integers(1, 20_000).map(
     lambda k: '{"a":' * k + "1" + "}" * k)
-"""Nesting past any recursion limit (a RecursionError before issue 13)."""
+"""Nesting past any recursion limit (a RecursionError without the depth check)."""
 JSON = st.recursive(SCALARS, lambda c: st.lists(c, max_size=4) | st.dictionaries(st.text(max_size=8), c, max_size=4),
                     max_leaves=20)
 
@@ -398,7 +398,7 @@ VALUES = (st.integers(-3, 12).map(str) | st.sampled_from(["abc", "1.5", "nan", "
                                                           "1000000", "0.5", "and", "or", "mixed", "x3", "full",
                                                           "task", "iron", "wood", "true"]))
 CONFUSING = ["abc", "1.5", "nan", "inf", "-1", "0", "1e400", "true", "10" * 30, "x3", "-0.0"]
-"""Values of the wrong type or range for most keys (a TypeError before issue 13: seed=abc)."""
+"""Values of the wrong type or range for most keys (a TypeError without the type check: seed=abc)."""
 KEYS = st.sampled_from(["b", "d", "n", "c", "seed", "types", "goal", "noise", "false", "max_steps", "layout",
                         "counts", "path", "x", "B"])
 
@@ -428,7 +428,7 @@ def spec_string(draw):
 
 @fuzz("spec")
 @given(spec_string(), st.none() | st.sampled_from(["iron", "x1", "gold ore", "nope"]))
-@example("tree:b=3,d=3,seed=abc", None)  # the inputs issue 13 reported, always among the cases
+@example("tree:b=3,d=3,seed=abc", None)  # known hard inputs, always among the cases
 @example("semi-er:n=5,c=0.5,seed=1.5", None)
 @example("tree:b=2,d=14", None)
 @example("minecraft,goal=diamond", None)
@@ -470,8 +470,8 @@ SET_VALUES = st.one_of(
 @given(st.lists(st.tuples(st.sampled_from(_fields() + ["nope", "policy.nope", "policy", ""]), SET_VALUES),
                 min_size=1, max_size=3),
        st.lists(st.text(max_size=12), max_size=1))
-@example([("budget", "true")], [])  # issue 13: ran with budget 1
-@example([("policy.lr", "nan")], [])  # issue 13: TypeError
+@example([("budget", "true")], [])  # never a run with budget 1
+@example([("policy.lr", "nan")], [])  # never a TypeError
 @example([("policy.lr", "NaN")], [])
 def test_set_options(pairs, junk):
     from hrc.engine.cli import build_config

@@ -1,4 +1,4 @@
-"""One validation for every entry point (issue 24, items 3 and 4): each defect found by trying bad
+"""One validation for every entry point: each defect found by trying bad
 inputs as a user would gets a test here. Commands are called in-process through ``hrc.cli.main``
 (the one error boundary): bad input is exit code 2 with one line naming the setting, never exit 1
 ("unexpected error") and never exit 0 for a value another command refuses.
@@ -86,7 +86,8 @@ def test_set_policy_object_is_applied_and_checked(tmp_path):
 
 
 def test_set_env_options_with_an_engine_keyword_is_bad_input(tmp_path):
-    # "rng" is the engine's own keyword to the world factory; as an option it was a TypeError (exit 1)
+    # "rng" is the engine's own keyword to the world factory; as an option it is bad input (exit 2),
+    # never a TypeError (exit 1)
     refused(["run", "--env", "tree:b=2,d=2", "--out", tmp_path / "r", "--set", 'env_options={"rng": 5}'],
             "unknown option 'rng'")
 

@@ -1,4 +1,4 @@
-"""Run folders are safe (issue 13 items 2-5, 10, 11): one writer at a time, validation before any write,
+"""Run folders are safe: one writer at a time, validation before any write,
 checkpoints only at phase boundaries and atomic, and resume exact after SIGINT, SIGTERM and SIGKILL."""
 
 from __future__ import annotations
@@ -74,7 +74,7 @@ def run_copy(paused_run, tmp_path) -> Path:
     return dst
 
 
-# ----------------------------------------------------------------------------------------- item 2: locks
+# ----------------------------------------------------------------------------------------- locks
 def test_second_writer_is_refused_and_the_lock_dies_with_its_process(run_copy, capsys):
     # another process holds the folder (as a running `hrc run` would); it is SIGKILLed afterwards
     holder = subprocess.Popen([sys.executable, "-c", "import sys, time; from hrc.engine.locks import FolderLock; "
@@ -105,17 +105,17 @@ def test_lock_is_reentrant_in_one_process(tmp_path):
         assert (tmp_path / "r" / ".lock").read_text().strip() == str(os.getpid())
 
 
-# ----------------------------------------------------------------------------------------- item 3: cost --out
+# ----------------------------------------------------------------------------------------- cost --out
 def test_cost_out_refuses_an_hrc_run_folder(run_copy, capsys):
     before = snapshot(run_copy)
     rc, err = cli(["cost", "--family", "tree", "--sizes", "2", "--graphs", "1", "--rules", "random",
                    "--workers", "1", "--out", str(run_copy)], capsys)
     assert rc == 2 and "holds no cost sweep" in err and err.count("\n") == 1
-    assert snapshot(run_copy) == before  # summary.json not overwritten (it was, with a NaN)
+    assert snapshot(run_copy) == before  # summary.json never overwritten (with a NaN or anything else)
     assert json.loads((run_copy / "summary.json").read_text())["config"]["env"] == "tree:b=2,d=3"
 
 
-# ----------------------------------------------------------------------------------------- item 5: bad values
+# ----------------------------------------------------------------------------------------- bad values
 def _edit_state(folder: Path, edit) -> None:
     p = folder / "checkpoint" / "state.json"
     state = json.loads(p.read_text())
@@ -186,7 +186,7 @@ def test_checkpoint_with_wrong_values_gets_one_line_and_the_folder_is_untouched(
     assert snapshot(run_copy) == before  # events.jsonl, curve.csv, summary.json, checkpoint: as they were
 
 
-# ----------------------------------------------------------------------------------------- item 10: nothing written
+# ----------------------------------------------------------------------------------------- nothing written
 def test_a_run_that_fails_validation_writes_nothing(tmp_path, capsys):
     out = tmp_path / "run"
     rc, err = cli(["run", *run_args("minicraft"), "--goal", "pizza", "--out", str(out)], capsys)
@@ -207,7 +207,7 @@ def test_empty_stubs_do_not_block_a_new_run(tmp_path, capsys):
     assert load_run(out, allow_partial=True).events
 
 
-# ----------------------------------------------------------------------------------------- item 11 (run folders)
+# ----------------------------------------------------------------------------------------- run folders
 def test_resume_with_another_out_is_refused(run_copy, tmp_path, capsys):
     other = tmp_path / "elsewhere"
     before = snapshot(run_copy)
@@ -297,7 +297,7 @@ def test_a_save_killed_between_its_renames_is_recovered(run_copy, capsys):
         HRCEngine.load(run_copy)
 
 
-# ----------------------------------------------------------------------------------------- item 4: signals
+# ----------------------------------------------------------------------------------------- signals
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     """The uninterrupted run, stepped in this process: events, summary, and after each step the probes
@@ -337,7 +337,7 @@ def _assert_exact_resume(out: Path, reference, capsys) -> None:
     engine = HRCEngine.load(out)  # what the interrupted run left
     probes, sizes = reference["after_step"][len(engine.events)]
     # every transition the learner stored is counted in the probes: the checkpoint is the
-    # uninterrupted run's state after exactly as many steps (7,045 stored for 6,708 counted, before)
+    # uninterrupted run's state after exactly as many steps (never more transitions stored than counted)
     assert engine.total_probes == probes
     assert [len(lv.buffer) for lv in engine.learner.levels] == sizes
     rc, err = cli(["run", "--resume", str(out), "--quiet"], capsys)
@@ -374,7 +374,7 @@ def test_resume_is_exact_after_sigkill(tmp_path, capsys, reference):
     _assert_exact_resume(out, reference, capsys)
 
 
-# ----------------------------------------------------------------------------------------- item 11: cost workers
+# ----------------------------------------------------------------------------------------- cost workers
 def _children(pid: int) -> list[int]:
     out = []
     for d in Path("/proc").iterdir():

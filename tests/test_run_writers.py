@@ -32,7 +32,7 @@ def test_the_three_writers_write_the_same_summary_keys(three_runs):
     root, _ = three_runs
     keys = {name: set(json.loads((root / name / "summary.json").read_text())) for name in ("cli", "demo", "live")}
     assert keys["cli"] == keys["demo"] == keys["live"]
-    # the layout carries what each writer used to write on its own (so old readers find their keys)
+    # the layout carries every key a reader of any writer's runs looks for
     assert {"name", "events", "true_graph", "config", "probes_to_success", "final_success",
             "finish_reason", "intervention_order", "shd_true", "probes_by_phase"} <= keys["cli"]
 
@@ -69,7 +69,7 @@ def test_shipped_runs_still_load_and_their_keys_are_part_of_the_layout(three_run
 
 
 def test_benchmark_runs_still_load_and_hrc_ones_fit_the_layout(three_runs):
-    # assets/benchmark_runs holds `hrc run` folders (the former record_run layout, a subset of the new one)
+    # assets/benchmark_runs holds `hrc run` folders (a subset of the layout)
     # and baseline folders (their own layout, told apart by "algo"); the reader takes both unchanged
     from pathlib import Path
 

@@ -1,5 +1,5 @@
-"""Uploads never name server paths, cost no server CPU, leave no temp folders, and fail in one line
-(issue 13 items 6 and 11; issue 12's upload toast, stale error and session folders)."""
+"""Uploads never name server paths, cost no server CPU, leave no temp folders, and fail in one line;
+a new upload clears the stale error, its toast names the user's file, and session folders are bounded."""
 
 from __future__ import annotations
 
@@ -51,10 +51,11 @@ def leftovers(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.iterdir())
 
 
-# ----------------------------------------------------------------------------------------- item 6: server paths
+# ----------------------------------------------------------------------------------------- server paths
 @pytest.mark.parametrize("path", [str(REPO / "hrc" / "data" / "mining.json"), "/no/such/book.json"])
 def test_an_uploaded_run_cannot_make_the_server_read_a_path(private_tmp, path):
-    # before: the server opened the path (an existing book loaded; a missing one said so): an oracle
+    # the server never opens the path (loading an existing book, or saying a missing one is missing,
+    # would be an oracle for which files exist)
     with pytest.raises(R.RunError) as info:
         R.load_run_zip(run_zip(f"recipes:{path}"), "evil.zip")
     msg = str(info.value)
@@ -80,7 +81,7 @@ def test_large_synthetic_specs_in_uploads_are_refused_at_once(private_tmp, env):
     t0 = time.perf_counter()
     with pytest.raises(R.RunError, match=f"more than {R.MAX_UPLOAD_SUBGOALS} subgoals"):
         R.load_run_zip(run_zip(env), "big.zip")
-    assert time.perf_counter() - t0 < 1.0  # before: semi-er:n=20000 cost ~9 s of server CPU
+    assert time.perf_counter() - t0 < 1.0  # refused unbuilt: building semi-er:n=20000 costs ~9 s of server CPU
 
 
 def test_a_stored_graph_over_the_limit_is_refused(private_tmp):

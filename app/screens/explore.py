@@ -292,8 +292,8 @@ def moment_widget_key(run_key: str, n: int) -> str:
 
     Why not one fixed key: Streamlit counts a slider's max_value in its identity, so each new event
     makes a new widget anyway, whose default (with the value set through session_state) is its
-    minimum; a browser that reported that default back moved the page to "event 1" and turned
-    follow-live off (Run to end ended on event 1). Here each new widget is created at the moment the
+    minimum; a browser that reports that default back would move the page to "event 1" and turn
+    follow-live off (Run to end would end on event 1). Here each new widget is created at the moment the
     page holds (``K_MOMENT``, the one source of truth), so a value the browser reports without a
     user move equals what the page already shows, and it changes nothing."""
     return f"explore_moment_w:{run_key}:{n}:{st.session_state.get(K_MOMENT_GEN, 0)}"

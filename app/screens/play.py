@@ -151,5 +151,5 @@ def render() -> None:
         if ss.get(K_MSG):
             st.info(ss[K_MSG])
         if ss[K_LOG]:
-            # The whole episode's log, oldest first (it used to keep only the last 8 entries).
+            # The whole episode's log, oldest first.
             st.markdown(f"**Collected** ({len(ss[K_LOG])}): " + " · ".join(ss[K_LOG]))

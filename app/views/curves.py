@@ -14,7 +14,7 @@ from app.views.colors import PHASE_COLORS, ROLE_COLORS, rule_color
 FIG_HEIGHT = 300
 # No plotly template: Streamlit's theme styles the charts, and building a template costs ~0.3 s per figure.
 LEGEND_BELOW = dict(orientation="h", yanchor="top", y=-0.3, xanchor="left", x=0, font=dict(size=11))
-"""Legends go under the x axis: above the plot they wrapped into the title once there were many
+"""Legends go under the x axis: above the plot they would wrap into the title once there are many
 entries (plotly grows the bottom margin to fit them)."""
 _LAYOUT = dict(height=FIG_HEIGHT, margin=dict(l=10, r=10, t=36, b=10), legend=LEGEND_BELOW,
                font=dict(family="Source Sans Pro, sans-serif", size=12), hovermode="x unified")

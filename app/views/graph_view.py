@@ -365,7 +365,7 @@ def jinja_cache_dir() -> Path:
     Compiled templates are code the process runs, so the folder must be one nobody else can have
     prepared: ``mkdtemp`` creates a new folder with a random name, owned by this user, mode 0700,
     and fails rather than reuse an existing one. Decision: no folder is shared between processes
-    (a fixed shared name let whoever created it first plant code); the cache still spares every
+    (a fixed shared name would let whoever created it first plant code); the cache still spares every
     later graph page of the same process the template compile, and it is removed at exit.
     """
     global _JINJA_CACHE_DIR

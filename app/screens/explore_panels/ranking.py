@@ -58,7 +58,7 @@ def candidate_rows(choice: dict) -> list[dict]:
         no_path = c.get("has_path") is False
         if recorded_f:
             h, f = _cost(c.get("h"), no_path), _cost(c.get("f"), no_path)
-        else:  # a run recorded before the engine wrote f: g + h as the old table summed it
+        else:  # an event recorded without f: g + h is the sum of g and h
             g, hh = _num(c.get("g")), _num(c.get("h"))
             h = _cost(hh, False)
             f = _cost(g + hh, False) if g is not None and hh is not None else ""
