@@ -107,7 +107,7 @@ def _ratio(tmp_path, parentless: str) -> float:
     return float(mean["ece"] / mean["random"])
 
 
-def test_issue_command_reading_sets_the_ece_to_random_ratio(tmp_path):
+def test_the_headline_command_reading_sets_the_ece_to_random_ratio(tmp_path):
     # The study's headline (`hrc cost --family semi-er --sizes 100 --c 0.5 --graphs 50
     # --errors none`): 0.075 with parentless nodes as roots, 0.122 with them under node 0
     # (docs/cost_study.md). Pinned to the seeded numbers, so a change of the family or of the
