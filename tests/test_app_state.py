@@ -141,6 +141,9 @@ def test_run_hrc_on_a_drawn_world_starts_its_run_with_the_preset():
     at.run()  # Mini-Craft's recorded run on screen first
     at.session_state["page"] = "draw"
     at.run()
+    # A real browser session can lose the state of a sidebar widget it has not drawn for a while (the
+    # 2D-Minecraft goal while another world is shown) before the button's callback runs.
+    del at.session_state["ex_goal"]
     at.button(key="draw_run").click().run()
     assert not at.exception, at.exception
     at.session_state["page"] = "explore"

@@ -79,8 +79,10 @@ def _run_in_explore(raw: bytes) -> None:
     from app.screens import explore
 
     ss = st.session_state
-    if explore.K_UPLOAD not in ss:  # Explore not opened yet in this session: its state first
-        explore._init_state()
+    # Explore's state first, every time: this callback runs before any page is drawn, and a sidebar
+    # value whose widget a real browser session has not drawn for a while (the 2D-Minecraft goal
+    # while a tree is shown) can be gone by then; _init_state restores what is missing and keeps the rest.
+    explore._init_state()
     if not explore.handle_world_upload("drawn-world.json", raw):
         ss[K_MSG] = ss.get(explore.K_UPLOAD_ERR)
         return
