@@ -332,6 +332,39 @@ def pregoal_slices(data: dict) -> str:
     return "\n".join(rows)
 
 
+def pregoal_verdict(data: dict) -> str:
+    """benchmarks/bench_pregoal.py: each variant against the targets of the blind-phase benchmark, met or
+    missed, with the figure that decides it; then whether training on demand beats the base loop."""
+    def mark(ok):
+        return "met" if ok else "missed"
+
+    lines = []
+    for name, v in data["variants"].items():
+        geo, gap, sl = v["hybrid_over_random"], v["gap_closed"], v.get("slices", {})
+        if not geo["pairs"]:
+            continue
+        ci = geo["ci95"]
+        worse = [k for k, g in sl.items() if g.get("significantly_worse")]
+        lines.append(f"- **{name}**, {geo['pairs']} (world, seed) pairs: hybrid / random "
+                     f"{_f2(geo['geometric_mean'])}{_ci(ci)}, target ≤ 0.8 with the interval below 1: "
+                     f"{mark(geo['geometric_mean'] <= 0.8 and ci is not None and ci[1] < 1)}; "
+                     f"random → oracle gap closed {_f2(gap['share']) if gap['share'] is not None else '—'} over "
+                     f"{gap['pairs']} pairs where targeting matters, target ≥ 0.60: "
+                     f"{mark(gap['share'] is not None and gap['share'] >= 0.6)}; off-ancestry interventions "
+                     f"there {_f2(gap['off_ancestry_hybrid_over_random']) if gap['off_ancestry_hybrid_over_random'] is not None else '—'}"
+                     f"× random's, target ≤ 0.5: {mark((gap['off_ancestry_hybrid_over_random'] or 9) <= 0.5)}; "
+                     f"significantly worse than random on a slice: {', '.join(worse) if worse else 'none'}"
+                     f" ({mark(not worse)}).")
+        if v.get("unfinished"):
+            lines.append(f"  Runs that never reached 0.5 (counted at the budget): {', '.join(v['unfinished'])}.")
+    for key, g in data.get("versus", {}).items():
+        ci = g["ci95"]
+        verdict = ("lower, the interval below 1" if ci and ci[1] < 1 else
+                   "higher, the interval above 1" if ci and ci[0] > 1 else "not told apart (the interval holds 1)")
+        lines.append(f"- {key}: {_f2(g['geometric_mean'])}{_ci(ci)} over {g['pairs']} pairs: {verdict}.")
+    return "\n".join(lines) if lines else "No pairs recorded."
+
+
 def memory_table(data: dict) -> str:
     """benchmarks/bench_memory.py: training probes to success 0.5 per world and episode-memory mode."""
     rows = ["| case (world, mode, seed) | training probes to success 0.5 | final success | code version |",
@@ -356,6 +389,7 @@ BLOCKS: dict[str, tuple[str | None, Callable[[dict], str]]] = {
     "pregoal_dev": ("pregoal_dev.json", pregoal_table),
     "pregoal_eval": ("pregoal_eval.json", pregoal_table),
     "pregoal_eval_slices": ("pregoal_eval.json", pregoal_slices),
+    "pregoal_eval_verdict": ("pregoal_eval.json", pregoal_verdict),
     "episode_memory": ("episode_memory.json", memory_table),
     "limits": (None, limits_table),
     "cli": (None, cli_help),
