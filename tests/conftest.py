@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent
-if str(REPO) not in sys.path:
-    sys.path.insert(0, str(REPO))
+if sys.path[:1] != [str(REPO)]:
+    sys.path.insert(0, str(REPO))   # first: this repository's ``tests`` and ``app`` before any installed one
 
 
 @pytest.fixture

@@ -4,8 +4,11 @@ Starts the server on a free port, waits for /_stcore/health, opens the Explore p
 recorded run is drawn (graph iframe, ranking, a curve), runs Mini-Craft to its end and checks the
 page lands on the end (the last event on the Moment slider and in the status strip, the finished
 headline), clicks Step a few times on a small synthetic world, checks the page follows the live
-run, then Run to end -> Stop ("stopped at event K") -> branch at a past choice -> Compare shows the
-branch next to its original. No request leaves the machine, and the server log has no "missing
+run, takes the rule's pick and then another one as "Be the rule" (each headline says who chose what),
+then Run to end -> Stop ("stopped at event K") -> branch at a past choice -> Compare shows the
+branch next to its original -> the Tour through every stop -> Draw a world -> run it in Explore.
+The Mini-Craft run ends with the event count and system probes of ``hrc run`` with the settings of
+the page's "Made with" line, run beside it. No request leaves the machine, and the server log has no "missing
 ScriptRunContext" warning. Screenshots of the finished Mini-Craft run, Explore, the branch and
 Compare go to the pytest tmp dir (copied next to $HRC_SCREENSHOT when that is set). Skipped only
 when /usr/bin/chromium is absent.
@@ -13,7 +16,9 @@ when /usr/bin/chromium is absent.
 
 from __future__ import annotations
 
+import json
 import os
+import re
 import shutil
 import socket
 import subprocess
@@ -92,6 +97,19 @@ def server(tmp_path_factory):
     out.close()
 
 
+def _hrc_run_like(made_with: str, out: Path) -> subprocess.Popen:
+    """Start ``hrc run`` on Mini-Craft with the rule, discovery, seed and budget of the page's "Made
+    with" line, in the background (it runs beside the page's own run)."""
+    m = re.search(r"rule (\S+) · discovery (\S+) · seed (\d+) · budget ([\d,]+) probes", made_with)
+    assert m, made_with
+    rule, discovery, seed, budget = m.group(1), m.group(2), m.group(3), m.group(4).replace(",", "")
+    hrc = str(Path(sys.executable).with_name("hrc"))
+    log = open(out.with_suffix(".log"), "w")
+    return subprocess.Popen([hrc, "run", "--env", "minicraft", "--rule", rule, "--discovery", discovery, "--seed", seed,
+                             "--budget", budget, "--out", str(out), "--quiet"], cwd=REPO, stdout=log,
+                            stderr=subprocess.STDOUT)
+
+
 def _idle(page, timeout_ms: int = 120_000) -> None:
     page.wait_for_timeout(300)  # let a click's rerun start before waiting for it to end
     page.wait_for_selector(IDLE, timeout=timeout_ms)
@@ -123,16 +141,27 @@ def test_explore_end_to_end(server, tmp_path):
             sidebar.locator("[data-testid='stSelectbox']").first.click()
             page.get_by_role("option", name="Mini-Craft").click()
             _idle(page)
-            assert sidebar.get_by_text("changed: Reset to apply").count() == 1  # the recorded run is still shown
+            changed = sidebar.get_by_text("changed: Reset to apply")
+            changed.first.wait_for(timeout=60_000)  # the recorded run is still shown (a loaded machine reruns late)
+            assert changed.count() == 1
             page.get_by_role("button", name="Reset").click()
+            changed.first.wait_for(state="detached", timeout=60_000)
             _idle(page)
-            assert sidebar.get_by_text("changed: Reset to apply").count() == 0
+            made_with = page.get_by_text("Made with: Mini-Craft").first.inner_text()
+            cli = _hrc_run_like(made_with, tmp_path / "cli_minicraft")  # the same run from the command line
             page.get_by_role("button", name="Run to end").click()
             page.wait_for_function(FINISHED_JS, timeout=RUN_WAIT_MS)
             _idle(page)
             strip = page.locator(".hrc-strip").first.inner_text()
             n = int(strip.split("event ", 1)[1].split(" of ", 1)[0])
             assert f"event {n} of {n}" in strip and "not yet" not in strip  # the goal is controllable
+            assert cli.wait(RUN_WAIT_MS / 1000) == 0, (tmp_path / "cli_minicraft.log").read_text()[-2000:]
+            events = [json.loads(line) for line in (tmp_path / "cli_minicraft" / "events.jsonl").read_text().splitlines()]
+            from app.views.style import fmt_int
+            shown = re.search(r"system probes\s*\n?\s*([^\n]+)", strip, re.I).group(1).strip()
+            success = [e["success"] for e in events if e["kind"] == "Evaluated"][-1]
+            assert (n, shown) == (len(events), fmt_int(events[-1]["probes"])), (n, shown, len(events), events[-1]["probes"])
+            assert f"success {success:.2f}" in strip, (strip, success)
             moment = page.get_by_test_id("stSlider").filter(has_text="Moment (event)")
             assert moment.get_by_test_id("stSliderThumbValue").first.inner_text() == f"event {n}"
             assert page.get_by_text("finished:").first.is_visible()
@@ -168,6 +197,48 @@ def test_explore_end_to_end(server, tmp_path):
             page.wait_for_timeout(1000)  # vis-network draws after load
             shot = tmp_path / "app_screenshot.png"
             page.screenshot(path=str(shot), full_page=True)
+
+            # Be the rule: take the rule's own pick once, then another candidate; each headline says so.
+            page.get_by_text("Be the rule: choose the interventions yourself").click()
+            _idle(page)
+            said = {"same": False, "other": False}
+            for _ in range(12):
+                if all(said.values()):
+                    break
+                if page.get_by_role("button", name="Intervene").count() == 0:
+                    to_choice = page.get_by_role("button", name="Step to the next choice")
+                    if to_choice.count() == 0:  # the run has finished: no choice left
+                        break
+                    to_choice.click()
+                    _idle(page)
+                    continue
+                turn = page.locator("p").filter(has_text="Your turn").first.inner_text().strip()
+                rule_pick = re.search(r"would pick (.+?)(?: \(the next member.*)?\.$", turn).group(1)
+                if said["same"]:
+                    pick = page.get_by_test_id("stSelectbox").filter(has_text="Intervene on")
+                    pick.click()
+                    others = page.get_by_role("option").filter(has_not_text=rule_pick)
+                    if others.count() == 0:  # one candidate: the rule's pick is the only choice
+                        page.keyboard.press("Escape")
+                        page.get_by_role("button", name="Intervene").click()
+                        _idle(page)
+                        continue
+                    other = others.first.inner_text().strip()
+                    others.first.click()
+                    _idle(page)
+                page.get_by_role("button", name="Intervene").click()
+                _idle(page)
+                if not said["same"]:
+                    page.get_by_text(f"as rule hybrid would have").first.wait_for(timeout=30_000)
+                    said["same"] = True
+                else:
+                    page.get_by_text(f"You chose {other}").filter(has_text=f"would have chosen {rule_pick}").first.wait_for(
+                        timeout=30_000)
+                    said["other"] = True
+            assert said["same"], "Be the rule never reached a choice"
+            page.screenshot(path=str(tmp_path / "app_be_the_rule.png"), full_page=True)
+            page.get_by_text("Be the rule: choose the interventions yourself").click()  # off again
+            _idle(page)
 
             # Run to end in the background, then Stop (or find it finished, on a fast machine).
             page.get_by_role("button", name="Run to end").click()
@@ -219,6 +290,38 @@ def test_explore_end_to_end(server, tmp_path):
             listing.wait_for(timeout=30_000)
             page.get_by_text("runs made the same 2 choices (x0 → x3)").first.wait_for(timeout=30_000)  # the tree pairs
             page.screenshot(path=str(tmp_path / "app_compare.png"), full_page=True)
+
+            # The Tour: every stop, Next to the last (Next is then disabled), each a real event of the run.
+            page.get_by_role("link", name="Tour").click()
+            _idle(page)
+            head = page.get_by_text(re.compile(r"^Stop 1 of \d+")).first
+            head.wait_for(timeout=RUN_WAIT_MS)
+            stops = int(re.search(r"of (\d+)", head.inner_text()).group(1))
+            assert stops >= 6, stops
+            for k in range(2, stops + 1):
+                page.get_by_role("button", name="Next").click()
+                page.get_by_text(re.compile(rf"^Stop {k} of {stops}")).first.wait_for(timeout=60_000)
+                _idle(page)
+            assert page.get_by_role("button", name="Next").is_disabled()
+            page.mouse.move(0, 0)
+            page.screenshot(path=str(tmp_path / "app_tour_last.png"), full_page=True)
+
+            # Draw a world, then run HRC on it in Explore: Explore shows that world, live, and steps it.
+            page.get_by_role("link", name="Draw a world").click()
+            _idle(page)
+            page.frame_locator("iframe").first.locator("canvas").first.wait_for(timeout=60_000)
+            page.get_by_role("button", name="Run HRC on it in Explore").click()
+            page.get_by_text("Made with: uploaded drawn-world.json").first.wait_for(timeout=RUN_WAIT_MS)
+            _idle(page)
+            page.get_by_role("button", name="Step", exact=True).click()
+            page.wait_for_function(
+                "() => (document.querySelector('.hrc-strip') || {}).innerText?.includes('event 1 of 1')",
+                timeout=120_000)
+            _idle(page)
+            assert "live" in page.locator(".hrc-badge").first.inner_text()
+            page.mouse.move(0, 0)
+            page.wait_for_timeout(1000)
+            page.screenshot(path=str(tmp_path / "app_drawn_world.png"), full_page=True)
         finally:
             browser.close()
     assert not outside, f"requests left the machine: {outside[:5]}"
@@ -231,5 +334,6 @@ def test_explore_end_to_end(server, tmp_path):
     if keep:
         Path(keep).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(shot, keep)
-        for extra in ("app_minicraft_end.png", "app_branch.png", "app_compare.png"):  # next to it
+        for extra in ("app_minicraft_end.png", "app_be_the_rule.png", "app_branch.png", "app_compare.png",
+                      "app_tour_last.png", "app_drawn_world.png"):  # next to it
             shutil.copy(tmp_path / extra, Path(keep).with_name(Path(keep).stem + "-" + extra.split("_")[1]))

@@ -135,7 +135,7 @@ def test_cyclic_graph_upload_names_the_cycle():
 
 
 def test_valid_graph_upload_becomes_the_world():
-    from run_fixtures import iron_chain_graph
+    from tests.run_fixtures import iron_chain_graph
     raw = json.dumps(iron_chain_graph().to_dict()).encode()
     at = page("explore", f"page._init_state(); page.handle_world_upload('mine.json', {raw!r})").run()
     assert not at.exception and not at.error

@@ -262,7 +262,7 @@ def test_compare_lists_every_run_of_the_session_and_the_same_choices():
     at.run()
     assert not at.exception, at.exception
     table = next(d.value for d in at.dataframe if "interventions" in d.value.columns)
-    from run_fixtures import recorded_run_names
+    from tests.run_fixtures import recorded_run_names
     # The live run and every shipped run, each once, grouped by world then method.
     assert set(recorded_run_names()) <= set(table["name"])
     mine = table[table["from"] == "live"]
@@ -328,7 +328,7 @@ def test_upload_boxes_say_the_real_limits():
 
 
 def test_shd_ticks_are_whole_numbers():
-    from run_fixtures import recorded_events
+    from tests.run_fixtures import recorded_events
 
     from app.views.curves import shd_figure
 
@@ -352,7 +352,7 @@ def test_the_favicon_is_a_local_file():
 
 # ------------------------------------------------------------------ 6. the tour
 def test_the_tour_walks_real_states_of_a_shipped_run():
-    from run_fixtures import recorded_events
+    from tests.run_fixtures import recorded_events
 
     events = recorded_events("semi-er20-hybrid")
     rnd = recorded_events("semi-er20-random")

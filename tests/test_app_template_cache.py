@@ -40,7 +40,7 @@ print(len(list(planted.iterdir())))
 
 DRAW = r'''
 import os, stat, sys
-from run_fixtures import iron_chain_graph
+from tests.run_fixtures import iron_chain_graph
 from app.views import graph_view as G
 from hrc.graphs import discoverable_parents
 g = iron_chain_graph()

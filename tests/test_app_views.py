@@ -17,7 +17,7 @@ from app.session import LiveRun
 from app.views import graph_view as G
 from app.views import snapshot as S
 from hrc.graphs import SubgoalGraph, discoverable_parents, semi_er_graph
-from run_fixtures import iron_chain_graph, recorded_events, recorded_run_names
+from tests.run_fixtures import iron_chain_graph, recorded_events, recorded_run_names
 
 
 # ------------------------------------------------------------------ snapshots

@@ -6,7 +6,7 @@ import pytest
 from hrc.discovery import get_method
 from hrc.discovery.sdi import SDI
 
-from test_discovery_ssd import and_data, or_data
+from tests.test_discovery_ssd import and_data, or_data
 
 FAST = dict(rounds=12, functional_steps=60, structural_steps=10)   # enough for 3 variables, ~1 s
 

@@ -65,7 +65,7 @@ def test_an_uploaded_run_cannot_make_the_server_read_a_path(private_tmp, path):
 
 
 def test_an_uploaded_run_brings_its_own_world_file(private_tmp):
-    from run_fixtures import iron_chain_graph
+    from tests.run_fixtures import iron_chain_graph
 
     graph = iron_chain_graph()
     raw = run_zip("graph:/home/someone/worlds/mine.json,noise=0.1",
@@ -165,7 +165,7 @@ def _page(before: str):
 
 @pytest.mark.slow  # builds a live engine (imports torch): ~2 s warm, ~30 s cold on a loaded machine
 def test_a_new_upload_clears_the_old_error_and_the_toast_names_the_users_file():
-    from run_fixtures import iron_chain_graph
+    from tests.run_fixtures import iron_chain_graph
 
     good = json.dumps(iron_chain_graph().to_dict()).encode()
     at = _page(f"""
