@@ -4,7 +4,7 @@ horizon (hidden ingredients must be fetched within it), and nothing else changes
 import numpy as np
 import pytest
 
-from hrc.engine import HRCConfig, HRCEngine
+from hrc.engine import HRCConfig, HRCEngine, recovery
 from hrc.policies import PolicyConfig
 
 
@@ -30,7 +30,7 @@ def test_a_subgoal_stuck_after_its_recovery_gets_twice_the_horizon_up_to_the_lim
     base = eng.config.policy.horizon
     for want in (2 * base, 4 * base, 4 * base):           # two growths, then no more
         eng.state.failed_rounds[i] = 1
-        eng._queue_recovery([i])                           # its second failed round since the estimate
+        recovery.queue_recovery(eng.state, eng.config, [i])   # its second failed round since the estimate
         assert eng.state.horizons[i] == want and i in eng.state.candidates
     assert eng.state.failed_rounds[i] == 2                 # the last round was not reset: growths are spent
     eng._apply_horizons()
@@ -41,10 +41,10 @@ def test_a_subgoal_stuck_after_its_recovery_gets_twice_the_horizon_up_to_the_lim
 def test_no_growth_before_a_recovery_or_with_no_growths_allowed():
     eng = tiny(stuck_horizon_growths=2, recovery_rounds=2)
     i = stuck(eng, recovered=False)
-    assert eng._queue_recovery([i]) and eng.state.horizons == {}       # the recovery comes first
+    assert recovery.queue_recovery(eng.state, eng.config, [i]) and eng.state.horizons == {}  # the recovery comes first
     off = tiny(stuck_horizon_growths=0, recovery_rounds=2)
     j = stuck(off)
-    off._queue_recovery([j])
+    recovery.queue_recovery(off.state, off.config, [j])
     assert off.state.horizons == {}
 
 
@@ -100,9 +100,9 @@ def test_episode_memory_is_shown_once_a_candidates_recovery_is_due():
     assert (eng.memory.obs()[:, cols] == 0).all()
     i = stuck(eng, recovered=False)
     eng.state.failed_rounds[i] = 0
-    assert not eng._queue_recovery([i])                # one failed round of two: no recovery due, nothing shown
+    assert not recovery.queue_recovery(eng.state, eng.config, [i])  # one failed round of two: no recovery due, nothing shown
     assert not eng.state.memory_shown
-    assert eng._queue_recovery([i])                    # its second failed round: the recovery is due
+    assert recovery.queue_recovery(eng.state, eng.config, [i])  # its second failed round: the recovery is due
     assert eng.state.memory_shown
     eng.step()                                         # step() shows the memory from now on
     assert eng.memory.enabled

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from hrc.engine import HRCConfig, HRCEngine, InterventionChosen, SubgoalsTrained
+from hrc.engine import HRCConfig, HRCEngine, InterventionChosen, SubgoalsTrained, recovery
 from tests.engine_fixtures import small_wide as small
 
 TWINS = "recipes:hrc/data/hard/twin_products.json"
@@ -156,7 +156,7 @@ def test_a_targeted_recovery_holds_the_estimated_parents_and_each_other_member_h
     # the rest: the contrast SSD needs; every third trajectory leaves one estimated parent out in turn,
     # the contrast that keeps them. 300 plans: each share has a standard error below 0.03.
     eng, held, parents = stuck_goal_engine()
-    plans = eng._targeted_recovery_plans(held, 300)
+    plans = recovery.targeted_plans(eng.state, held, 300, eng.rng)
     assert all(len(p) == 1 for p in plans)
     segments = [p[0] for p in plans]
     assert all(list(s) == [i for i in held if i in s] for s in segments)       # the held set's level order
@@ -169,7 +169,7 @@ def test_a_targeted_recovery_holds_the_estimated_parents_and_each_other_member_h
         assert 0.38 <= sum(i in s for s in full) / len(full) <= 0.62
     # the run's one generator draws them: the same seed gives the same plans
     again, held2, _ = stuck_goal_engine()
-    assert again._targeted_recovery_plans(held2, 300) == plans
+    assert recovery.targeted_plans(again.state, held2, 300, again.rng) == plans
 
 
 def test_what_a_recovery_hands_the_sampler(monkeypatch):
@@ -186,14 +186,16 @@ def test_what_a_recovery_hands_the_sampler(monkeypatch):
         return real(targets, n, delta, **kw)
 
     monkeypatch.setattr(eng.runner, "sample", capture)
-    ev = eng._recover()
+    eng.state.phase = "recover"
+    ev = eng.step()
     assert ev.kind == "RecoveryStarted" and ev.subgoals == ["g"] and ev.parents == {"g": ["r1", "r2"]}
     r0, n = held[0], eng.config.samples_per_iteration
     contrast = [p for p in seen["plans"] if set(parents) <= set(p[0]) and r0 not in p[0]]
     assert len(seen["plans"]) == 3 * n and 0.2 <= len(contrast) / len(seen["plans"]) <= 0.5
     assert seen["delta"] == eng.config.delta
     eng.state.recovery_queue = []
-    ev = eng._recover()
+    eng.state.phase = "recover"
+    ev = eng.step()
     assert ev.subgoals == [] and seen["delta"] == eng.world.max_steps        # empty_recovery_delta 0
     segments = [p[0] for p in seen["plans"]]
     assert segments[:n] == [tuple(held)] * n

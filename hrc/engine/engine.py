@@ -65,6 +65,7 @@ from typing import Callable
 import numpy as np
 import torch
 
+from hrc.engine import pacing, recovery
 from hrc.engine.candidate_stats import CandidateStats
 from hrc.engine.config import ORACLE_DISCOVERY, HRCConfig
 from hrc.engine.events import (Evaluated, Event, Finished, GraphUpdated, InterventionChosen, InterventionSampled,
@@ -534,7 +535,7 @@ class HRCEngine:
                                round_attempts=self.state.round_attempts)
 
     def _ratio(self, i: int) -> float:
-        return self.state.stats[i].ratio if i in self.state.stats else 0.0
+        return pacing.ratio(self.state, i)
 
     def _accept(self, i: int) -> None:
         """Candidate i joins CS; g(i) = the docs/method.md §5 cost accumulated so far (|IS| + 1 per subgoal)."""
@@ -571,178 +572,23 @@ class HRCEngine:
                          eval_probes=spent, training_probes=self.training_probes, note=note)
 
     def _after_evaluation(self) -> str:
-        """Where the loop goes after a training chunk and its evaluation."""
-        cfg, s = self.config, self.state
-        if self.goal in s.controllable and (s.success >= cfg.goal_target_success
-                                            or s.goal_extra_used >= cfg.goal_extra_attempts):
-            return self._end("goal controllable")
-        if self.training_probes >= cfg.budget:
-            return self._end("budget")
-        pending = [i for i in s.candidates if i not in s.controllable]
-        if self.goal in s.controllable:
-            return "train"  # the goal trains on (capped by goal_extra_attempts)
-        if pending and self._round_open(pending):
-            return "train"
-        # the iteration's training budget is spent (or every candidate is controllable)
-        goal_first = self._goal_trains_first(pending)
-        blocked = []
-        for i in pending:
-            start = s.stats[i].round_start_ratio if i in s.stats else 0.0
-            rising = self._ratio(i) >= start + cfg.min_improvement
-            if self._ratio(i) <= cfg.keep_threshold and not rising:
-                if not (goal_first and i == self.goal):
-                    s.set_aside[i] = s.hierarchy.get(i, ())
-                    blocked.append(i)
-                else:
-                    blocked.append(i)   # the goal trains on, but its recovery is due now
-        s.candidates = [i for i in pending if i not in s.set_aside]
-        s.round_attempts = 0
-        for st in s.stats.values():
-            st.new_round()
-        if self._queue_recovery(pending, blocked):
-            return "recover"
-        if s.demanded:                   # HRCConfig.reachable_training "on-demand"
-            x = s.demanded[0]
-            if x in s.controllable:      # the chosen subgoal is controllable now: intervene on it
-                s.demanded = []
-                s.intervened.append(x)
-                s.controllable.remove(x)
-                return "sample"
-            if x in s.candidates:
-                return "train"           # still learning: the rule does not choose again meanwhile
-            s.demanded = []              # set aside: the rule chooses again
-        if goal_first:
-            return "train"   # HRCConfig.goal_first_rounds: no new choice while the reachable goal trains
-        if s.controllable or s.deferred:
-            s.iteration += 1
-            return "choose"
-        if s.stall_rounds < cfg.max_stall_rounds and (pending or s.set_aside):
-            # nothing to intervene on: give every reachable candidate (set-aside ones too) another round
-            s.stall_rounds += 1
-            s.candidates = sorted(set(pending) | {i for i in s.set_aside if i in s.hierarchy})
-            s.set_aside.clear()
-            return "train"
-        if s.stall_rounds < cfg.max_stall_rounds and s.intervened and not pending and not s.set_aside:
-            # Decision: nothing reachable and nothing to intervene on: sample IS again (D grows), because a child
-            # that needs every member of IS together (an AND across branches) may just not have shown up yet
-            s.stall_rounds += 1
-            return "sample"
-        # the stall re-samplings are spent: escalate to recovery samplings that explore to the episode's end
-        if self._queue_blind_recovery():
-            return "recover"
-        return self._end("controllable set empty")
-
-    def _goal_trains_first(self, pending: list[int]) -> bool:
-        """HRCConfig.goal_first_rounds: the goal is reachable, not controllable, and has ended fewer than that
-        many rounds (this one included) not controllable with its current estimated parents."""
-        rounds = self.config.goal_first_rounds
-        return self.goal in pending and self.state.failed_rounds.get(self.goal, 0) + 1 < rounds
-
-    def _undecided_children(self, held) -> list[int]:
-        """Subgoals outside the held set that turned on in D, but fewer than
-        ``HRCConfig.empty_recovery_min_positives`` times: too few for SSD to accept or refuse an edge with
-        confidence, so more rows from the held states can still decide them."""
-        if len(self.data_a) == 0:
-            return []
-        n = self.n
-        turned_on = ((self.data_xn[:, :n] == 1) & (self.data_x[:, :n] == 0)).sum(axis=0)
-        return [i for i in range(n) if i not in held and i not in self.state.hierarchy
-                and 0 < turned_on[i] < self.config.empty_recovery_min_positives]
-
-    def _empty_recovery_delta(self) -> int:
-        """Δ of a recovery with nothing reachable (HRCConfig.empty_recovery_delta; 0: the episode's length)."""
-        return int(self.config.empty_recovery_delta or self.world.max_steps)
-
-    def _queue_blind_recovery(self) -> bool:
-        """Where the run would end "controllable set empty" (CS empty, stall rounds spent, no recovery due;
-        HRCConfig.empty_recovery_rounds): the recovery sampling (``_recover``, no subgoal queued) first collects
-        more data holding IS ∪ CS and discovery is refitted, so a child whose activations were too rare for SSD
-        gets more positives, and a set-aside candidate is judged again on more data."""
-        cfg = self.config
-        held = tuple(self.state.held_set())
-        used = self.state.empty_recoveries.get(held, 0)
-        if not held or not cfg.empty_recovery_rounds or used >= cfg.empty_recovery_max_rounds:
-            return False
-        if used >= cfg.empty_recovery_rounds and not self._undecided_children(held):
-            return False
-        self.state.empty_recoveries[held] = used + 1
-        self.state.recovery_queue = []
-        return True
-
-    def _round_open(self, pending: list[int]) -> bool:
-        """Pacing: is the iteration's training of the reachable set still under way?
-
-        Decision: the round is open while some candidate that is not controllable has attempts left of
-        its own ``attempts_per_iteration``; the rule chooses only after that, so every reachable
-        candidate had its full chance before the ranking (Algorithm 1: train R, then RANK).
-        """
-        cfg = self.config
-        return any((self.state.stats[i].round_attempts if i in self.state.stats else 0) < cfg.attempts_per_iteration
-                   for i in pending)
+        """Where the loop goes after a training chunk and its evaluation (hrc.engine.pacing)."""
+        s, cfg = self.state, self.config
+        nxt = pacing.after_evaluation(
+            s, cfg, self.goal, self.training_probes,
+            queue_recovery=lambda pending, blocked: recovery.queue_recovery(s, cfg, pending, blocked),
+            queue_empty_recovery=lambda: recovery.queue_empty_recovery(
+                s, cfg, lambda held: recovery.undecided_children(self.data_x, self.data_xn, held, s, cfg)))
+        if nxt.phase == "finish":
+            s.finish_reason = nxt.reason
+        return nxt.phase
 
     # ------------------------------------------------------------------ recover
-    def _queue_recovery(self, pending: list[int], blocked: tuple[int, ...] | list[int] = ()) -> bool:
-        """Count a failed round for every pending candidate; queue those due a recovery (HRCConfig.recovery_rounds):
-        after that many failed rounds, or at once when the round left it ``blocked`` (at or below keep_threshold
-        and not rising; the goal training first under goal_first_rounds is blocked without being set aside)."""
-        cfg = self.config
-        for i in pending:
-            self.state.failed_rounds[i] = self.state.failed_rounds.get(i, 0) + 1
-        if not cfg.recovery_rounds:
-            return False
-        held = self.state.held_set()
-        self._grow_stuck_horizons(pending, held)
-        due = [i for i in pending if (self.state.failed_rounds[i] >= cfg.recovery_rounds or i in blocked)
-               and held and self.state.recovered_with.get(i) != held]
-        if not due:
-            return False
-        self.state.memory_shown = True   # HRCConfig.episode_memory "on-failure": shown from the next step on
-        self.state.recovery_queue = due
-        for i in due:
-            self.state.set_aside.pop(i, None)   # re-queued after the refit
-            if i in self.state.candidates:
-                self.state.candidates.remove(i)
-        return True
-
-    def _stuck(self, i: int, held: list[int]) -> bool:
-        """Candidate i has failed ``recovery_rounds`` rounds again after a recovery with this very held set:
-        more data did not change its estimated parents, and its policy still cannot reach it."""
-        s = self.state
-        return s.failed_rounds.get(i, 0) >= self.config.recovery_rounds and s.recovered_with.get(i) == held
-
-    def _grow_stuck_horizons(self, pending: list[int], held: list[int]) -> None:
-        """HRCConfig.stuck_horizon_growths: a candidate that failed ``recovery_rounds`` rounds again after a
-        recovery with this very held set gets its primitive horizon doubled and its rounds afresh (it leaves
-        the set-aside list; the stall count restarts, as after an acceptance)."""
-        cfg, s = self.config, self.state
-        if not cfg.stuck_horizon_growths:
-            return
-        base = cfg.policy.horizon
-        for i in pending:
-            h = s.horizons.get(i, base)
-            if self._stuck(i, held) and h < base * 2 ** cfg.stuck_horizon_growths:
-                s.horizons[i] = 2 * h
-                s.failed_rounds[i] = 0
-                s.set_aside.pop(i, None)
-                if i not in s.candidates:
-                    s.candidates.append(i)
-                s.stall_rounds = 0
-
     def _recover(self) -> Event:
-        """Recovery sampling (see HRCConfig.recovery_rounds), then discovery is refitted and the subgoals re-queued."""
-        cfg, names = self.config, self.names
+        """Recovery sampling (hrc.engine.recovery), then discovery is refitted and the subgoals re-queued."""
+        names = self.names
         held = self.state.held_set()
-        n = cfg.samples_per_iteration
-        if self.state.recovery_queue:
-            plans, delta = self._targeted_recovery_plans(held, 3 * n), cfg.delta
-        else:
-            # nothing reachable, no candidate to serve: a third holds all of IS ∪ CS; a third one member alone
-            # (with what its policy makes on the way); a third all but one member, so an AND parent confounded
-            # with the others is seen off while they are on
-            plans = [[tuple(held)]] * n
-            plans += [[(held[k % len(held)],)] for k in range(n)]
-            plans += [[tuple(i for i in held if i != held[k % len(held)])] for k in range(n)]
-            delta = self._empty_recovery_delta()   # explore on to the episode's end
+        plans, delta = recovery.recovery_plans(self.state, self.config, held, self.rng, self.world.max_steps)
         out = self.runner.sample(held, len(plans), delta, learn=True, plans=plans)
         self.data_x = np.concatenate([self.data_x, out.x_t])
         self.data_xn = np.concatenate([self.data_xn, out.x_next])
@@ -761,24 +607,6 @@ class HRCEngine:
                                transitions=int(len(out.action)), probes_spent=out.reach_probes + out.explore_probes,
                                reach_probes=out.reach_probes, explore_probes=out.explore_probes,
                                goal_in_data=self.goal_seen())
-
-    def _targeted_recovery_plans(self, held: list[int], count: int) -> list[list[tuple[int, ...]]]:
-        """A recovery due to failing candidates (HRCConfig.recovery_rounds), serving them in turn: every held member outside
-        the candidate's estimated parents with probability 1/2; the parents all held in two trajectories of
-        three, and in the third all but one of them (each left out in turn); in the held set's level order."""
-        queue = self.state.recovery_queue
-        coin = self.rng.random((count, len(held))) < 0.5
-        plans = []
-        for k in range(count):
-            estimated = set(self.state.hierarchy.get(queue[k % len(queue)], ()))
-            parents = [i for i in held if i in estimated]
-            left_out = parents[(k // 3) % len(parents)] if parents and k % 3 == 2 else None
-            plans.append([tuple(i for i, c in zip(held, coin[k]) if i != left_out and (c or i in parents))])
-        return plans
-
-    def _end(self, reason: str) -> str:
-        self.state.finish_reason = reason
-        return "finish"
 
     def _finish(self) -> Event:
         self.state.phase = "done"
