@@ -114,7 +114,7 @@ def test_three_parent_and_across_branches_is_discovered_by_default():
 def test_one_segment_holds_any_number_of_interventions():
     # the engine's plan: one segment with every IS member achieved in turn, then Δ random
     # steps; with the oracle every trajectory holds all three parents when exploring starts
-    from hrc.discovery.collect import ControllerReacher, sample_plans
+    from hrc.sampling.sampler import ControllerReacher, sample_plans
 
     w = make_batched(AND3, num_envs=16, seed=0)
     g = w.subgoal_graph

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from hrc.engine import HRCConfig, HRCEngine, InterventionChosen, SubgoalsTrained, recovery
+from hrc.engine import HRCConfig, HRCEngine, InterventionChosen, SubgoalsTrained
+from hrc.sampling.plans import targeted_plans
 from tests.engine_fixtures import small_wide as small
 
 TWINS = "recipes:hrc/data/hard/twin_products.json"
@@ -156,7 +157,7 @@ def test_a_targeted_recovery_holds_the_estimated_parents_and_each_other_member_h
     # the rest: the contrast SSD needs; every third trajectory leaves one estimated parent out in turn,
     # the contrast that keeps them. 300 plans: each share has a standard error below 0.03.
     eng, held, parents = stuck_goal_engine()
-    plans = recovery.targeted_plans(eng.state, held, 300, eng.rng)
+    plans = targeted_plans(eng.state.recovery_queue, eng.state.hierarchy, held, 300, eng.rng)
     assert all(len(p) == 1 for p in plans)
     segments = [p[0] for p in plans]
     assert all(list(s) == [i for i in held if i in s] for s in segments)       # the held set's level order
@@ -169,7 +170,7 @@ def test_a_targeted_recovery_holds_the_estimated_parents_and_each_other_member_h
         assert 0.38 <= sum(i in s for s in full) / len(full) <= 0.62
     # the run's one generator draws them: the same seed gives the same plans
     again, held2, _ = stuck_goal_engine()
-    assert recovery.targeted_plans(again.state, held2, 300, again.rng) == plans
+    assert targeted_plans(again.state.recovery_queue, again.state.hierarchy, held2, 300, again.rng) == plans
 
 
 def test_what_a_recovery_hands_the_sampler(monkeypatch):

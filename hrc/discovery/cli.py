@@ -22,7 +22,8 @@ import sys
 
 import numpy as np
 
-from hrc.discovery.collect import DEFAULT_CHAIN, DEFAULT_DELTA
+from hrc.sampling.plans import DEFAULT_CHAIN
+from hrc.sampling.sampler import DEFAULT_DELTA
 from hrc.discovery.data import load_npz
 from hrc.discovery.methods import METHOD_NAMES, get_method
 from hrc.envs.hidden_world import HiddenEVWorld, world_twin_groups

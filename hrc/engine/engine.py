@@ -45,7 +45,7 @@ Decisions (where docs/method.md §3 leaves the loop open):
   controllable when |IS| = k adds k + 1 to the accumulated cost; g(x) is that cost when x
   joined CS.
 * Decision: intervention sampling is the project's one sampler
-  (``hrc.discovery.collect.sample_plans``, also behind ``hrc discover``) driven by the
+  (``hrc.sampling.sampler.sample_plans``, also behind ``hrc discover``) driven by the
   trained policies through ``HierarchicalRunner.sample``: every IS member is achieved in
   turn (any number of them), then Δ random steps.
 * Decision (hidden EVs): the policies step the world through ``EpisodeMemory`` (HRCConfig.episode_memory);
@@ -78,6 +78,7 @@ from hrc.limits import check_replay_memory
 from hrc.policies.hdqn import HierarchicalDQN
 from hrc.policies.memory import EpisodeMemory
 from hrc.policies.runner import HierarchicalRunner
+from hrc.sampling.plans import intervention_plans
 
 UNTIL = ("intervention", "iteration", "end")
 
@@ -368,11 +369,8 @@ class HRCEngine:
         targets = sorted(self.state.intervened, key=lambda i: (self.level(i), i))
         describe = self.world.describe_layout
         n_new_only = int(round(cfg.new_only_fraction * cfg.samples_per_iteration)) if len(targets) > 1 else 0
-        # every IS member in turn, and x alone for a share (HRCConfig.new_only_fraction): one sampler call;
-        # the full plans come first so the replayed trajectories show the whole intervention set
-        plans = [[tuple(targets)]] * (cfg.samples_per_iteration - n_new_only)
-        if n_new_only:
-            plans += [[(self.state.intervened[-1],)]] * n_new_only
+        plans = intervention_plans(targets, self.state.intervened[-1] if targets else -1,
+                                   cfg.samples_per_iteration, n_new_only)
         out = self.runner.sample(targets, len(plans), cfg.delta, learn=True, n_replay=cfg.n_replay,
                                  describe=describe, plans=plans)
         parts = [out]

@@ -11,7 +11,8 @@ doubled (``HRCConfig.stuck_horizon_growths``).
 
 Every function here reads and updates the loop's :class:`~hrc.engine.state.EngineState` and
 reads the :class:`~hrc.engine.config.HRCConfig`; the engine runs the sampling itself
-(``HRCEngine._recover``), with the plans and Δ that :func:`recovery_plans` gives.
+(``HRCEngine._recover``), with the plans (:mod:`hrc.sampling.plans`) and Δ that
+:func:`recovery_plans` gives.
 """
 
 from __future__ import annotations
@@ -22,9 +23,7 @@ import numpy as np
 
 from hrc.engine.config import HRCConfig
 from hrc.engine.state import EngineState
-
-Plan = list[tuple[int, ...]]
-"""One trajectory's plan: the segments of held subgoals achieved in turn before Δ random steps."""
+from hrc.sampling.plans import Plan, empty_plans, targeted_plans
 
 
 def queue_recovery(state: EngineState, config: HRCConfig, pending: Sequence[int],
@@ -107,31 +106,6 @@ def queue_empty_recovery(state: EngineState, config: HRCConfig,
     return True
 
 
-def targeted_plans(state: EngineState, held: list[int], count: int, rng: np.random.Generator) -> list[Plan]:
-    """A recovery due to failing candidates, serving them in turn: every held member outside the
-    candidate's estimated parents with probability 1/2; the parents all held in two trajectories of
-    three, and in the third all but one of them (each left out in turn); in the held set's level order."""
-    queue = state.recovery_queue
-    coin = rng.random((count, len(held))) < 0.5
-    plans = []
-    for k in range(count):
-        estimated = set(state.hierarchy.get(queue[k % len(queue)], ()))
-        parents = [i for i in held if i in estimated]
-        left_out = parents[(k // 3) % len(parents)] if parents and k % 3 == 2 else None
-        plans.append([tuple(i for i, c in zip(held, coin[k]) if i != left_out and (c or i in parents))])
-    return plans
-
-
-def empty_plans(held: list[int], n: int) -> list[Plan]:
-    """An empty recovery's 3n plans: a third holds all of IS ∪ CS; a third one member alone (with what
-    its policy makes on the way); a third all but one member, so an AND parent confounded with the
-    others is seen off while they are on."""
-    plans = [[tuple(held)]] * n
-    plans += [[(held[k % len(held)],)] for k in range(n)]
-    plans += [[tuple(i for i in held if i != held[k % len(held)])] for k in range(n)]
-    return plans
-
-
 def recovery_plans(state: EngineState, config: HRCConfig, held: list[int], rng: np.random.Generator,
                    episode_steps: int) -> tuple[list[Plan], int]:
     """The plans and Δ of the recovery now due: targeted when candidates are queued (Δ as in every
@@ -139,5 +113,5 @@ def recovery_plans(state: EngineState, config: HRCConfig, held: list[int], rng: 
     0: the episode's length ``episode_steps``)."""
     n = config.samples_per_iteration
     if state.recovery_queue:
-        return targeted_plans(state, held, 3 * n, rng), config.delta
+        return targeted_plans(state.recovery_queue, state.hierarchy, held, 3 * n, rng), config.delta
     return empty_plans(held, n), int(config.empty_recovery_delta or episode_steps)

@@ -53,7 +53,7 @@ class SampleOutcome:
 class HierarchicalRunner:
     """Drives ``world`` (a :class:`~hrc.envs.protocol.BatchedWorld`; it reads ``num_envs``, ``n_subgoals``,
     ``n_actions``, ``obs_dim``, ``max_steps``, ``items``, ``reset`` and ``step``, and the sampler what
-    :func:`hrc.discovery.collect.sample_plans` names) with the policies of ``learner``."""
+    :func:`hrc.sampling.sampler.sample_plans` names) with the policies of ``learner``."""
 
     def __init__(self, world, learner: HierarchicalDQN, cfg: PolicyConfig, rng: np.random.Generator):
         self.world, self.learner, self.cfg, self.rng = world, learner, cfg, rng
@@ -128,14 +128,14 @@ class HierarchicalRunner:
                n_replay: int = 0, describe: Callable[[int], dict] | None = None,
                plans: list | None = None) -> SampleOutcome:
         """Intervention sampling (docs/method.md §3) with the learned policies: a thin caller of the project's one
-        sampler, :func:`hrc.discovery.collect.sample_plans` (its docstring states the decisions).
+        sampler, :func:`hrc.sampling.sampler.sample_plans` (its docstring states the decisions).
 
         Each of ``n_trajectories`` trajectories achieves every one of ``targets`` in turn (any number of them;
         each reach gets at most ``max_steps`` steps, retried within it), then takes ``delta`` random actions;
         ``plans`` (a list of segment lists) replaces that default plan. Only transitions where the agent acted
         on an object are kept (synthetic worlds act on objects at every step).
         """
-        from hrc.discovery.collect import sample_plans
+        from hrc.sampling.sampler import sample_plans
 
         if plans is None:
             plans = [[tuple(int(t) for t in targets)]] * int(n_trajectories)
@@ -327,7 +327,7 @@ class HierarchicalRunner:
 
 
 class _PolicyReacher:
-    """The runner as a :class:`hrc.discovery.collect.Reacher`: reaching follows the hierarchical policies."""
+    """The runner as a :class:`hrc.sampling.sampler.Reacher`: reaching follows the hierarchical policies."""
 
     def __init__(self, runner: HierarchicalRunner, learn: bool):
         self.r, self.learn = runner, learn
