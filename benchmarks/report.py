@@ -365,6 +365,22 @@ def pregoal_verdict(data: dict) -> str:
     return "\n".join(lines) if lines else "No pairs recorded."
 
 
+def pregoal_headline(data: dict) -> str:
+    """One sentence for the README: the evaluation family's size and the paired ratios of its variants."""
+    worlds = sorted({p["world"] for v in data["variants"].values() for p in v["per_pair"]})
+    parts = []
+    for name, v in data["variants"].items():
+        g = v["hybrid_over_random"]
+        if g["pairs"]:
+            parts.append(f"hybrid / random {_f2(g['geometric_mean'])}{_ci(g['ci95'])} with `{name}`")
+    for key, g in data.get("versus", {}).items():
+        if key.endswith("base hybrid"):
+            parts.append(f"{key.replace(' hybrid / base hybrid', '')} hybrid / base hybrid "
+                         f"{_f2(g['geometric_mean'])}{_ci(g['ci95'])}")
+    return (f"On {len(worlds)} worlds of the evaluation family (run seed 0, 95 % bootstrap intervals): "
+            + "; ".join(parts) + ".")
+
+
 def memory_table(data: dict) -> str:
     """benchmarks/bench_memory.py: training probes to success 0.5 per world and episode-memory mode."""
     rows = ["| case (world, mode, seed) | training probes to success 0.5 | final success | code version |",
@@ -390,6 +406,7 @@ BLOCKS: dict[str, tuple[str | None, Callable[[dict], str]]] = {
     "pregoal_eval": ("pregoal_eval.json", pregoal_table),
     "pregoal_eval_slices": ("pregoal_eval.json", pregoal_slices),
     "pregoal_eval_verdict": ("pregoal_eval.json", pregoal_verdict),
+    "pregoal_eval_headline": ("pregoal_eval.json", pregoal_headline),
     "episode_memory": ("episode_memory.json", memory_table),
     "limits": (None, limits_table),
     "cli": (None, cli_help),
