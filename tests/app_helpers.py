@@ -62,3 +62,14 @@ def status(at: AppTest) -> str:
 def moment(at: AppTest):
     """The Moment slider (its widget key carries the run, so it is found by its label)."""
     return next(s for s in at.slider if s.label == "Moment (event)")
+
+
+def with_small_tree(at: AppTest, reset: bool = True) -> AppTest:
+    """The sidebar set to the small tree (:data:`SMALL_TREE`); with ``reset``, Reset applies it (a new
+    live run on screen)."""
+    for k, v in SMALL_TREE.items():
+        at.session_state[k] = v
+    at.run()
+    if reset:
+        at.button(key="btn_reset").click().run()
+    return at

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.app_helpers import SMALL_TREE, TIMEOUT, markdown, moment, page, status, whole_app
+from tests.app_helpers import SMALL_TREE, TIMEOUT, markdown, moment, page, status, whole_app, with_small_tree
 
 pytestmark = pytest.mark.usefixtures("fresh_caches")
 
@@ -58,9 +58,7 @@ def test_explore_without_a_shipped_run_says_how_to_record_one(tmp_path, monkeypa
     assert [i.value for i in at.info] == [R.no_shipped_run_message()]
     assert str(tmp_path) in R.no_shipped_run_message()
     assert "Why this intervention?" not in markdown(at)  # no panels drawn from invented events
-    for k, v in SMALL_TREE.items():
-        at.session_state[k] = v
-    at.run()
+    with_small_tree(at, reset=False)
     at.button(key="btn_step").click().run()
     assert not at.exception, at.exception
     assert "event 1 of 1" in status(at)
@@ -96,9 +94,7 @@ def test_step_changes_the_shown_state():
 
 def test_run_to_end_in_the_background():
     at = whole_app()
-    for k, v in SMALL_TREE.items():
-        at.session_state[k] = v
-    at.run()
+    with_small_tree(at, reset=False)
     at.button(key="btn_run").click().run()
     live = at.session_state["explore_live"]
     live.join(TIMEOUT)  # the fragment's run_every does not tick in AppTest: wait for the thread

@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 from streamlit.testing.v1 import AppTest
 
-from tests.app_helpers import REPO, SMALL_TREE, TIMEOUT, markdown, moment, router, script, status, whole_app
+from tests.app_helpers import REPO, TIMEOUT, markdown, moment, router, script, status, whole_app, with_small_tree
 
 pytestmark = pytest.mark.usefixtures("fresh_caches")
 
@@ -20,10 +20,7 @@ pytestmark = pytest.mark.usefixtures("fresh_caches")
 @pytest.mark.slow  # a real tree run in the worker process (~5-20 s)
 def test_run_to_end_follows_live_to_the_last_event():
     at = whole_app()
-    for k, v in SMALL_TREE.items():
-        at.session_state[k] = v
-    at.run()
-    at.button(key="btn_reset").click().run()  # apply the tree
+    with_small_tree(at)
     at.button(key="btn_run").click().run()
     live = at.session_state["explore_live"]
     redraws = 0
@@ -116,10 +113,7 @@ def test_changed_settings_are_marked_until_reset_applies_them():
 
 def test_another_page_keeps_the_sidebar_and_the_run():
     at = router().run()
-    for k, v in SMALL_TREE.items():
-        at.session_state[k] = v
-    at.run()
-    at.button(key="btn_reset").click().run()
+    with_small_tree(at)
     at.button(key="btn_step").click().run()
     live = at.session_state["explore_live"]
     at.session_state["page"] = "compare"
@@ -163,10 +157,7 @@ def test_a_message_belongs_to_its_run():
     from app.screens.explore_panels.teach import K_BRANCH_MSG
 
     at = whole_app()
-    for k, v in SMALL_TREE.items():
-        at.session_state[k] = v
-    at.run()
-    at.button(key="btn_reset").click().run()
+    with_small_tree(at)
     at.button(key="btn_step").click().run()  # the branch panel is drawn under a run's events
     first = at.session_state["explore_live"]
     at.session_state[K_BRANCH_MSG] = (live_key(first), "success", "Branch made: at iteration 1 it chose x1")
@@ -227,10 +218,7 @@ def test_be_the_rule_headline_in_both_cases():
 @pytest.mark.slow  # a live tree engine stepped to its first choice through the page
 def test_be_the_rule_choosing_the_rules_pick_says_so_on_the_page():
     at = whole_app()
-    for k, v in SMALL_TREE.items():
-        at.session_state[k] = v
-    at.run()
-    at.button(key="btn_reset").click().run()
+    with_small_tree(at)
     at.button(key="btn_step").click().run()
     at.toggle(key="ex_be_rule").set_value(True).run()
     live = at.session_state["explore_live"]
@@ -251,10 +239,7 @@ def test_be_the_rule_choosing_the_rules_pick_says_so_on_the_page():
 # ------------------------------------------------------------------ 3. Compare lists every run
 def test_compare_lists_every_run_of_the_session_and_the_same_choices():
     at = router().run()
-    for k, v in SMALL_TREE.items():
-        at.session_state[k] = v
-    at.run()
-    at.button(key="btn_reset").click().run()
+    with_small_tree(at)
     for _ in range(3):
         at.button(key="btn_next").click().run()
     live = at.session_state["explore_live"]
@@ -297,10 +282,7 @@ def test_same_choice_notes_need_the_same_world_and_sequence():
 # ------------------------------------------------------------------ 5. rough edges
 def test_a_synthetic_world_shows_named_subgoals_not_a_blurry_frame():
     at = whole_app()
-    for k, v in SMALL_TREE.items():
-        at.session_state[k] = v
-    at.run()
-    at.button(key="btn_reset").click().run()
+    with_small_tree(at)
     at.button(key="btn_step").click().run()
     assert not at.exception, at.exception
     # The engine's own frame of a tree world is grey squares under a step counter: not drawn.
@@ -388,10 +370,7 @@ def test_the_tour_walks_real_states_of_a_shipped_run():
 def _small_tree_run_to_end():
     """A live run of the small tree (Reset applies it), Run to end, its worker joined: (app, live run)."""
     at = whole_app()
-    for k, v in SMALL_TREE.items():
-        at.session_state[k] = v
-    at.run()
-    at.button(key="btn_reset").click().run()
+    with_small_tree(at)
     at.button(key="btn_run").click().run()
     live = at.session_state["explore_live"]
     live.join(TIMEOUT)
