@@ -336,4 +336,4 @@ def test_explore_end_to_end(server, tmp_path):
         shutil.copy(shot, keep)
         for extra in ("app_minicraft_end.png", "app_be_the_rule.png", "app_branch.png", "app_compare.png",
                       "app_tour_last.png", "app_drawn_world.png"):  # next to it
-            shutil.copy(tmp_path / extra, Path(keep).with_name(Path(keep).stem + "-" + extra.split("_")[1]))
+            shutil.copy(tmp_path / extra, Path(keep).with_name(Path(keep).stem + "-" + extra[len("app_"):]))
