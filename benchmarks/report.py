@@ -180,6 +180,25 @@ def engine_table(data: dict) -> str:
     return "\n".join(lines)
 
 
+def engine_per_seed(data: dict) -> str:
+    """bench_engine.py's JSON, goal iron: each seed's training probes to success 0.5, the final success
+    range and the wall time per run (wall times depend on the load the JSON records)."""
+    lines = ["| rule + discovery | probes to success 0.5 per seed | final success | wall per run |",
+             "|---|---|---|---|"]
+    combos = data["goals"]["iron"]
+    for key, label, _ in ENGINE_COMBOS:
+        c = combos.get(key)
+        if c is None:
+            continue
+        runs = sorted(c["runs"], key=lambda r: r["seed"])
+        per = ", ".join("—" if r["probes_to_0.5"] is None else f"{r['probes_to_0.5'] / 1e6:.3f}" for r in runs)
+        fs = [r["final_success"] for r in runs if r.get("final_success") is not None]
+        wall = [r["wall_seconds"] / 60 for r in runs if r.get("wall_seconds") is not None]
+        lines.append(f"| {label} | {per} M | {_f2(min(fs))}–{_f2(max(fs))} | "
+                     f"{min(wall):.1f}–{max(wall):.1f} min |" if fs and wall else f"| {label} | {per} M | — | — |")
+    return "\n".join(lines)
+
+
 def _f1(v) -> str:
     return "—" if v is None else f"{v:.1f}"
 
@@ -393,6 +412,7 @@ def memory_table(data: dict) -> str:
 
 BLOCKS: dict[str, tuple[str | None, Callable[[dict], str]]] = {
     "engine_iron": ("engine.json", engine_table),
+    "engine_iron_per_seed": ("engine.json", engine_per_seed),
     "targeting_suite": ("targeting_suite.json", targeting_table),
     "targeting_synthetic": ("targeting.json", targeting_table),
     "targeting_minecraft_iron": ("targeting_minecraft_iron.json", targeting_table),
