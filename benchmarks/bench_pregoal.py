@@ -72,13 +72,20 @@ def geometric_mean(log_ratios, rng: np.random.Generator) -> dict:
     return out
 
 
-def world_traits(world: str) -> dict:
-    """What a generated world's structure says, for slicing the family (never used by a run): the
-    size of the goal's ancestry, whether an OR is on it, and how many distractors need an ancestor."""
+def world_traits(world: str) -> dict | None:
+    """What a crafting world's structure says, for slicing the family (never used by a run): the
+    size of the goal's ancestry, whether an OR is on it, and how many distractors need an ancestor.
+    None for a world that is not a recipe book (its pairs join only the targeting slices)."""
     from hrc.envs.generated import world_roles
     from hrc.envs.specs import book_for, parse_env_spec
     from hrc.graphs import OR
-    book = book_for(parse_env_spec(world))
+    try:
+        spec = parse_env_spec(world)
+        if spec.kind not in ("generated", "recipes", "minecraft", "minicraft"):
+            return None
+        book = book_for(spec)
+    except (ValueError, OSError):
+        return None
     roles = world_roles(book)
     g = book.subgoal_graph()
     return {"ancestry": len(roles["ancestry"]),
@@ -93,17 +100,21 @@ def slices(per_pair: list[dict], rng: np.random.Generator) -> dict:
     if not per_pair:
         return {}
     traits = {p["world"]: world_traits(p["world"]) for p in per_pair}
-    median = float(np.median([t["ancestry"] for t in traits.values()]))
+    known = [t for t in traits.values() if t is not None]
     tests = {
         "targeting matters (oracle ≤ 0.8 × random)": lambda p, t: p.get("targeting_matters", False),
         "targeting cannot matter": lambda p, t: not p.get("targeting_matters", False),
-        "an OR on the ancestry": lambda p, t: t["or_on_ancestry"],
-        "AND-only ancestry": lambda p, t: not t["or_on_ancestry"],
-        f"ancestry ≤ {median:g} items": lambda p, t: t["ancestry"] <= median,
-        f"ancestry > {median:g} items": lambda p, t: t["ancestry"] > median,
-        "distractors need an ancestor": lambda p, t: t["needs_ancestor"] > 0,
-        "no distractor needs an ancestor": lambda p, t: t["needs_ancestor"] == 0,
     }
+    if known:
+        median = float(np.median([t["ancestry"] for t in known]))
+        tests.update({
+            "an OR on the ancestry": lambda p, t: t is not None and t["or_on_ancestry"],
+            "AND-only ancestry": lambda p, t: t is not None and not t["or_on_ancestry"],
+            f"ancestry ≤ {median:g} items": lambda p, t: t is not None and t["ancestry"] <= median,
+            f"ancestry > {median:g} items": lambda p, t: t is not None and t["ancestry"] > median,
+            "distractors need an ancestor": lambda p, t: t is not None and t["needs_ancestor"] > 0,
+            "no distractor needs an ancestor": lambda p, t: t is not None and t["needs_ancestor"] == 0,
+        })
     out = {}
     for name, keep in tests.items():
         part = [p for p in per_pair if keep(p, traits[p["world"]])]

@@ -46,3 +46,21 @@ def test_the_families_are_the_generators():
     assert len(ev) == 40 and all(int(w.split("seed=")[1].split(",")[0]) >= 1000 for w in ev)
     with pytest.raises(ValueError, match="unknown family"):
         bench.family_worlds("test", 1)
+
+
+def test_slices_and_the_comparison_with_the_base_loop():
+    table = pd.DataFrame([
+        row("w1", "hybrid", 300.0, 1), row("w1", "random", 400.0, 4), row("w1", "oracle-hybrid", 200.0, 0),
+        row("w2", "hybrid", 500.0, 2), row("w2", "random", 500.0, 2), row("w2", "oracle-hybrid", 480.0, 0),
+    ])
+    rng = np.random.default_rng(0)
+    got = bench.summarize(table, budget=1000, rng=rng)
+    # w1 and w2 are not recipe books: they join only the targeting slices (w1 matters, w2 does not)
+    assert set(got["slices"]) == {"targeting matters (oracle ≤ 0.8 × random)", "targeting cannot matter"}
+    assert got["slices"]["targeting matters (oracle ≤ 0.8 × random)"]["geometric_mean"] == pytest.approx(0.75)
+    assert got["slices"]["targeting cannot matter"]["pairs"] == 1
+    base = bench.summarize(table.assign(probes_to_success=table["probes_to_success"] * 2), budget=1000, rng=rng)
+    vs = bench.versus({"base": base, "new": got}, "base", rng)
+    # the new loop's hybrid against the base loop's hybrid (twice the probes on both worlds): 0.5
+    assert vs["new hybrid / base hybrid"]["geometric_mean"] == pytest.approx(0.5)
+    assert vs["new hybrid / base hybrid"]["pairs"] == 2 and "base hybrid / base hybrid" not in vs
