@@ -13,15 +13,6 @@ primitive actions whose transitions are recorded.
   Each exploration segment then holds a growing set of interventions, so an AND subgoal
   with k parents on k separate branches is made by random steps once all k are held.
 
-Decision (``chain``, how many segments a discover trajectory has): default ``None`` = every
-member of the intervention set. A later segment whose targets are all held already (made
-on the way, as prerequisites of earlier members) is skipped: it would intervene on nothing
-new. The cost grows with |IS|² per discover call (|IS| members × |IS| segments × Δ);
-``chain`` caps it. The former default (2) held at most two members
-together, and an AND with 3 parents on separate branches was never discovered: on
-``recipes:hrc/data/hard/and3_branches.json`` SSD missed all 3 of lantern's parents with
-chain 2 and finds all 3 with the full chain (the README's measured figures has the figures).
-
 * A recovery (:mod:`hrc.engine.recovery`) serves its queued candidates with
   :func:`targeted_plans`; a recovery with nothing reachable uses :func:`empty_plans`.
 
