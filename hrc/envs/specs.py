@@ -12,9 +12,11 @@ semi-er    synthetic world over semi-Erdős–Rényi G(n, p): n=, c= (same optio
 graph      synthetic world over a graph file: ``graph:PATH`` (noise=, false=, goal=, max_steps=)
 generated  a crafting world drawn from a seed: ``generated:seed=K`` (depth=, roots=, distractors=,
            shared=, or_frac=, fanin=, twins=, stations=, grid=; see :mod:`hrc.envs.generated`)
+crafter    Crafter on the ``crafter`` package (extra ``hrc[crafter]``): goal=, max_steps=, size=,
+           world_seed=, creatures=on|off, worlds= (see :mod:`hrc.envs.crafter_world`)
 ========== ============================================================================
 
-Every kind also takes ``hidden=`` (a fraction of the non-goal subgoals, e.g. ``hidden=0.2``, or
+Every kind but ``crafter`` also takes ``hidden=`` (a fraction of the non-goal subgoals, e.g. ``hidden=0.2``, or
 names joined by ``+``, e.g. ``hidden=stick+coal``) and ``hidden_seed=`` (default: the factory's
 ``seed``, else 0): :func:`make_batched` then returns a :class:`~hrc.envs.hidden_world.HiddenEVWorld`.
 
@@ -33,6 +35,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from hrc.graphs import GraphError, SubgoalGraph, load_graph, semi_er_graph, tree_graph
+from hrc.envs import crafter_world
 from hrc.envs.generated import KEYS as GENERATED_KEYS, generated_book, resolve_params as generated_params
 from hrc.envs.recipes import RecipeBook, builtin_book, load_recipe_book
 from hrc.limits import (MAX_EPISODE_STEPS, MAX_JSON_DEPTH, MAX_NUM_ENVS, MAX_SEED, MAX_SPEC_CHARS, check_count,
@@ -40,7 +43,8 @@ from hrc.limits import (MAX_EPISODE_STEPS, MAX_JSON_DEPTH, MAX_NUM_ENVS, MAX_SEE
 
 CRAFTING_KINDS = ("minecraft", "minicraft", "recipes", "generated")
 SYNTHETIC_KINDS = ("tree", "semi-er", "graph")
-KINDS = CRAFTING_KINDS[:-1] + SYNTHETIC_KINDS + ("generated",)  # listed last in messages, after the older kinds
+CRAFTER_KIND = "crafter"
+KINDS = CRAFTING_KINDS[:-1] + SYNTHETIC_KINDS + ("generated", CRAFTER_KIND)  # listed last, after the older kinds
 PATH_KINDS = ("recipes", "graph")
 _HIDDEN_KEYS = ("hidden", "hidden_seed")  # see hrc.graphs.hidden.choose_hidden
 _CRAFT_KEYS = ("goal", "layout", "max_steps", "counts") + _HIDDEN_KEYS
@@ -51,6 +55,9 @@ VALID_KEYS = {
     "semi-er": ("n", "c", "types", "seed") + _SYN_KEYS,
     "graph": ("path",) + _SYN_KEYS,
     "generated": GENERATED_KEYS + _CRAFT_KEYS,
+    # Decision: no hidden= for Crafter: its observation shows the inventory counts, which would give a hidden
+    # achievement away (docs/crafter.md)
+    CRAFTER_KIND: crafter_world.KEYS,
 }
 REQUIRED_KEYS = {"tree": ("b", "d"), "semi-er": ("n", "c"), "recipes": ("path",), "graph": ("path",),
                  "generated": ("seed",)}
@@ -72,6 +79,9 @@ ENV_SPECS: list[tuple[str, str, tuple[str, ...]]] = [
     ("generated:seed=0", "a crafting world (hrc/CraftingWorld-v0) drawn from a seed: a 4-deep goal, 6 roots, "
                          "6 distractors; options depth=, roots=, distractors=, shared=, or_frac=, fanin=, twins=, "
                          "stations=, grid=; seeds 0-999 develop, 1000+ evaluate", ("any item (default: the drawn goal)",)),
+    ("crafter", "Crafter (crafter==1.8.3, extra hrc[crafter]): 17 achievements from its requirement table, "
+                "local semantic view; options max_steps=250, size=64, world_seed=, creatures=on|off, worlds=16",
+     ("any achievement of the requirement table, e.g. collect_stone (default: collect_diamond)",)),
 ]
 
 
@@ -203,6 +213,8 @@ def check_world_params(kind: str, params: dict[str, Any]) -> None:
             raise ValueError(f"goal must be a subgoal name, got {g!r}")
     if "counts" in params and not isinstance(params["counts"], dict):
         raise ValueError(f"counts must map object names to integers, got {params['counts']!r}")
+    if kind == CRAFTER_KIND:
+        crafter_world.check_params(params)
 
 
 def _check_hidden_seed(hseed: Any) -> None:
@@ -262,9 +274,16 @@ def _goal(goal: Any, names: tuple[str, ...]) -> str | int | None:
 
 
 def world_args(spec: str | EnvSpec, **options) -> tuple[str, Any, dict[str, Any]]:
-    """Resolve a spec + options to ("crafting", book, kwargs) or ("synthetic", graph, kwargs)."""
+    """Resolve a spec + options to ("crafting", book, kwargs), ("synthetic", graph, kwargs) or
+    ("crafter", graph, kwargs)."""
     es = _merged(spec, options)
     p = {k: v for k, v in es.params.items() if k not in _HIDDEN_KEYS}  # hidden: see hidden_request
+    if es.kind == CRAFTER_KIND:
+        graph = crafter_world.crafter_graph()
+        kw = {k: p[k] for k in crafter_world.KEYS if k in p}
+        kw["goal"] = _goal(p.get("goal", crafter_world.DEFAULT_GOAL), graph.names)
+        _check_max_steps(kw)
+        return CRAFTER_KIND, graph, kw
     if es.is_crafting:
         book = book_for(es)
         kw = {k: p[k] for k in ("layout", "counts", "max_steps") if k in p}
@@ -312,6 +331,8 @@ def make_batched(spec: str | EnvSpec, num_envs: int = 1, seed: int | None = None
     try:
         if family == "crafting":
             world = BatchedCraftingWorld(source, num_envs, seed, rng=rng, **kw)
+        elif family == CRAFTER_KIND:
+            world = crafter_world.CrafterWorld(num_envs, seed, rng=rng, **kw)
         else:
             world = BatchedSyntheticWorld(source, num_envs, seed, rng=rng, **kw)
     except TypeError as e:  # e.g. a string where a number belongs
