@@ -117,6 +117,28 @@ def test_graph_html_is_self_contained_and_shaped():
     assert G.view_from_key(view.key()).key() == view.key()
 
 
+def test_served_graph_page_loads_vis_network_from_the_app_server_only(tmp_path):
+    # In line, every page carries vis-network (hundreds of kB, compiled again in each pane); served,
+    # the page is small and its only scripts and styles are the app server's own copies of pyvis's.
+    import re
+
+    g = iron_chain_graph()
+    view = G.overlay_view(g, discoverable_parents(g), [("A", "wood")], ["wood"], ["stone"], [])
+    url = G.served_assets(tmp_path)
+    assert url == "/app/static/pyvis"
+    for rel in G.SERVED_FILES:
+        assert (tmp_path / "pyvis" / rel).stat().st_size > 1000
+    served, inline = G.graph_to_html(view, url), G.graph_to_html(view)
+    assert len(served) < 50_000 < len(inline)
+    refs = re.findall(r'(?:src|href)="([^"]*)"', served)
+    assert sorted(refs) == sorted(f"{url}/{rel}" for rel in G.SERVED_FILES)
+    assert "vis.DataSet" in served and "stone pickaxe" in served
+    # A folder that cannot be written: the pages stay self-contained.
+    blocked = tmp_path / "file"
+    blocked.write_text("not a folder")
+    assert G.served_assets(blocked) is None
+
+
 def test_layout_handles_500_nodes_with_distinct_positions():
     g = semi_er_graph(500, 0.5, seed=1)
     view = G.overlay_view(g, discoverable_parents(g), [], [], [], [])

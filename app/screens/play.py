@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import streamlit as st
 
+from app.screens.explore_panels.graph import graph_html
 from app.screens.explore_settings import DEFAULT_GOAL_MINECRAFT, minecraft_goals
 from app.views import graph_view as G
 from app.views import world as W
@@ -22,9 +23,6 @@ ACTIONS = (("Up", ":material/arrow_upward:", 0, "Up"), ("Down", ":material/arrow
 K_WORLD, K_SPEC, K_LOG, K_MSG = "play_world", "play_spec", "play_log", "play_msg"
 
 
-@st.cache_data(show_spinner=False, max_entries=64)
-def _graph_html(key: str) -> str:
-    return G.graph_to_html(G.view_from_key(key))
 
 
 def _spec() -> str:
@@ -141,7 +139,7 @@ def render() -> None:
         st.markdown("##### Subgoal graph")
         gv = G.overlay_view(graph, graph, graph.edge_names(include_action=True), intervened=(),
                             controllable=held, reachable=ready, show="truth", height=440)
-        st.iframe(_graph_html(gv.key()), height=G.iframe_height(gv))
+        st.iframe(graph_html(gv.key()), height=G.iframe_height(gv))
         st.caption("green: held · orange: can be made now · grey: not yet possible · ◎ the final goal")
         c1, c2 = st.columns([2, 1], vertical_alignment="bottom")
         if ss.get("play_target") not in graph.names:

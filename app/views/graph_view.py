@@ -412,13 +412,63 @@ def bent_edges(view: GraphView) -> dict[tuple[str, str], dict]:
     return out
 
 
-def graph_to_html(view: GraphView) -> str:
-    """A self-contained HTML page (pyvis / vis-network, in line, no external resources)."""
+STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
+"""Streamlit's static folder of the app (``server.enableStaticServing``), served at ``/app/static/``."""
+SERVED_FILES = ("vis-9.0.4/vis-network.min.js", "vis-9.0.4/vis-network.css", "bindings/utils.js")
+"""pyvis's own copies of vis-network and its helper script, as the app's server serves them."""
+_SERVED: dict[Path, str | None] = {}
+
+
+def served_assets(static_dir: Path = STATIC_DIR) -> str | None:
+    """The URL folder from which the app's server serves vis-network, or None (then each page carries it in line).
+
+    Decision: a graph page in line carries 0.7 MB of vis-network; every Explore redraw sent it twice
+    (discovered and truth) over the websocket and Chromium compiled it again in each pane. Served
+    from the app's own server (never a CDN: the app works offline), a page is a few kB and the
+    browser compiles the script once and keeps it. The files are copied from the installed pyvis
+    (so they always match it) into ``app/static/pyvis/``, once per process; where the folder cannot
+    be written, pages stay self-contained."""
+    if static_dir not in _SERVED:
+        _SERVED[static_dir] = _copy_pyvis_assets(static_dir)
+    return _SERVED[static_dir]
+
+
+def _copy_pyvis_assets(static_dir: Path) -> str | None:
+    import pyvis
+
+    lib = Path(pyvis.__file__).resolve().parent / "lib"
+    out = static_dir / "pyvis"
+    try:
+        for rel in SERVED_FILES:
+            src, dst = lib / rel, out / rel
+            raw = src.read_bytes()
+            if not dst.is_file() or dst.read_bytes() != raw:
+                dst.parent.mkdir(parents=True, exist_ok=True)
+                tmp = dst.with_name(dst.name + ".tmp")
+                tmp.write_bytes(raw)
+                tmp.replace(dst)   # a server reading the file sees the old one or the new one
+    except OSError:
+        return None
+    return "/app/static/pyvis"
+
+
+def _served_tags(url: str) -> str:
+    js, css, utils = (f"{url}/{rel}" for rel in SERVED_FILES)
+    return (f'<link rel="stylesheet" href="{css}" type="text/css" />'
+            f'<script src="{js}"></script><script src="{utils}"></script>')
+
+
+def graph_to_html(view: GraphView, assets_url: str | None = None) -> str:
+    """The HTML page of a graph (pyvis / vis-network, physics off, fixed layout).
+
+    ``assets_url`` None: self-contained, vis-network in line (a file that opens anywhere, a test).
+    Otherwise the folder the app's server serves vis-network from (:func:`served_assets`); no tag
+    ever points outside the machine."""
     from pyvis.network import Network  # imported here: only pages that draw graphs pay for it
 
     big = len(view.nodes) >= LARGE_GRAPH_NODES
-    net = Network(height=f"{view.height}px", width="100%", directed=True, cdn_resources="in_line",
-                  bgcolor="#ffffff")
+    net = Network(height=f"{view.height}px", width="100%", directed=True,
+                  cdn_resources="in_line" if assets_url is None else "local", bgcolor="#ffffff")
     net.templateEnv = _template_env(net.templateEnv)
     pos = layered_positions(view)
     for n in view.nodes:
@@ -446,7 +496,8 @@ def graph_to_html(view: GraphView) -> str:
     }
     net.set_options(json.dumps(options))
     html = strip_external(net.generate_html())
-    return html.replace("</head>", _EXTRA_CSS + "</head>", 1)
+    extra = _EXTRA_CSS if assets_url is None else _served_tags(assets_url) + _EXTRA_CSS
+    return html.replace("</head>", extra + "</head>", 1)
 
 
 def iframe_height(view: GraphView) -> int:

@@ -18,15 +18,21 @@ K_MODE = "ex_graph_mode"
 
 
 @st.cache_data(show_spinner=False, max_entries=256, persist="disk")
-def _graph_html_cached(key: str, renderer: str) -> str:
-    return G.graph_to_html(G.view_from_key(key))
+def _graph_html_cached(key: str, renderer: str, assets_url: str | None) -> str:
+    return G.graph_to_html(G.view_from_key(key), assets_url)
+
+
+def assets_url() -> str | None:
+    """Where the pages load vis-network from: the app's server when it serves static files (the
+    app's config turns it on), else None (in line)."""
+    return G.served_assets() if st.get_option("server.enableStaticServing") else None
 
 
 def graph_html(key: str) -> str:
     """The graph page for a view, cached in memory and on disk (Streamlit's cache folder), so a
     restarted server draws the default page without importing pyvis. ``RENDERER_VERSION`` (a hash
     of graph_view.py) keys the cache: a changed renderer never serves an old picture."""
-    return _graph_html_cached(key, G.RENDERER_VERSION)
+    return _graph_html_cached(key, G.RENDERER_VERSION, assets_url())
 
 
 def md_bold(text: str) -> str:
