@@ -412,6 +412,7 @@ class CrafterWorld(FullyObservedDefaults):
                                                                               for c in self._object_classes)
         self.n_classes = len(self.class_names)
         self._eye = np.eye(self.n_classes, dtype=np.float32)
+        self._view_buf = np.empty((LOCAL[0] * LOCAL[1], self.n_classes), dtype=np.float32)
         self.view_features = LOCAL[0] * LOCAL[1] * self.n_classes
         self.n_features = self.view_features + 4 + len(self.inventory_names) + 1
         self.obs_dim = self.n_features + self.n_subgoals
@@ -423,6 +424,7 @@ class CrafterWorld(FullyObservedDefaults):
         self._last_action = np.full(B, -1, dtype=np.int64)
         self._acted = np.zeros(B, dtype=bool)
         self._dead = np.zeros(B, dtype=bool)
+        self._ach_total = [0] * B
         self._map_index = np.full(B, -1, dtype=np.int64)
         self._obs = np.zeros((B, self.obs_dim), dtype=np.float32)
         self.reset()
@@ -448,6 +450,7 @@ class CrafterWorld(FullyObservedDefaults):
             snap = self._snapshot(b)
             self._sims[b].start(snap, int(self._rng.integers(0, MAX_WORLD_SEED + 1)))
             self._bits[b] = False
+            self._ach_total[b] = 0
             self._t[b] = 0
             self._last_action[b] = -1
             self._acted[b] = False
@@ -471,10 +474,13 @@ class CrafterWorld(FullyObservedDefaults):
             sim = self._sims[b]
             sim.step(act)
             ach = sim._player.achievements
-            bits = self._bits[b]
-            for i, name in enumerate(names):
-                if not bits[i] and ach[name] > 0:
-                    bits[i] = True
+            total = sum(ach.values())
+            if total != self._ach_total[b]:      # an achievement counted this step: read the EVs again
+                self._ach_total[b] = total
+                bits = self._bits[b]
+                for i, name in enumerate(names):
+                    if not bits[i] and ach[name] > 0:
+                        bits[i] = True
             self._acted[b] = self._is_op[act]
             if sim._player.health <= 0:   # a death ends the episode (module docstring)
                 self._dead[b] = True
@@ -495,13 +501,13 @@ class CrafterWorld(FullyObservedDefaults):
         xa, xb, ya, yb = max(0, x0), min(A, x0 + LOCAL[0]), max(0, y0), min(A, y0 + LOCAL[1])
         ids[xa - x0: xb - x0, ya - y0: yb - y0] = cw._mat_map[xa:xb, ya:yb]
         sub = cw._obj_map[xa:xb, ya:yb]
-        if sub.any():
-            objs = cw._objects
-            for i, j in zip(*np.nonzero(sub)):
-                ids[xa - x0 + i, ya - y0 + j] = self._class_id[type(objs[sub[i, j]])]
+        objs = cw._objects
+        for i, j in zip(*np.nonzero(sub)):
+            ids[xa - x0 + i, ya - y0 + j] = self._class_id[type(objs[sub[i, j]])]
         row = self._obs[b]
         V = self.view_features
-        row[:V] = self._eye[ids.reshape(-1)].reshape(-1)
+        np.take(self._eye, ids.reshape(-1), axis=0, out=self._view_buf)
+        row[:V] = self._view_buf.reshape(-1)
         row[V: V + 4] = 0.0
         row[V + self._facings.index(tuple(int(v) for v in player.facing))] = 1.0
         k = V + 4
