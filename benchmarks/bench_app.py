@@ -297,8 +297,21 @@ def _plain_run(world: str, cap_s: float) -> dict:
 
 
 def _pick_world(page, choice: str) -> None:
-    page.locator("[data-testid='stSidebar'] [data-testid='stSelectbox']").first.click()
+    """Choose ``choice`` as the Environment and apply it with Reset, as a user does: a finished run stays on
+    screen (marked "changed: Reset to apply") until the sidebar is applied."""
+    page.wait_for_selector(IDLE, timeout=120_000)
+    box = page.locator("[data-testid='stSidebar'] [data-testid='stSelectbox']").first
+    box.locator("input:not([disabled])").wait_for(timeout=120_000)  # disabled while a run is on
+    box.click()
     page.get_by_role("option", name=choice, exact=True).click()
+    page.wait_for_selector(IDLE, timeout=120_000)
+    reset = page.get_by_role("button", name="Reset")
+    changed = page.get_by_test_id("stSidebar").get_by_text("changed: Reset to apply")
+    with contextlib.suppress(Exception):
+        changed.first.wait_for(timeout=10_000)
+    if changed.count():
+        reset.click()
+        changed.first.wait_for(state="detached", timeout=60_000)
     page.wait_for_selector(IDLE, timeout=120_000)
 
 
