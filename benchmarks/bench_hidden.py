@@ -231,7 +231,7 @@ def main(argv=None) -> int:
     p.add_argument("--name", default="hidden", help="results file stem (smoke runs: another name)")
     p.add_argument("--report-only", action="store_true")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="an HRCConfig override passed to every new run (e.g. episode_memory=off; use its own --name)")
+                   help="an HRCConfig override passed to every new run (e.g. recovery.episode_memory=off; use its own --name)")
     a = p.parse_args(argv)
     goals = [g.strip() for g in a.goals.split(",") if g.strip()]
     fractions = [float(f) for f in a.fractions.split(",") if f.strip()]

@@ -1,9 +1,9 @@
-"""The episode memory's cost and benefit (HRCConfig.episode_memory): training probes to success 0.5
+"""The episode memory's cost and benefit (RecoveryConfig.episode_memory): training probes to success 0.5
 with the memory off, on from the start, and shown once the run's own failures ask for it, in worlds
 with and without hidden EVs.
 
 Each case is one ``hrc run`` folder; ``--from-runs NAME=DIR ...`` summarises folders already made
-(``hrc run --env E --set episode_memory=MODE --out DIR``) without running anything, and records each
+(``hrc run --env E --set recovery.episode_memory=MODE --out DIR``) without running anything, and records each
 folder's configuration and code version, so a reader sees which code made each figure. Without
 ``--from-runs`` the default cases are run one at a time into ``--out``.
 
@@ -43,7 +43,7 @@ def run_case(out: Path, world: str, hidden: str | None, mode: str, seed: int) ->
         return folder
     cmd = [sys.executable, "-m", "hrc.cli", "run", "--env", world, "--rule", "hybrid", "--seed", str(seed),
            "--budget", str(BUDGET[world]),
-           "--set", f"episode_memory={mode}", "--out", str(folder), "--quiet"]
+           "--set", f"recovery.episode_memory={mode}", "--out", str(folder), "--quiet"]
     if hidden:
         cmd[4:4] = ["--hidden", hidden]
     subprocess.run(cmd, check=True, cwd=ROOT)
@@ -54,7 +54,8 @@ def row(name: str, folder: Path) -> dict:
     s = provenance.read_summary(folder) or {}
     cfg = s.get("config") or {}
     hidden = (cfg.get("env_options") or {}).get("hidden")
-    return {"case": name, "env": cfg.get("env"), "hidden": hidden, "episode_memory": cfg.get("episode_memory"),
+    memory = (cfg.get("recovery") or {}).get("episode_memory", cfg.get("episode_memory"))   # grouped, or flat
+    return {"case": name, "env": cfg.get("env"), "hidden": hidden, "episode_memory": memory,
             "seed": cfg.get("seed"), "training_probes_to_success": s.get("training_probes_to_success"),
             "final_success": s.get("final_success"), "finish_reason": s.get("finish_reason"),
             "memory_shown": s.get("memory_shown"), "code_version": s.get("code_version"), "config": cfg,

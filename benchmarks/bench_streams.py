@@ -2,10 +2,15 @@
 keep every hash (``--reference`` an earlier JSON of this script: each case is compared with it).
 
     .venv/bin/python benchmarks/bench_streams.py [--reference benchmarks/results/streams.json] [--cases tree,iron]
+    .venv/bin/python benchmarks/bench_streams.py --check      # compare with results/streams.json, write nothing
 
 Each case is one run to its end (the budgets keep the whole set to a few CPU minutes); the hash is
 the SHA-256 of its events as JSON with the timing fields (``wall``, ``fit_seconds``) removed, so the
-same code gives the same hash on any machine with the same library versions. The cases cover the
+same code gives the same hash on any machine with the same library versions. What is hashed is the
+events alone (choices, samplings, graphs, training results, evaluations, the end): no event carries
+the configuration, so renaming or regrouping settings leaves a hash as it was, and a changed hash
+always means a changed decision or count. ``--check`` exits 1 naming the cases whose hash differs
+from the reference's. The cases cover the
 event kinds and the loop's branches: a tree, Mini-Craft, Mini-Craft with a hidden EV (recoveries,
 episode memory), the distractors8 recipe book (recoveries, set-asides), a generated world under
 ``reachable_training=on-demand`` and 2D-Minecraft iron (a budget-capped part).
@@ -59,7 +64,11 @@ def main() -> int:
     ap.add_argument("--cases", default=",".join(CASES), help="comma list of case names")
     ap.add_argument("--reference", default=None, help="an earlier JSON of this script to compare with")
     ap.add_argument("--results", default=str(RESULTS))
+    ap.add_argument("--check", action="store_true",
+                    help="compare with --reference (default: the results file) and write nothing; exit 1 on a difference")
     args = ap.parse_args()
+    if args.check and args.reference is None:
+        args.reference = args.results
     names = [c for c in args.cases.split(",") if c]
     unknown = [c for c in names if c not in CASES]
     if unknown:
@@ -78,6 +87,10 @@ def main() -> int:
         print(f"{name:>24}: {c['hash']} ({c['events']} events, {c['seconds']} s)"
               + (f"  reference {'same' if c['reference']['same'] else 'DIFFERENT'}" if "reference" in c else ""),
               flush=True)
+    if args.check:
+        differ = [n for n, c in cases.items() if not c.get("reference", {}).get("same")]
+        print("every hash is the reference's" if not differ else f"DIFFERENT from the reference: {', '.join(differ)}")
+        return 1 if differ else 0
     out = {"cases": cases, "provenance": provenance.finish(record)}
     Path(args.results).write_text(json.dumps(out, indent=1) + "\n")
     print(f"wrote {args.results}; {provenance.describe(out['provenance'])}")

@@ -233,7 +233,7 @@ def _size(v) -> str:
 
 def limits_table(_data=None) -> str:
     """Every bound of hrc/limits.py in source order, grouped by its section comment: name, value and
-    the constant's own docstring; then the per-field maxima of HRCConfig and PolicyConfig."""
+    the constant's own docstring; then the per-field maxima of HRCConfig and its groups."""
     import ast
 
     sys.path.insert(0, str(ROOT))
@@ -270,7 +270,9 @@ def limits_table(_data=None) -> str:
             doc = " ".join(nxt.value.value.split())
         doc = re.sub(r"``(.+?)``", r"`\1`", doc).replace("|", "\\|")
         out.append(f"| `{name}` | {_size(value)} | {doc} |")
-    for name, owner in (("CONFIG_MAXIMA", "HRCConfig"), ("POLICY_MAXIMA", "PolicyConfig (`policy.X`)")):
+    for name, owner in (("CONFIG_MAXIMA", "HRCConfig"), ("RANKING_MAXIMA", "RankingConfig (`ranking.X`)"),
+                        ("RECOVERY_MAXIMA", "RecoveryConfig (`recovery.X`)"),
+                        ("POLICY_MAXIMA", "PolicyConfig (`policy.X`)")):
         out += ["", f"### `{name}`: the largest value of each {owner} field", "", "| field | at most |", "|---|---|"]
         for field, bound in getattr(limits, name).items():
             out.append(f"| `{field}` | {_size(bound)} |")

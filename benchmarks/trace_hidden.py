@@ -18,7 +18,6 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from hrc.engine import HRCConfig, HRCEngine  # noqa: E402
-from hrc.policies.config import PolicyConfig  # noqa: E402
 
 
 def main() -> None:
@@ -28,7 +27,8 @@ def main() -> None:
     ap.add_argument("--hidden")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--budget", type=int, default=100_000)
-    ap.add_argument("--set", action="append", default=[], help="HRCConfig field=value (ints/floats/strings)")
+    ap.add_argument("--set", action="append", default=[], help="HRCConfig field=value (ints/floats/strings; ranking.X, recovery.X, "
+                                                                    "policy.X in groups)")
     ap.add_argument("--quiet", action="store_true", help="only the summary line")
     a = ap.parse_args()
     opts = {}
@@ -37,21 +37,18 @@ def main() -> None:
             opts["hidden"] = float(a.hidden)
         except ValueError:
             opts["hidden"] = a.hidden.split("+")
-    extra, pol = {}, {}
+    settings: dict = {}
     for kv in a.set:
         k, v = kv.split("=", 1)
         try:
             v = json.loads(v)
         except json.JSONDecodeError:
             pass
-        if k.startswith("policy."):
-            pol[k[len("policy."):]] = v
-        else:
-            extra[k] = v
+        group, _, name = k.rpartition(".")   # ranking.X, recovery.X, policy.X: into the group's object
+        (settings.setdefault(group, {}) if group else settings)[name] = v
     load0 = os.getloadavg()
-    eng = HRCEngine(HRCConfig(env=a.env, goal=a.goal, env_options=opts, seed=a.seed, budget=a.budget,
-                              rule="hybrid", discovery="ssd",
-                              policy=PolicyConfig(**pol), **extra))
+    eng = HRCEngine(HRCConfig.from_dict({**settings, "env": a.env, "goal": a.goal, "env_options": opts,
+                                         "seed": a.seed, "budget": a.budget, "rule": "hybrid", "discovery": "ssd"}))
     first05 = None
     while not eng.finished:
         d = eng.step().to_dict()

@@ -93,9 +93,9 @@ MAX_ATTEMPTS = 10_000_000
 MAX_EVAL_EPISODES = 100_000
 """Evaluation episodes (``eval_episodes``); 128 is the default."""
 MAX_RANK_ROLLOUTS = 100_000
-"""Monte-Carlo rollouts per ECE estimate (``rank_rollouts``); 256 is the default."""
+"""Monte-Carlo rollouts per ECE estimate (``ranking.rollouts``); 256 is the default."""
 MAX_RANK_ENUMERATE = 16
-"""Exhaustive subset search of the hybrid rule (``rank_max_enumerate``, the rule's ``max_enumerate``):
+"""Exhaustive subset search of the hybrid rule (``ranking.max_enumerate``, the rule's ``max_enumerate``):
 2^16 subsets × rollouts is already minutes of numpy per choice."""
 MAX_RANK_HORIZON = MAX_DELTA
 """Model steps of one ECE rollout (the rule's ``horizon``; the engine passes Δ)."""
@@ -144,18 +144,23 @@ MAX_UPLOAD_SUBGOALS = 500
 CONFIG_MAXIMA: dict[str, int] = {
     "num_envs": MAX_NUM_ENVS, "delta": MAX_DELTA, "samples_per_iteration": MAX_SAMPLES,
     "attempts_per_iteration": MAX_ATTEMPTS, "train_chunk_attempts": MAX_ATTEMPTS,
-    "goal_extra_attempts": MAX_ATTEMPTS, "eval_episodes": MAX_EVAL_EPISODES, "rank_rollouts": MAX_RANK_ROLLOUTS,
-    "rank_max_enumerate": MAX_RANK_ENUMERATE, "torch_threads": MAX_TORCH_THREADS, "budget": MAX_PROBES,
-    "n_replay": MAX_SAMPLES, "success_window": MAX_ATTEMPTS, "min_attempts": MAX_ATTEMPTS,
-    "max_stall_rounds": 1000, "stuck_horizon_growths": 6, "seed": MAX_SEED,
-    "recovery_rounds": 1000, "goal_first_rounds": 1000,
-    "empty_recovery_rounds": 1000, "empty_recovery_delta": MAX_EPISODE_STEPS,
-    "empty_recovery_min_positives": MAX_SAMPLES, "empty_recovery_max_rounds": 1000,
+    "goal_extra_attempts": MAX_ATTEMPTS, "eval_episodes": MAX_EVAL_EPISODES,
+    "torch_threads": MAX_TORCH_THREADS, "budget": MAX_PROBES,
+    "n_replay": MAX_SAMPLES, "success_window": MAX_ATTEMPTS, "min_attempts": MAX_ATTEMPTS, "seed": MAX_SEED,
 }
-"""Upper bounds of the integer fields of :class:`~hrc.engine.config.HRCConfig`."""
+"""Upper bounds of the integer top-level fields of :class:`~hrc.engine.config.HRCConfig`."""
+RANKING_MAXIMA: dict[str, int] = {"rollouts": MAX_RANK_ROLLOUTS, "max_enumerate": MAX_RANK_ENUMERATE}
+"""Upper bounds of fields of :class:`~hrc.engine.config.RankingConfig` (``ranking.X``)."""
+RECOVERY_MAXIMA: dict[str, int] = {
+    "rounds": 1000, "goal_first_rounds": 1000, "max_stall_rounds": 1000, "empty_rounds": 1000,
+    "empty_min_positives": MAX_SAMPLES, "empty_max_rounds": 1000, "empty_delta": MAX_EPISODE_STEPS,
+    "step_limit_growths": 6,
+}
+"""Upper bounds of fields of :class:`~hrc.engine.config.RecoveryConfig` (``recovery.X``)."""
 POLICY_MAXIMA: dict[str, int | float] = {
     "batch_size": MAX_BATCH_SIZE, "replay_capacity": MAX_REPLAY_CAPACITY,
-    "replay_capacity_high": MAX_REPLAY_CAPACITY, "horizon": MAX_EPISODE_STEPS, "horizon_high": MAX_EPISODE_STEPS,
+    "replay_capacity_high": MAX_REPLAY_CAPACITY, "step_limit": MAX_EPISODE_STEPS,
+    "step_limit_high": MAX_EPISODE_STEPS,
     "lr": MAX_LEARNING_RATE, "replay_ratio": MAX_REPLAY_RATIO, "grad_clip": MAX_GRAD_CLIP,
     "learning_starts": MAX_REPLAY_CAPACITY, "target_period": MAX_ATTEMPTS,
 }

@@ -155,7 +155,7 @@ def _normalised(config: dict) -> dict:
 
 
 def config_differences(want: dict, saved: dict) -> list[str]:
-    """The top-level settings whose values differ (``policy`` and ``env_options`` compared as wholes,
+    """The top-level settings whose values differ (the groups and ``env_options`` compared key by key,
     their differing keys named as ``policy.X``)."""
     want, saved = _normalised(want), _normalised(saved)
     out = []

@@ -3,28 +3,31 @@ without their timings, hand-made transitions, the exact-resume check."""
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
 from hrc.engine import HRCConfig, HRCEngine
+from hrc.engine.config import RankingConfig
 from hrc.policies import PolicyConfig
 
 VOLATILE = ("wall", "fit_seconds")  # timings: the only fields allowed to differ between identical runs
 
 SMALL = dict(env="tree:b=2,d=3", discovery="oracle", rule="hybrid", seed=3, budget=40_000, num_envs=16,
              samples_per_iteration=16, delta=10, attempts_per_iteration=200, train_chunk_attempts=100,
-             eval_episodes=16, rank_rollouts=32, goal_extra_attempts=200,
+             eval_episodes=16, ranking=RankingConfig(rollouts=32), goal_extra_attempts=200,
              policy=PolicyConfig(replay_capacity=20_000, replay_capacity_high=5_000))
 """A configuration small enough for a test: a 7-node tree on the true graph, short phases."""
 
 WIDE = dict(env="tree:b=3,d=2", rule="random", seed=1, budget=60_000, attempts_per_iteration=60,
-            train_chunk_attempts=30, rank_rollouts=16, goal_extra_attempts=60)
+            train_chunk_attempts=30, ranking=RankingConfig(rollouts=16), goal_extra_attempts=60)
 """What :func:`small_wide` changes: a tree b=3, d=2 (9 leaves, 3 middle nodes, 1 goal) and rounds of
 60 attempts, few enough that a round can end with its subgoal not yet controllable."""
 
 
 def small(**kw) -> HRCConfig:
-    """:data:`SMALL`, with ``kw`` changed."""
-    return HRCConfig(**{**SMALL, **kw})
+    """:data:`SMALL`, with ``kw`` changed (its groups copied: no two configurations share one)."""
+    return HRCConfig(**copy.deepcopy({**SMALL, **kw}))
 
 
 def small_wide(**kw) -> HRCConfig:

@@ -27,7 +27,7 @@ from hrc.engine.locks import FolderLock, FolderLockedError
 ROOT = Path(__file__).resolve().parent.parent
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
 TUNING = {"num_envs": 16, "samples_per_iteration": 16, "delta": 10, "attempts_per_iteration": 200,
-          "train_chunk_attempts": 100, "eval_episodes": 16, "rank_rollouts": 32, "goal_extra_attempts": 200}
+          "train_chunk_attempts": 100, "eval_episodes": 16, "ranking.rollouts": 32, "goal_extra_attempts": 200}
 POLICY = {"replay_capacity": 20000, "replay_capacity_high": 5000}
 
 

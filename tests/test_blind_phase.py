@@ -69,4 +69,4 @@ def test_a_real_run_records_when_the_goal_enters_d():
     per_subgoal = sum(st.probes for st in eng.state.stats.values())
     assert sum(r["chunk_probes"] for r in trained) == per_subgoal
     # an attempt cut off by the budget spends probes that no subgoal's record receives
-    assert per_subgoal <= eng.state.probes["training"] <= per_subgoal + 8 * eng.config.policy.horizon * 8
+    assert per_subgoal <= eng.state.probes["training"] <= per_subgoal + 8 * eng.config.policy.step_limit * 8

@@ -9,7 +9,7 @@ from hrc.engine.runs import RunError, load_run
 SMALL = ["--env", "tree:b=2,d=3", "--discovery", "oracle", "--rule", "hybrid", "--seed", "1", "--quiet",
          "--set", "num_envs=16", "--set", "samples_per_iteration=16", "--set", "delta=10",
          "--set", "attempts_per_iteration=200", "--set", "train_chunk_attempts=100", "--set", "eval_episodes=16",
-         "--set", "rank_rollouts=32", "--set", "policy.replay_capacity=20000"]
+         "--set", "ranking.rollouts=32", "--set", "policy.replay_capacity=20000"]
 
 
 def hrc_run(argv):

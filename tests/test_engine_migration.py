@@ -8,7 +8,7 @@ import pytest
 
 from hrc.engine import HRCConfig, HRCEngine
 from hrc.engine.checkpoint import CHECKPOINT_VERSION, CheckpointError
-from hrc.engine.migration import LATER_TAG, TAG, RetiredSetting, migrate_config
+from hrc.engine.migration import LATER_TAG, MOVED, TAG, RetiredSetting, migrate_config
 from tests.engine_fixtures import small
 
 REPO = Path(__file__).resolve().parents[1]
@@ -19,8 +19,43 @@ TODAYS_RETIRED = {"rank_model": "all-data", "rank_thin_evidence": "most-specific
                   "subset_check_activations": 0}
 
 
+def flat(config: dict) -> dict:
+    """``config`` (this engine's, as JSON) in the flat layout of version 1 to 3 recordings: every setting
+    of MOVED under its flat or older name."""
+    out = json.loads(json.dumps(config))
+    for old, new in MOVED.items():
+        group, name = new.split(".")
+        value = out[group].pop(name)
+        old_group, _, old_name = old.rpartition(".")
+        (out[old_group] if old_group else out)[old_name] = value
+    for group in ("ranking", "recovery"):
+        assert out.pop(group) == {}
+    return out
+
+
 def recorded(**kw) -> dict:
-    return {**json.loads(HRCConfig().to_json()), **TODAYS_RETIRED, **kw}
+    return {**flat(json.loads(HRCConfig().to_json())), **TODAYS_RETIRED, **kw}
+
+
+def test_a_flat_recording_moves_into_the_groups_and_a_grouped_one_is_kept():
+    today = json.loads(HRCConfig().to_json())
+    old = flat(today)
+    assert "rank_rollouts" in old and "horizon" in old["policy"] and "ranking" not in old
+    assert migrate_config(old) == today                       # every setting, under its older name
+    assert migrate_config(today) == today
+    tuned = migrate_config({**old, "rank_rollouts": 64, "policy": {**old["policy"], "horizon": 30}})
+    assert tuned["ranking"]["rollouts"] == 64 and tuned["policy"]["step_limit"] == 30
+    assert "horizon" not in tuned["policy"] and "rank_rollouts" not in tuned
+    HRCConfig.from_dict(tuned).validate()
+    with pytest.raises(ValueError, match="both rank_rollouts and ranking.rollouts"):
+        migrate_config({**today, "rank_rollouts": 64})
+
+
+def test_a_new_run_naming_a_moved_setting_is_told_its_name():
+    with pytest.raises(ValueError, match="this engine names them ranking.rollouts"):
+        HRCConfig.from_dict({"rank_rollouts": 64})
+    with pytest.raises(ValueError, match="this engine names them policy.step_limit"):
+        HRCConfig.from_dict({"policy": {"horizon": 30}})
 
 
 def test_retired_settings_at_todays_behaviour_are_dropped():
@@ -31,13 +66,13 @@ def test_retired_settings_at_todays_behaviour_are_dropped():
 
 
 def test_expressible_settings_are_converted():
-    # stuck_horizon off did what stuck_horizon_growths = 0 does
-    assert migrate_config(recorded(stuck_horizon="off"))["stuck_horizon_growths"] == 0
+    # stuck_horizon off did what recovery.step_limit_growths = 0 does
+    assert migrate_config(recorded(stuck_horizon="off"))["recovery"]["step_limit_growths"] == 0
     # auto switches did what they resolved to in that recording: on exactly when the world hid EVs
     hiding = migrate_config(recorded(stuck_horizon="auto", episode_memory="auto", env_options={"hidden": ["stone"]}))
     plain = migrate_config(recorded(stuck_horizon="auto", episode_memory="auto"))
-    assert (hiding["stuck_horizon_growths"], hiding["episode_memory"]) == (2, "on")
-    assert (plain["stuck_horizon_growths"], plain["episode_memory"]) == (0, "off")
+    assert (hiding["recovery"]["step_limit_growths"], hiding["recovery"]["episode_memory"]) == (2, "on")
+    assert (plain["recovery"]["step_limit_growths"], plain["recovery"]["episode_memory"]) == (0, "off")
     HRCConfig.from_dict(plain).validate()
 
 
@@ -45,8 +80,8 @@ def test_a_setting_the_recording_lacks_runs_as_it_ran_before_the_setting_existed
     old = recorded()
     for name in ("episode_memory", "goal_first_rounds", "stuck_horizon_growths"):
         del old[name]
-    got = migrate_config(old)
-    assert (got["episode_memory"], got["goal_first_rounds"], got["stuck_horizon_growths"]) == ("off", 0, 0)
+    got = migrate_config(old)["recovery"]
+    assert (got["episode_memory"], got["goal_first_rounds"], got["step_limit_growths"]) == ("off", 0, 0)
 
 
 @pytest.mark.parametrize("change, named", [
@@ -84,22 +119,27 @@ def test_a_new_run_asking_for_a_retired_setting_is_told_where_it_runs():
         HRCConfig.from_dict({"pacing": "shared"})
 
 
-def old_checkpoint(tmp_path, **retired) -> Path:
-    """A checkpoint of today's engine rewritten as version 2 recorded it: the retired settings in its
-    configuration and the retired loop-state fields, empty."""
+def old_checkpoint(tmp_path, version: int = 2, **retired) -> Path:
+    """A checkpoint of today's engine rewritten as ``version`` recorded it: a flat configuration, the loop
+    state's older field names and, for version 2, the retired settings in its configuration and the
+    retired loop-state fields, empty."""
     eng = HRCEngine(small())
     eng.run("intervention")
     ck = eng.save(tmp_path / "ck")
     state = json.loads((ck / "state.json").read_text())
-    state["version"] = 2
-    state["config"].update({**TODAYS_RETIRED, **retired})
-    state.update(pregoal_samplings_used=[], pregoal_sampling_due=False, zero_effect_resamples_used=[])
+    state["version"] = version
+    state["config"] = flat(state["config"])
+    state["candidates"], state["horizons"] = state.pop("reachable"), state.pop("step_limits")
+    if version == 2:
+        state["config"].update({**TODAYS_RETIRED, **retired})
+        state.update(pregoal_samplings_used=[], pregoal_sampling_due=False, zero_effect_resamples_used=[])
     (ck / "state.json").write_text(json.dumps(state))
     return ck
 
 
-def test_a_version_2_checkpoint_at_todays_behaviour_resumes_exactly(tmp_path):
-    ck = old_checkpoint(tmp_path)
+@pytest.mark.parametrize("version", [2, 3])
+def test_an_older_checkpoint_at_todays_behaviour_resumes_exactly(tmp_path, version):
+    ck = old_checkpoint(tmp_path, version)
     back = HRCEngine.load(ck)
     assert back.config == small()
     whole = HRCEngine(small())
@@ -111,7 +151,7 @@ def test_a_version_2_checkpoint_at_todays_behaviour_resumes_exactly(tmp_path):
 
     assert stream(back.events) == stream(whole.events)
     back.save(tmp_path / "again")
-    assert json.loads((tmp_path / "again" / "state.json").read_text())["version"] == CHECKPOINT_VERSION == 3
+    assert json.loads((tmp_path / "again" / "state.json").read_text())["version"] == CHECKPOINT_VERSION == 4
 
 
 def test_a_version_2_checkpoint_of_a_retired_variant_is_refused_and_left_as_it_is(tmp_path):

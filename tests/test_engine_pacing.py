@@ -1,4 +1,4 @@
-"""Pacing (each candidate its own attempts_per_iteration) and recovery (HRCConfig.recovery_rounds) of the engine loop."""
+"""Pacing (each candidate its own attempts_per_iteration) and recovery (RecoveryConfig.rounds) of the engine loop."""
 
 import json
 import tempfile
@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from hrc.engine import HRCConfig, HRCEngine, InterventionChosen, SubgoalsTrained
+from hrc.engine.config import RankingConfig, RecoveryConfig
 from hrc.sampling.plans import targeted_plans
 from tests.engine_fixtures import small_wide as small
 
@@ -61,8 +62,9 @@ def twins(recovery_rounds: int) -> HRCEngine:
     # single parent bran: its salt parent is missed and bread never trains.
     return HRCEngine(HRCConfig(env=TWINS, discovery="ssd", rule="hybrid", seed=0, budget=250_000, num_envs=32,
                                samples_per_iteration=64, delta=50, attempts_per_iteration=200,
-                               train_chunk_attempts=100, eval_episodes=32, rank_rollouts=32, goal_extra_attempts=200,
-                               new_only_fraction=0.0, recovery_rounds=recovery_rounds))
+                               train_chunk_attempts=100, eval_episodes=32, ranking=RankingConfig(rollouts=32),
+                               goal_extra_attempts=200, new_only_fraction=0.0,
+                               recovery=RecoveryConfig(rounds=recovery_rounds)))
 
 
 @pytest.mark.slow
@@ -96,13 +98,13 @@ def test_resume_at_a_recovery_continues_exactly(tmp_path):
 DISTRACTORS = "recipes:hrc/data/hard/distractors8.json"
 
 
-def distractors(goal_first_rounds: int, **kw) -> HRCEngine:
+def distractors(goal_first_rounds: int) -> HRCEngine:
     # eight roots, the goal (ingot = ore AND coal at the smelter) needs two of them; 150 attempts a
     # round let the roots learn but are too few for the goal, so its rounds end not controllable
     return HRCEngine(HRCConfig(env=DISTRACTORS, discovery="oracle", rule="oracle-hybrid", seed=0, budget=400_000,
                                num_envs=32, samples_per_iteration=32, delta=50, attempts_per_iteration=150,
-                               train_chunk_attempts=75, eval_episodes=16, rank_rollouts=32,
-                               goal_first_rounds=goal_first_rounds, **kw))
+                               train_chunk_attempts=75, eval_episodes=16, ranking=RankingConfig(rollouts=32),
+                               recovery=RecoveryConfig(goal_first_rounds=goal_first_rounds)))
 
 
 def choices_while_the_goal_trains(eng: HRCEngine, rounds: int, first_only: bool = False) -> list[str]:
@@ -123,7 +125,7 @@ def choices_while_the_goal_trains(eng: HRCEngine, rounds: int, first_only: bool 
 def test_the_reachable_goal_trains_before_any_further_choice():
     # Without goal-first the rule chooses again as soon as the goal's round ends, and with the goal's
     # parents all in IS, every candidate left is off the goal's ancestry (the oracle's 14 choices off
-    # the ancestry on this world). With it, no choice is made for goal_first_rounds rounds.
+    # the ancestry on this world). With it, no choice is made for recovery.goal_first_rounds rounds.
     ancestry = {"ore", "coal"}
     eager = distractors(0)
     chosen = choices_while_the_goal_trains(eager, 3, first_only=True)
@@ -134,9 +136,9 @@ def test_the_reachable_goal_trains_before_any_further_choice():
     assert first.state.failed_rounds[first.goal] == 2 or first.goal in first.state.controllable
     assert not first.finished or first.goal in first.state.controllable
     # its first round ended blocked (success at 0, not rising): its targeted recovery ran after that
-    # round, not after recovery_rounds (2) of them
+    # round, not after recovery.rounds (2) of them
     assert first.goal in first.state.recovered_with
-    with pytest.raises(ValueError, match="goal_first_rounds"):
+    with pytest.raises(ValueError, match="recovery.goal_first_rounds"):
         distractors(-1).config.validate()
 
 
@@ -197,7 +199,7 @@ def test_what_a_recovery_hands_the_sampler(monkeypatch):
     eng.state.recovery_queue = []
     eng.state.phase = "recover"
     ev = eng.step()
-    assert ev.subgoals == [] and seen["delta"] == eng.world.max_steps        # empty_recovery_delta 0
+    assert ev.subgoals == [] and seen["delta"] == eng.world.max_steps        # recovery.empty_delta 0
     segments = [p[0] for p in seen["plans"]]
     assert segments[:n] == [tuple(held)] * n
     assert all(len(s) == 1 for s in segments[n:2 * n])

@@ -5,6 +5,7 @@ import json
 import pytest
 
 from hrc.engine import HRCConfig, HRCEngine, InterventionChosen
+from hrc.engine.config import RankingConfig
 from hrc.ranking.data_model import AllDataModel
 from tests.engine_fixtures import assert_resume_is_exact
 from tests.engine_fixtures import small
@@ -12,9 +13,9 @@ from tests.engine_fixtures import small
 
 def test_defaults_and_bad_values():
     cfg = HRCConfig()
-    assert cfg.tie_break == "lowest-g"
-    with pytest.raises(ValueError, match=r"unknown tie_break 'oldest'; valid: lowest-g, first-accepted"):
-        HRCConfig(tie_break="oldest").validate()
+    assert cfg.ranking.tie_break == "lowest-g"
+    with pytest.raises(ValueError, match=r"unknown ranking.tie_break 'oldest'; valid: lowest-g, first-accepted"):
+        HRCConfig(ranking=RankingConfig(tie_break="oldest")).validate()
 
 
 def test_options_round_trip_through_json_and_the_cli_set():
@@ -22,12 +23,15 @@ def test_options_round_trip_through_json_and_the_cli_set():
 
     from hrc.engine.cli import build_config, register
 
-    cfg = HRCConfig(tie_break="first-accepted")
+    cfg = HRCConfig(ranking=RankingConfig(tie_break="first-accepted"))
     assert HRCConfig.from_dict(json.loads(cfg.to_json())) == cfg
     p = argparse.ArgumentParser()
     register(p.add_subparsers(dest="command"))
+    args = p.parse_args(["run", "--out", "x", "--set", "ranking.tie_break=first-accepted"])
+    assert build_config(args).ranking.tie_break == "first-accepted"
     args = p.parse_args(["run", "--out", "x", "--set", "tie_break=first-accepted"])
-    assert build_config(args).tie_break == "first-accepted"
+    with pytest.raises(ValueError, match="this engine names it ranking.tie_break"):
+        build_config(args)
 
 
 def test_the_engine_ranks_on_the_all_data_model_fitted_once_per_size_of_d():
@@ -38,7 +42,8 @@ def test_the_engine_ranks_on_the_all_data_model_fitted_once_per_size_of_d():
     assert eng._ranking_model() is eng._ranking_model()          # one fit per size of D
 
 
-@pytest.mark.parametrize("options", [dict(tie_break="first-accepted"), dict()])
+@pytest.mark.parametrize("options", [dict(ranking=RankingConfig(rollouts=32, tie_break="first-accepted")),
+                                     dict()])
 def test_checkpoint_keeps_the_options_and_resume_is_exact(tmp_path, options):
     assert_resume_is_exact(small(discovery="ssd", **options), tmp_path)
 

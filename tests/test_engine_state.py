@@ -15,7 +15,7 @@ def busy_state() -> EngineState:
     """A state with every kind of value set away from its default."""
     return EngineState(
         phase="train", iteration=3, intervened=[0, 1], controllable=[2], hierarchy={0: (), 1: (0,), 2: (0, 1)},
-        candidates=[3], set_aside={3: (2,)}, stats={3: CandidateStats(window=[True, False], attempts=2, probes=40,
+        reachable=[3], set_aside={3: (2,)}, stats={3: CandidateStats(window=[True, False], attempts=2, probes=40,
                                                                       round_attempts=2, round_probes=40,
                                                                       round_start_ratio=0.25)},
         g_costs={0: 1.0, 1: 2.0, 2: 5.0}, cum_cost=5.0, plan=[2], probes={"sampling": 10, "exploration": 20,
@@ -23,7 +23,7 @@ def busy_state() -> EngineState:
         round_attempts=7, stall_rounds=1, goal_extra_used=0, success=0.5, finish_reason=None,
         edges=[("A", "a"), ("a", "b")], trained_order=["a", "b", "c"], failed_rounds={3: 2},
         recovered_with={3: [0, 1, 2]}, recovery_queue=[3], recovery_held=[2], empty_recoveries={(0, 1): 1},
-        horizons={3: 30}, deferred=[3], demanded=[1], memory_shown=True)
+        step_limits={3: 30}, deferred=[3], demanded=[1], memory_shown=True)
 
 
 def test_every_field_round_trips_through_json():
@@ -39,7 +39,7 @@ def test_every_field_round_trips_through_json():
 def test_a_field_added_later_takes_its_default_and_a_core_field_is_required():
     data = busy_state().to_json()
     legacy = {f.name for f in fields(EngineState) if f.metadata["codec"].legacy}
-    assert {"failed_rounds", "memory_shown", "horizons"} <= legacy
+    assert {"failed_rounds", "memory_shown", "step_limits"} <= legacy
     old = {k: v for k, v in data.items() if k not in legacy}       # a checkpoint without the recovery fields
     back = EngineState.from_json(old, WORLD)
     assert back.failed_rounds == {} and back.memory_shown is False and back.intervened == [0, 1]
@@ -56,7 +56,7 @@ def test_a_field_added_later_takes_its_default_and_a_core_field_is_required():
     ("stats", {"3": {"window": [1], "attempts": 1, "probes": 1, "colour": 2}}, "unknown fields colour"),
     ("edges", [["a", "zz"]], "not a pair of this world's node names"),
     ("empty_recoveries", [[[0], 1, 2]], "expected \\[held subgoal indices, rounds\\]"),
-    ("horizons", {"3": 0}, "must be ≥ 1"),
+    ("step_limits", {"3": 0}, "must be ≥ 1"),
 ])
 def test_bad_values_are_refused_naming_the_field(key, value, words):
     data = busy_state().to_json()

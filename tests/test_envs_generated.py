@@ -228,7 +228,7 @@ def test_engine_smoke_run_on_a_generated_world_writes_its_run_files(tmp_path):
             "--rule", "hybrid", "--seed", "0", "--budget", "2500", "--quiet", "--out", str(out),
             "--set", "num_envs=16", "--set", "samples_per_iteration=16", "--set", "delta=10",
             "--set", "attempts_per_iteration=50", "--set", "train_chunk_attempts=25", "--set", "eval_episodes=16",
-            "--set", "rank_rollouts=16", "--set", "policy.replay_capacity=5000"]
+            "--set", "ranking.rollouts=16", "--set", "policy.replay_capacity=5000"]
     assert main(argv) == 0
     for name in ("events.jsonl", "curve.csv", "summary.json"):
         assert (out / name).is_file(), name

@@ -205,7 +205,8 @@ def test_upper_bounds_are_refused_with_the_bound(tmp_path, capsys, monkeypatch, 
 
 
 @pytest.mark.parametrize("setting,limit", [("num_envs", limits.MAX_NUM_ENVS), ("delta", limits.MAX_DELTA),
-                                           ("rank_max_enumerate", limits.MAX_RANK_ENUMERATE),
+                                           ("ranking.max_enumerate", limits.MAX_RANK_ENUMERATE),
+                                           ("recovery.empty_delta", limits.MAX_EPISODE_STEPS),
                                            ("policy.replay_capacity", limits.MAX_REPLAY_CAPACITY)])
 def test_run_settings_have_the_same_bounds(tmp_path, capsys, setting, limit):
     code, err = run_cli(capsys, "run", "--env", "minicraft", "--set", f"{setting}={limit + 1}",
@@ -297,9 +298,10 @@ def _rewrite_manifest(folder: Path) -> None:
 def test_checkpoint_arrays_npz_bomb_is_refused(tmp_path, monkeypatch):
     # the same bound for a checkpoint's arrays.npz
     from hrc.engine import HRCConfig, HRCEngine
+    from hrc.engine.config import RankingConfig
 
     eng = HRCEngine(HRCConfig(env="tree:b=2,d=2", discovery="oracle", num_envs=4, samples_per_iteration=4,
-                              eval_episodes=4, rank_rollouts=8, seed=0))
+                              eval_episodes=4, ranking=RankingConfig(rollouts=8), seed=0))
     eng.step()
     ck = eng.save(tmp_path / "ck") if hasattr(eng, "save") else None
     ck = Path(ck) if ck else tmp_path / "ck"

@@ -20,7 +20,7 @@ from pathlib import Path
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hrc.engine.config import HRCConfig
+from hrc.engine.config import GROUPS, HRCConfig
 from hrc.policies.config import PolicyConfig
 
 EXAMPLES = {"set_config": 350, "set_policy": 250, "upload_config": 450, "sweep_json": 250, "sweep_table": 250}
@@ -30,6 +30,7 @@ assert CASES >= 1500
 RANDOM = os.environ.get("HRC_FUZZ_RANDOM", "") not in ("", "0")
 
 CONFIG_KEYS = sorted(f.name for f in fields(HRCConfig) if f.name != "policy")
+GROUP_KEYS = [f"{g}.{f.name}" for g, cls in GROUPS.items() if g != "policy" for f in fields(cls)]
 POLICY_KEYS = sorted(f.name for f in fields(PolicyConfig))
 
 
@@ -70,7 +71,7 @@ def build(items: list[str]):
 
 
 @fuzz("set_config")
-@given(key=st.sampled_from(CONFIG_KEYS + ["policy", "env_options"]), text=RAW_TEXT)
+@given(key=st.sampled_from(CONFIG_KEYS + GROUP_KEYS + ["policy", "env_options"]), text=RAW_TEXT)
 def test_set_any_config_value(key, text):
     # the function hrc run and hrc sweep build every configuration with, then its validation
     cfg = clean(build, [f"{key}={text}"])

@@ -271,9 +271,10 @@ def checkpoint() -> Path:
     """A real checkpoint of a tiny run (built once)."""
     if "path" not in _CHECKPOINT:
         from hrc.engine import HRCConfig, HRCEngine
+        from hrc.engine.config import RankingConfig
 
         eng = HRCEngine(HRCConfig(env="tree:b=2,d=2", discovery="oracle", num_envs=4, samples_per_iteration=4,
-                                  eval_episodes=4, rank_rollouts=8, attempts_per_iteration=16,
+                                  eval_episodes=4, ranking=RankingConfig(rollouts=8), attempts_per_iteration=16,
                                   train_chunk_attempts=8, seed=0))
         for _ in range(3):
             eng.step()
@@ -317,7 +318,7 @@ def test_checkpoints(edit):
 
 
 PHASES = ("choose", "sample", "discover", "train", "evaluate", "finish", "done")
-STATE_KEYS = ("phase", "iteration", "intervened", "controllable", "hierarchy", "candidates", "set_aside", "stats",
+STATE_KEYS = ("phase", "iteration", "intervened", "controllable", "hierarchy", "reachable", "set_aside", "stats",
               "g_costs", "plan", "probes", "rng", "edges", "trained_order", "success")
 
 
@@ -453,10 +454,9 @@ def _args(**kw) -> argparse.Namespace:
 def _fields():
     from dataclasses import fields
 
-    from hrc.engine.config import HRCConfig
-    from hrc.policies.config import PolicyConfig
+    from hrc.engine.config import GROUPS, HRCConfig
 
-    return [f.name for f in fields(HRCConfig)] + [f"policy.{f.name}" for f in fields(PolicyConfig)]
+    return [f.name for f in fields(HRCConfig)] + [f"{g}.{f.name}" for g, cls in GROUPS.items() for f in fields(cls)]
 
 
 SET_VALUES = st.one_of(

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from hrc.engine import HRCConfig, HRCEngine
+from hrc.engine.config import RankingConfig
 from hrc.envs import load_recipe_book, make_batched
 
 HARD = Path(__file__).resolve().parents[1] / "hrc" / "data" / "hard"
@@ -54,7 +55,7 @@ def test_each_world_stresses_what_it_says():
 def small_hybrid(spec: str, seed: int = 0) -> HRCEngine:
     return HRCEngine(HRCConfig(env=spec, discovery="ssd", rule="hybrid", seed=seed, budget=400_000, num_envs=32,
                                samples_per_iteration=64, delta=50, attempts_per_iteration=200,
-                               train_chunk_attempts=100, eval_episodes=32, rank_rollouts=32,
+                               train_chunk_attempts=100, eval_episodes=32, ranking=RankingConfig(rollouts=32),
                                goal_extra_attempts=400, goal_target_success=0.5))
 
 

@@ -161,12 +161,13 @@ def test_the_hidden_set_follows_the_seed_not_the_rule():
 # ----------------------------------------------------------------- the loop on a hidden world
 def test_small_synthetic_run_with_one_hidden_node_reaches_the_goal():
     from hrc.engine import GraphUpdated, HRCConfig, HRCEngine
+    from hrc.engine.config import RankingConfig
     from hrc.policies import PolicyConfig
 
     # x0 -> x2 -> x6 (goal) with x2 hidden: the agent sees x0 -> x6 and must activate x2 unseen
     cfg = HRCConfig(env="tree:b=2,d=3,types=and,hidden=x2", discovery="ssd", rule="hybrid", seed=3, budget=40_000,
                     num_envs=16, samples_per_iteration=32, delta=20, attempts_per_iteration=200,
-                    train_chunk_attempts=100, eval_episodes=16, rank_rollouts=32, goal_extra_attempts=200,
+                    train_chunk_attempts=100, eval_episodes=16, ranking=RankingConfig(rollouts=32), goal_extra_attempts=200,
                     policy=PolicyConfig(replay_capacity=20_000, replay_capacity_high=5_000))
     eng = HRCEngine(cfg)
     events = eng.run("end")

@@ -1,10 +1,11 @@
-"""The method's answers to hidden EVs: episode memory (HRCConfig.episode_memory) and the
-recovery when nothing is reachable (HRCConfig.empty_recovery_rounds)."""
+"""The method's answers to hidden EVs: episode memory (RecoveryConfig.episode_memory) and the
+recovery when nothing is reachable (RecoveryConfig.empty_rounds)."""
 
 import numpy as np
 import pytest
 
 from hrc.engine import HRCConfig, HRCEngine
+from hrc.engine.config import RecoveryConfig
 from hrc.envs import make_batched
 from hrc.policies import PolicyConfig
 from hrc.policies.memory import PICKUP, EpisodeMemory
@@ -66,24 +67,25 @@ def test_memory_in_a_world_without_objects_records_the_actions_taken():
 
 
 def test_engine_policies_see_the_memory_and_discovery_does_not():
-    eng = HRCEngine(HRCConfig(env="minicraft", seed=0, num_envs=8, episode_memory="on"))
+    eng = HRCEngine(HRCConfig(env="minicraft", seed=0, num_envs=8, recovery=RecoveryConfig(episode_memory="on")))
     assert eng.learner.obs_dim == eng.world.obs_dim + 2 * eng.world.n_objects
     assert eng.runner.world.items.shape[1] == eng.n     # the runner's EVs are the world's
 
 
-def nothing_reachable(**kw) -> HRCEngine:
+def nothing_reachable(**recovery) -> HRCEngine:
     # The state in which Mini-Craft with the pickaxe hidden ended "controllable set empty" (seed 0):
     # wood and stone intervened, no candidate reachable, nothing controllable, nothing set aside.
+    # ``recovery``: RecoveryConfig settings.
     eng = HRCEngine(HRCConfig(env="minicraft", env_options={"hidden": ["pickaxe"]}, seed=0, num_envs=8,
                               samples_per_iteration=8, delta=10, policy=PolicyConfig(replay_capacity=5_000,
-                              replay_capacity_high=1_000), **kw))
-    eng.state.intervened, eng.state.controllable, eng.state.candidates, eng.state.set_aside = [0, 1], [], [], {}
-    eng.state.stall_rounds = eng.config.max_stall_rounds
+                              replay_capacity_high=1_000), recovery=RecoveryConfig(**recovery)))
+    eng.state.intervened, eng.state.controllable, eng.state.reachable, eng.state.set_aside = [0, 1], [], [], {}
+    eng.state.stall_rounds = eng.config.recovery.max_stall_rounds
     return eng
 
 
 def test_nothing_reachable_triggers_recovery_sampling_before_the_run_ends():
-    eng = nothing_reachable(empty_recovery_rounds=2, empty_recovery_max_rounds=2)
+    eng = nothing_reachable(empty_rounds=2, empty_max_rounds=2)
     for _ in range(2):   # two recoveries for this held set, then the run ends as before
         assert eng._after_evaluation() == "recover"
         eng.state.phase = "recover"
@@ -91,7 +93,7 @@ def test_nothing_reachable_triggers_recovery_sampling_before_the_run_ends():
         ev = eng.step()
         assert ev.kind == "RecoveryStarted" and ev.subgoals == [] and ev.held == ["wood", "stone"]
         assert len(eng.data_a) > n_rows and eng.state.phase == "discover"   # more data, then a refit
-        # exploration went on to the episode's end (empty_recovery_delta 0), far past Δ = 10 per trajectory
+        # exploration went on to the episode's end (recovery.empty_delta 0), far past Δ = 10 per trajectory
         assert ev.explore_probes > ev.trajectories * 4 * eng.config.delta
     assert eng._after_evaluation() == "finish" and eng.state.finish_reason == "controllable set empty"
 
@@ -117,18 +119,18 @@ def with_gold_ore_turning_on(eng, times: int) -> None:
 def test_recoveries_go_on_while_a_child_has_too_few_positives_to_decide(times, more):
     # after the 2 default rounds: 3 activations are too few for SSD to decide (go on), 25 are enough
     # (stop), none give nothing to decide (stop)
-    eng = nothing_reachable(empty_recovery_rounds=2, empty_recovery_min_positives=20)
+    eng = nothing_reachable(empty_rounds=2, empty_min_positives=20)
     eng.state.empty_recoveries = {(0, 1): 2}
     with_gold_ore_turning_on(eng, times)
     assert (eng._after_evaluation() == "recover") is more
-    eng = nothing_reachable(empty_recovery_max_rounds=2)
+    eng = nothing_reachable(empty_max_rounds=2)
     eng.state.empty_recoveries = {(0, 1): 2}
     with_gold_ore_turning_on(eng, 3)
     assert eng._after_evaluation() == "finish"      # the cap holds whatever the evidence
 
 
 def test_without_empty_recovery_the_run_ends_at_once():
-    eng = nothing_reachable(empty_recovery_rounds=0)
+    eng = nothing_reachable(empty_rounds=0)
     with_gold_ore_turning_on(eng, 3)                # undecided evidence does not matter: 0 disables
     assert eng._after_evaluation() == "finish"
 
@@ -140,9 +142,9 @@ def test_empty_recoveries_survive_a_checkpoint(tmp_path):
     assert back.state.empty_recoveries == {(0, 1): 1}
 
 
-def test_empty_recovery_rounds_is_validated():
-    with pytest.raises(ValueError, match="empty_recovery_rounds"):
-        HRCConfig(empty_recovery_rounds=-1).validate()
+def test_recovery_empty_rounds_is_validated():
+    with pytest.raises(ValueError, match="recovery.empty_rounds"):
+        HRCConfig(recovery=RecoveryConfig(empty_rounds=-1)).validate()
 
 
 def test_a_checkpoint_from_before_episode_memory_resumes_without_it(tmp_path):
@@ -150,20 +152,22 @@ def test_a_checkpoint_from_before_episode_memory_resumes_without_it(tmp_path):
     # networks were built on the observation alone, so a resume must not add the memory inputs
     import json
 
-    from tests.test_engine_migration import TODAYS_RETIRED
+    from tests.test_engine_migration import TODAYS_RETIRED, flat
 
-    eng = HRCEngine(HRCConfig(env="tree:b=2,d=2", seed=0, num_envs=8, episode_memory="off", eval_episodes=8,
+    eng = HRCEngine(HRCConfig(env="tree:b=2,d=2", seed=0, num_envs=8, eval_episodes=8,
+                              recovery=RecoveryConfig(episode_memory="off"),
                               policy=PolicyConfig(replay_capacity=5_000, replay_capacity_high=1_000)))
     eng.step()
     ck = eng.save(tmp_path / "ck")
     state_path = next(p for p in [ck / "state.json", ck.parent / "ck" / "state.json"] if p.is_file())
     state = json.loads(state_path.read_text())
+    state["config"] = flat(state["config"])
     del state["config"]["episode_memory"]
     state["config"].update(TODAYS_RETIRED)
     state["version"] = 2
     state_path.write_text(json.dumps(state))
     back = HRCEngine.load(ck)
-    assert back.config.episode_memory == "off" and back.learner.obs_dim == back.world.obs_dim
+    assert back.config.recovery.episode_memory == "off" and back.learner.obs_dim == back.world.obs_dim
 
 
 def test_twin_groups_of_a_hidden_world_are_over_its_visible_subgoals():

@@ -103,16 +103,16 @@ def test_set_value_nested_past_the_json_bound_is_refused(tmp_path):
             f"nested more than {limits.MAX_JSON_DEPTH} levels")
 
 
-def test_rank_max_enumerate_has_one_bound():
+def test_ranking_max_enumerate_has_one_bound():
     # the engine's config and the hybrid rule read the same constant: a value the config accepts ranks
-    from hrc.engine.config import HRCConfig
+    from hrc.engine.config import HRCConfig, RankingConfig
     from hrc.ranking.rules import RankOptions
 
     top = limits.MAX_RANK_ENUMERATE
-    HRCConfig(rank_max_enumerate=top).validate()
+    HRCConfig(ranking=RankingConfig(max_enumerate=top)).validate()
     RankOptions(max_enumerate=top)
-    with pytest.raises(ValueError, match=f"the limit is {top}"):
-        HRCConfig(rank_max_enumerate=top + 2).validate()
+    with pytest.raises(ValueError, match=f"ranking.max_enumerate is {top + 2}; the limit is {top}"):
+        HRCConfig(ranking=RankingConfig(max_enumerate=top + 2)).validate()
     import hrc.ranking.rules as rules
     assert not any(hasattr(rules, n) for n in ("MAX_ENUMERATE_LIMIT", "MAX_ROLLOUTS", "MAX_HORIZON"))
 

@@ -67,7 +67,7 @@ def test_hindsight_relabels_achieved_subgoals():
 def test_runner_learns_a_chain_through_options():
     world = _chain_world(num_envs=32, seed=1)
     g = world.subgoal_graph
-    cfg = PolicyConfig(horizon=4, horizon_high=3)
+    cfg = PolicyConfig(step_limit=4, step_limit_high=3)
     learner = HierarchicalDQN(world.obs_dim, world.n_subgoals, world.n_actions, cfg, seed=1)
     learner.set_hierarchy(list(g.parents), np.array(g.levels()), g.is_and)
     runner = HierarchicalRunner(world, learner, cfg, np.random.default_rng(1))

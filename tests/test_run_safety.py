@@ -26,7 +26,8 @@ from hrc.engine.runs import load_run, to_jsonable
 
 ROOT = Path(__file__).resolve().parent.parent
 TUNING = {"num_envs": 16, "samples_per_iteration": 16, "delta": 10, "attempts_per_iteration": 200,
-          "train_chunk_attempts": 100, "eval_episodes": 16, "rank_rollouts": 32, "goal_extra_attempts": 200}
+          "train_chunk_attempts": 100, "eval_episodes": 16, "goal_extra_attempts": 200}
+RANKING = {"rollouts": 32}
 POLICY = {"replay_capacity": 20000, "replay_capacity_high": 5000}
 
 
@@ -34,6 +35,8 @@ def run_args(env: str, budget: int = 30000) -> list[str]:
     args = ["--env", env, "--discovery", "oracle", "--rule", "hybrid", "--seed", "1", "--budget", str(budget), "--quiet"]
     for k, v in TUNING.items():
         args += ["--set", f"{k}={v}"]
+    for k, v in RANKING.items():
+        args += ["--set", f"ranking.{k}={v}"]
     for k, v in POLICY.items():
         args += ["--set", f"policy.{k}={v}"]
     return args
@@ -41,7 +44,7 @@ def run_args(env: str, budget: int = 30000) -> list[str]:
 
 def config(env: str, budget: int = 30000) -> HRCConfig:
     return HRCConfig.from_dict({"env": env, "discovery": "oracle", "rule": "hybrid", "seed": 1, "budget": budget,
-                                **TUNING, "policy": dict(POLICY)})
+                                **TUNING, "ranking": dict(RANKING), "policy": dict(POLICY)})
 
 
 def cli(argv, capsys) -> tuple[int, str]:

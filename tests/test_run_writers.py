@@ -87,16 +87,18 @@ def test_benchmark_runs_still_load_and_hrc_ones_fit_the_layout(three_runs):
 def test_the_shipped_runs_are_the_table_of_record_demo_at_todays_defaults():
     # assets/runs holds exactly app.record_demo.SHIPPED, each recorded with what the table says and
     # today's defaults for the rest: a default that changes makes this fail until they are re-recorded
-    # (python -m app.record_demo --shipped), so the app never shows runs of an engine that is gone
+    # (python -m app.record_demo --shipped), so the app never shows runs of an engine that is gone.
+    # A setting recorded under an older name is read under today's (hrc.engine.migration.MOVED).
     from app import runs as R
     from app.record_demo import REPLAY_TRAJECTORIES, SHIPPED
+    from hrc.engine.migration import migrate_config
 
     folders = sorted(p.name for p in R.RUNS_DIR.iterdir() if (p / "summary.json").is_file())
     assert folders == sorted(SHIPPED)
     for name, settings in SHIPPED.items():
-        recorded = load_run(R.RUNS_DIR / name).summary["config"]
+        recorded = migrate_config(json.loads(json.dumps(load_run(R.RUNS_DIR / name).summary["config"])))
         want = HRCConfig(**settings, n_replay=REPLAY_TRAJECTORIES).to_dict()
-        assert json.loads(json.dumps(recorded)) == json.loads(json.dumps(want)), name
+        assert recorded == json.loads(json.dumps(want)), name
 
 
 def test_record_demo_refuses_an_unknown_shipped_name(tmp_path):

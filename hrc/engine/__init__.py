@@ -8,7 +8,8 @@ from hrc.lazy import lazy_exports
 
 _EVENTS = ("EVENT_TYPES", "Evaluated", "Event", "Finished", "GraphUpdated", "InterventionChosen",
            "InterventionSampled", "SubgoalsTrained", "event_from_dict")
-_EXPORTS = {"HRCConfig": "hrc.engine.config", "HRCEngine": "hrc.engine.engine", "EngineState": "hrc.engine.state",
+_EXPORTS = {**{name: "hrc.engine.config" for name in ("HRCConfig", "RankingConfig", "RecoveryConfig")},
+            "HRCEngine": "hrc.engine.engine", "EngineState": "hrc.engine.state",
             "CandidateStats": "hrc.engine.candidate_stats",
             **{name: "hrc.engine.events" for name in _EVENTS}}
 __all__ = list(_EXPORTS)

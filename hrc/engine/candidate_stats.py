@@ -12,7 +12,7 @@ class CandidateStats:
     ``window``: outcomes of the last ``HRCConfig.success_window`` attempts (the success ratio is
     their mean); ``attempts`` / ``probes``: over the whole run; ``round_*``: in the current
     iteration's training round (reset when the round ends); ``round_start_ratio``: the ratio when
-    the round began (a candidate that rose by ``min_improvement`` is kept, not set aside).
+    the round began (a candidate that rose by ``recovery.min_improvement`` is kept, not set aside).
     """
 
     window: list[bool] = field(default_factory=list)

@@ -47,22 +47,25 @@ from hrc.engine.events import Evaluated, event_from_dict
 from hrc.engine.migration import RetiredSetting, migrate_config
 from hrc.engine.state import EngineState, World, check_dict, check_float, check_int
 
-CHECKPOINT_VERSION = 3
-"""3: the configuration holds only this engine's settings. 2: each file's size and SHA-256 recorded.
-Versions 1 and 2 are read through :func:`migrate_checkpoint` (hrc.engine.migration)."""
-READABLE_VERSIONS = (1, 2, 3)
+CHECKPOINT_VERSION = 4
+"""4: the configuration in groups (``ranking``, ``recovery``, ``policy.step_limit``) and the loop state's
+``reachable`` and ``step_limits``. 3: the configuration holds only this engine's settings. 2: each file's
+size and SHA-256 recorded. Versions 1 to 3 are read through :func:`migrate_checkpoint`."""
+READABLE_VERSIONS = (1, 2, 3, 4)
 FILES = ("state.json", "torch.pt", "arrays.npz", "events.jsonl")
 DATA_FILES = FILES[1:]
 
 RETIRED_STATE = ("pregoal_samplings_used", "pregoal_sampling_due", "zero_effect_resamples_used")
 """Loop-state fields of versions 1 and 2 kept only for settings :data:`hrc.engine.migration.RETIRED`; a
 checkpoint that passed the configuration's migration holds them empty, and they are dropped."""
+RENAMED_STATE = {"candidates": "reachable", "horizons": "step_limits"}
+"""Loop-state fields of versions 1 to 3 under the names this engine gives them."""
 
 
 def migrate_checkpoint(state: dict) -> dict:
-    """A version 1 or 2 ``state.json`` as version 3: its configuration through
-    :func:`hrc.engine.migration.migrate_config` (RetiredSetting, one line, when it cannot run here) and
-    the retired loop-state fields dropped. A version 3 state is returned as it is."""
+    """A version 1 to 3 ``state.json`` as version 4: its configuration through
+    :func:`hrc.engine.migration.migrate_config` (RetiredSetting, one line, when it cannot run here), the
+    retired loop-state fields dropped and the renamed ones moved. A version 4 state is returned as it is."""
     if state.get("version") == CHECKPOINT_VERSION:
         return state
     out = dict(state, version=CHECKPOINT_VERSION, config=migrate_config(state.get("config")))
@@ -70,6 +73,11 @@ def migrate_checkpoint(state: dict) -> dict:
         value = out.pop(name, None)
         if value:   # only a retired mechanism fills them, and its setting was refused above
             raise ValueError(f"state field {name} holds {value!r} in a run whose settings never use it")
+    for old, new in RENAMED_STATE.items():
+        if old in out:
+            if new in out:
+                raise ValueError(f"state.json holds both {old} and {new} (one field under two names)")
+            out[new] = out.pop(old)
     return out
 
 

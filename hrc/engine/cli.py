@@ -2,7 +2,7 @@
 
     hrc run --env minecraft --goal iron --rule hybrid --discovery ssd --seed 0 --budget 2000000 --out runs/h0
     hrc run --resume runs/h0             # continue from runs/h0/checkpoint/
-    hrc run ... --set num_envs=32 --set policy.lr=5e-4     # any HRCConfig field
+    hrc run ... --set num_envs=32 --set ranking.rollouts=64 --set policy.lr=5e-4     # any HRCConfig field
 """
 
 from __future__ import annotations
@@ -32,7 +32,8 @@ def register(sub) -> None:
     p.add_argument("--resume", default=None, metavar="DIR", help="continue the run in DIR from its checkpoint")
     p.add_argument("--config", default=None, help="JSON file with HRCConfig fields")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override one HRCConfig field (policy.X for policy settings); value parsed as JSON if it can be")
+                   help="override one HRCConfig field (ranking.X, recovery.X, policy.X for a group's settings); "
+                        "value parsed as JSON if it can be")
     p.add_argument("--max-probes", type=int, default=None, help="pause after this many total probes (resumable)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run_command)
@@ -60,8 +61,8 @@ def _parse_value(text: str, key: str = "--set"):
 
 
 def build_config(args) -> "HRCConfig":
-    from hrc.engine.config import HRCConfig
-    from hrc.policies.config import PolicyConfig
+    from hrc.engine.config import GROUPS, HRCConfig
+    from hrc.engine.migration import MOVED
 
     from hrc.graphs.io import read_text_file
     from hrc.limits import MAX_CONFIG_FILE_BYTES, loads_json
@@ -74,8 +75,9 @@ def build_config(args) -> "HRCConfig":
         data = loads_json(text, label)
         if not isinstance(data, dict):
             raise ValueError(f"{label} must hold a JSON object of HRCConfig settings, got a {type(data).__name__}")
-        if not isinstance(data.get("policy", {}) or {}, dict):
-            raise ValueError(f"{label}: 'policy' must be an object of policy settings")
+        for group in GROUPS:
+            if not isinstance(data.get(group, {}) or {}, dict):
+                raise ValueError(f"{label}: {group!r} must be an object of {group} settings")
     for key in ("env", "goal", "rule", "discovery", "seed", "budget"):
         v = getattr(args, key)
         if v is not None:
@@ -85,32 +87,38 @@ def build_config(args) -> "HRCConfig":
     if getattr(args, "hidden", None) is not None:
         from hrc.graphs.hidden import parse_hidden_arg
         data.setdefault("env_options", {})["hidden"] = parse_hidden_arg(args.hidden)
-    policy = dict(data.pop("policy", {}) or {})
+    groups = {g: dict(data.pop(g, {}) or {}) for g in GROUPS}
     valid = {f.name for f in fields(HRCConfig)}
-    valid_policy = {f.name for f in fields(PolicyConfig)}
+    valid_in = {g: {f.name for f in fields(cls)} for g, cls in GROUPS.items()}
+
+    def unknown(key: str, names: set[str], what: str = "setting") -> ValueError:
+        if key in MOVED:
+            return ValueError(f"unknown {what} {key!r}: this engine names it {MOVED[key]}")
+        return ValueError(f"unknown {what} {key!r}; valid: {', '.join(sorted(names))}")
+
     for item in args.set:
         if "=" not in item:
             raise ValueError(f"--set expects KEY=VALUE, got {item!r}")
         key, value = item.split("=", 1)
-        if key.startswith("policy."):
-            k = key[len("policy."):]
-            if k not in valid_policy:
-                raise ValueError(f"unknown policy setting {k!r}; valid: {', '.join(sorted(valid_policy))}")
-            policy[k] = _parse_value(value, key)
-        elif key == "policy":
-            # --set policy={"lr": 5e-4}: its settings join the policy's (they were dropped once)
+        group, _, k = key.partition(".")
+        if group in GROUPS and k:
+            if k not in valid_in[group]:
+                raise unknown(key, valid_in[group], f"{group} setting")
+            groups[group][k] = _parse_value(value, key)
+        elif key in GROUPS:
+            # --set policy={"lr": 5e-4}: its settings join the group's, each checked by name
             parsed = _parse_value(value, key)
             if not isinstance(parsed, dict):
-                raise ValueError(f"--set policy must be an object of policy settings, got {value!r}")
-            unknown = sorted(str(k) for k in parsed if k not in valid_policy)
-            if unknown:
-                raise ValueError(f"unknown policy setting(s) {unknown}; valid: {', '.join(sorted(valid_policy))}")
-            policy.update(parsed)
+                raise ValueError(f"--set {key} must be an object of {key} settings, got {value!r}")
+            bad = sorted(str(k) for k in parsed if k not in valid_in[key])
+            if bad:
+                raise ValueError(f"unknown {key} setting(s) {bad}; valid: {', '.join(sorted(valid_in[key]))}")
+            groups[key].update(parsed)
         else:
             if key not in valid:
-                raise ValueError(f"unknown setting {key!r}; valid: {', '.join(sorted(valid))}")
+                raise unknown(key, valid)
             data[key] = _parse_value(value, key)
-    data["policy"] = policy
+    data.update(groups)
     return HRCConfig.from_dict(data)
 
 

@@ -1,7 +1,9 @@
 """HRCConfig: every hyperparameter of a run, in one typed place (docs/method.md §3).
 
-Reference values of the public code are quoted; where we chose differently, the field's
-docstring line says why ("Decision:").
+The loop's own settings are top-level fields; the ranking rules' (``ranking``), the recoveries'
+(``recovery``) and the policies' (``policy``) are nested groups, written ``ranking.rollouts`` on the
+command line and as nested objects in JSON. Reference values of the public code are quoted; where
+we chose differently, the field's docstring cites the paragraph of docs/method.md §9 that says why.
 """
 
 from __future__ import annotations
@@ -11,7 +13,8 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Any
 
-from hrc.limits import CONFIG_MAXIMA, MAX_HIDDEN_LAYERS, MAX_HIDDEN_UNITS, POLICY_MAXIMA, check_at_most
+from hrc.limits import (CONFIG_MAXIMA, MAX_HIDDEN_LAYERS, MAX_HIDDEN_UNITS, POLICY_MAXIMA, RANKING_MAXIMA,
+                        RECOVERY_MAXIMA, check_at_most)
 from hrc.policies.config import PolicyConfig
 
 ORACLE_DISCOVERY = "oracle"
@@ -25,7 +28,7 @@ def discovery_names() -> tuple[str, ...]:
 
 
 MEMORY_MODES = ("on-failure", "on", "off")
-"""Values of ``HRCConfig.episode_memory``. None reads the world: ``on-failure`` fires on the agent's own
+"""Values of ``RecoveryConfig.episode_memory``. None reads the world: ``on-failure`` fires on the agent's own
 evidence (a candidate whose training failed with its estimated parents held)."""
 
 REACHABLE_TRAINING = ("all", "on-demand")
@@ -35,6 +38,104 @@ REACHABLE_TRAINING = ("all", "on-demand")
 def rule_names() -> tuple[str, ...]:
     from hrc.ranking import RULES
     return tuple(RULES)
+
+
+def _check_ints(group: Any, prefix: str, names: tuple[str, ...], least: int) -> None:
+    word = "a positive" if least > 0 else "a non-negative"
+    for name in names:
+        v = getattr(group, name)
+        if not isinstance(v, int) or isinstance(v, bool) or v < least:
+            raise ValueError(f"{prefix}{name} must be {word} integer, got {v!r}")
+
+
+def _check_ratios(group: Any, prefix: str, names: tuple[str, ...]) -> None:
+    for name in names:
+        v = getattr(group, name)
+        if not isinstance(v, (int, float)) or isinstance(v, bool) or not 0 <= v <= 1:
+            raise ValueError(f"{prefix}{name} must lie in [0, 1], got {v!r}")
+
+
+class _Group:
+    """A nested settings group: JSON as a flat object, read with unknown names refused."""
+
+    PREFIX = ""
+
+    def to_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    @classmethod
+    def from_dict(cls, d: dict):
+        known = {f.name for f in fields(cls)}
+        unknown = set(d) - known
+        if unknown:
+            raise ValueError(f"unknown {cls.PREFIX.rstrip('.')} setting(s) {sorted(unknown)}; valid: {sorted(known)}")
+        check_setting_types(cls, d, cls.PREFIX)
+        return cls(**d)
+
+
+@dataclass
+class RankingConfig(_Group):
+    """How the ranking rules score and break ties (docs/method.md §4, ``ranking.X``)."""
+
+    PREFIX = "ranking."
+
+    rollouts: int = 256
+    """Monte-Carlo rollouts per ECE estimate of the ranking rules."""
+    max_enumerate: int = 10
+    """Hybrid rule: exhaustive subset search up to this many relevant controllable subgoals, greedy beyond."""
+    tie_break: str = "lowest-g"
+    """Fallback when the rule's score cannot decide: ``lowest-g`` or ``first-accepted`` (docs/method.md "Ties")."""
+    oracle_activation_prob: float = 0.05
+    """oracle-* rules in crafting worlds: chance a random action performs a due activation (docs/method.md "The loop")."""
+
+    def validate(self) -> None:
+        from hrc.ranking import TIE_BREAKS
+        if self.tie_break not in TIE_BREAKS:
+            raise ValueError(f"unknown ranking.tie_break {self.tie_break!r}; valid: {', '.join(TIE_BREAKS)}")
+        _check_ints(self, self.PREFIX, ("rollouts", "max_enumerate"), 1)
+        _check_ratios(self, self.PREFIX, ("oracle_activation_prob",))
+
+
+@dataclass
+class RecoveryConfig(_Group):
+    """What the loop does for candidates that keep failing and when nothing is reachable (``recovery.X``;
+    docs/method.md "The loop", "Hidden EVs", "Episode memory")."""
+
+    PREFIX = "recovery."
+
+    rounds: int = 2
+    """Failed rounds with the same estimated parents before a candidate's recovery sampling; 0 disables (docs/method.md "The loop")."""
+    min_improvement: float = 0.1
+    """A candidate at or below keep_threshold is kept when its ratio rose this much in the round (docs/method.md "The loop")."""
+    goal_first_rounds: int = 6
+    """Rounds the reachable goal trains before the rule chooses again; 0: at once (docs/method.md "The loop")."""
+    max_stall_rounds: int = 3
+    """Extra training (or IS sampling) rounds while CS is empty, before "controllable set empty" (docs/method.md "Sampling")."""
+    empty_rounds: int = 2
+    """Recovery samplings with nothing reachable, per held set, before the run ends; 0 disables them (docs/method.md "Hidden EVs")."""
+    empty_min_positives: int = 20
+    """Past ``empty_rounds``, recoveries go on while a subgoal has turned on fewer than this many times (docs/method.md "Hidden EVs")."""
+    empty_max_rounds: int = 6
+    """Cap on the recoveries with nothing reachable per held set (each 3 × samples_per_iteration episodes)."""
+    empty_delta: int = 0
+    """Random steps after the held set in a recovery with nothing reachable; 0: to the episode's end (docs/method.md "Hidden EVs")."""
+    episode_memory: str = "on-failure"
+    """The agent's record of its own operations, shown to the policies: on-failure, on or off (docs/method.md "Episode memory")."""
+    step_limit_growths: int = 2
+    """Doublings of a stuck candidate's own ``policy.step_limit``; 0: never (docs/method.md "Hidden EVs")."""
+
+    def validate(self) -> None:
+        _check_ints(self, self.PREFIX, ("rounds", "goal_first_rounds", "max_stall_rounds", "empty_rounds",
+                                        "empty_min_positives", "empty_max_rounds", "empty_delta",
+                                        "step_limit_growths"), 0)
+        _check_ratios(self, self.PREFIX, ("min_improvement",))
+        if self.episode_memory not in MEMORY_MODES:
+            raise ValueError(f"recovery.episode_memory must be one of {', '.join(MEMORY_MODES)}, "
+                             f"got {self.episode_memory!r}")
+
+
+GROUPS: dict[str, type] = {"ranking": RankingConfig, "recovery": RecoveryConfig, "policy": PolicyConfig}
+"""The nested settings groups of HRCConfig: field name -> its dataclass (``--set ranking.rollouts=64``)."""
 
 
 @dataclass
@@ -58,17 +159,17 @@ class HRCConfig:
     num_envs: int = 64
     """Worlds stepped in parallel (one batched forward pass per step across all of them)."""
     samples_per_iteration: int = 128
-    """Intervention-sampling trajectories per iteration (reference: 128 samples per intervened variable). Decision: 128 per iteration, each achieving every IS member; data accumulates over iterations (D = D ∪ ...)."""
+    """Intervention-sampling trajectories per iteration, each achieving every IS member (reference 128; docs/method.md "Sampling")."""
     new_only_fraction: float = 0.25
-    """Decision: this share of an iteration's sampling trajectories achieves only the newly intervened subgoal x (its ancestors come along), the rest every IS member. Without it every row where x is on has all of IS on, so an AND parent in IS is never seen off beside x and SSD drops it (measured: iron's parent coal was missed and 1000 iron attempts were wasted)."""
+    """Share of an iteration's sampling trajectories that achieve only the new intervention (docs/method.md "Sampling")."""
     delta: int = 50
     """Δ: random primitive steps after the interventions are achieved (reference: up to 50)."""
     attempts_per_iteration: int = 1000
-    """Subgoal-training budget per iteration, per reachable candidate, in goal attempts (reference 1000). Decision (pacing): every reachable candidate gets up to this many attempts of its own in the iteration's training round, and the rule chooses only when every candidate is controllable or has spent them (then set aside by keep_threshold, or carried on); so a choice is never forced by training order (docs/method.md §3: train the reachable set, then rank)."""
+    """Goal attempts each reachable candidate gets in an iteration's training round (reference 1000; docs/method.md "The loop")."""
     train_chunk_attempts: int = 200
     """Attempts per training step of the engine (one SubgoalsTrained + one Evaluated event each)."""
     reachable_training: str = "all"
-    """What is trained once discovery names the reachable set R. ``all`` (default, Algorithm 1): every member of R, before the next choice. ``on-demand``: nothing at once; the rule chooses among CS ∪ R (an untrained member of R scored with the g it would cost, |IS| + 1 added), a chosen member of R is trained and then intervened on, and the final goal trains as soon as it is reachable. Decision (a departure from Algorithm 1, docs/method.md "Training on demand"): a subgoal that is never chosen is never trained, so a distractor made reachable by a blind choice costs nothing until a rule wants it."""
+    """What is trained once discovery names R: ``all`` (Algorithm 1) or ``on-demand`` (docs/method.md "Training on demand")."""
     success_window: int = 50
     """A candidate's success ratio is over its last this-many attempts."""
     min_attempts: int = 16
@@ -76,55 +177,34 @@ class HRCConfig:
     controllable_threshold: float = 0.5
     """Success ratio at which a candidate joins the controllable set (reference 0.5)."""
     keep_threshold: float = 0.4
-    """At the end of an iteration's training a candidate above this keeps training; at or below it (and not rising, see min_improvement) it is set aside until its estimated parents change (reference 0.4)."""
-    min_improvement: float = 0.1
-    """Decision: a candidate at or below keep_threshold is still kept when its success ratio rose by at least this during the iteration (it is learning, not blocked by a wrong parent set)."""
-    recovery_rounds: int = 2
-    """Decision (recovery): a candidate that ends this many training rounds not controllable with the same estimated parents (or ends a round blocked sooner: set aside, or the goal training first, see goal_first_rounds) triggers a recovery: one extra sampling of 3 × ``samples_per_iteration`` trajectories, then a refit with the CS members it held counted as intervened, and the candidate is re-queued. At most one recovery per candidate per held set (IS ∪ CS); 0 disables. Decision (what a recovery holds): the trajectories serve the failing candidates in turn; each holds every member of IS ∪ CS outside the candidate's estimated parents with probability 1/2 (from the run's generator), and the estimated parents all together in two trajectories of three, all but one (each left out in turn) in the third; in level order. A candidate whose training fails with its estimated parents most often lacks an AND parent that SSD could not tell apart because it was held in every row beside the others; with the estimated parents on, each other held member is then on in half the trajectories and off in the other half, the contrast that decides it. The third that leaves one estimated parent out keeps the evidence for the parents themselves: with all of them always held, more rows only raise BIC's penalty and a true AND parent can be dropped (and3_branches, seed 5: glass -> lantern). A recovery with nothing reachable (no candidate to serve) holds all of IS ∪ CS in a third of its trajectories, one member alone in a third, all but one member in a third (empty_recovery_rounds)."""
-    goal_first_rounds: int = 6
-    """Decision (the goal trains first): once the final goal is reachable (its estimated parents all in IS) and not yet controllable, the rule does not choose again until the goal has ended this many training rounds not controllable with the same estimated parents; each round gives it ``attempts_per_iteration`` attempts, and the recoveries of ``recovery_rounds`` run meanwhile. A further intervention cannot help a goal whose estimated parents are right (every one is held already), and the subgoals it makes reachable share the training budget with the goal; on the suite's distractors8 (4 seeds), choosing at once let the oracle rule intervene on 14 items off the goal's ancestry, all of them while the goal was reachable and training. The goal's recovery is due after its first blocked round (at or below keep_threshold and not rising), as a set-aside candidate's is. 0: the rule chooses as soon as the round ends."""
-    empty_recovery_rounds: int = 2
-    """Decision (hidden EVs): when nothing is reachable and nothing is left to train, instead of ending "controllable set empty" at once, up to this many recovery samplings (the recovery's 3 × ``samples_per_iteration`` trajectories holding IS ∪ CS) are collected and discovery refitted, per held set. A child whose mechanism needs an unobserved step (a hidden parent) turns on in a few Δ-step explorations only, too few for SSD's BIC penalty (measured: Mini-Craft ``hidden=pickaxe``, gold ore 6 activations in D, rejected); more rows from the same states raise the evidence linearly while the penalty grows as log N. 0 disables them (also those of empty_recovery_min_positives)."""
-    empty_recovery_min_positives: int = 20
-    """Decision (a lower bound on positives before giving up): after ``empty_recovery_rounds``, recoveries with nothing reachable go on (up to ``empty_recovery_max_rounds``) while some subgoal outside the held set has turned on in D at least once but fewer than this many times: too few rows for SSD's BIC to decide its parents (measured: 6 activations were refused, Mini-Craft gold ore; 16 accepted, 2D-Minecraft stone pickaxe)."""
-    empty_recovery_max_rounds: int = 6
-    """Cap on the recoveries with nothing reachable per held set (each costs 3 × samples_per_iteration episodes)."""
-    empty_recovery_delta: int = 0
-    """Decision: the random steps after the held set is achieved in a recovery with nothing reachable (see empty_recovery_rounds); 0 (default): the world's episode length, i.e. exploration keeps going from the held states to the episode's end. A mechanism that needs k unobserved operations turns on in a T-step walk at a rate that grows about like T^k (measured: 2D-Minecraft iron, hidden stone + stick + silver ore, seed 0: stone pickaxe turned on 1 time in D after two recoveries with Δ = 50, 16 times with Δ = 90, and SSD then found wood -> stone pickaxe)."""
-    episode_memory: str = "on-failure"
-    """The agent's own record of the operations it did this episode at each map-object type (hrc.policies.memory.EpisodeMemory), shown to the policies beside the observation: ``on-failure`` (default), ``on`` (from the start) or ``off``. ``on-failure``: the record is kept from the start but shown (zeros in its place until then) from the first time a candidate's recovery is due (it failed its training with every estimated parent held: either a parent is missing from the estimate, which the recovery's data can show, or the policy needs a step it cannot see, which the record can show); from then on for the rest of the run. Decision: the agent cannot know whether its world hides anything, and the record costs policy learning where nothing is hidden (docs/method.md, "Episode memory"), so it is shown once the run's own failures ask for it."""
-    max_stall_rounds: int = 3
-    """When CS is empty, extra training rounds on the reachable candidates before the run ends with "controllable set empty"; with nothing reachable either, extra sampling rounds of IS (a child that needs all of IS together may not have shown up yet)."""
+    """At a round's end a candidate at or below this, not rising, is set aside until its parents change (reference 0.4)."""
     eval_episodes: int = 128
-    """Episodes per evaluation of the final goal (evaluation probes are counted separately). 128: standard error ≈ 0.04 at 0.5, so a first crossing of 0.5 is rarely noise."""
+    """Episodes per evaluation of the final goal (counted apart); 128: standard error ≈ 0.04 at 0.5."""
     goal_target_success: float = 0.9
-    """Decision: once the goal is controllable, keep training it until evaluation success reaches this (or goal_extra_attempts run out), so the final policy is good, not just at 0.5."""
+    """Once the goal is controllable it trains on until its evaluation reaches this (docs/method.md "The loop")."""
     goal_extra_attempts: int = 8000
     """Cap on the goal-training attempts after the goal became controllable."""
-    rank_rollouts: int = 256
-    """Monte-Carlo rollouts per ECE estimate of the ranking rules."""
-    rank_max_enumerate: int = 10
-    """Hybrid rule: exhaustive subset search up to this many relevant controllable subgoals, greedy beyond."""
-    tie_break: str = "lowest-g"
-    """Ranking fallback when the rule's own score cannot decide: ``lowest-g`` (f = g + h, then g) or ``first-accepted`` (the published stable sort). Decision: lowest-g, see hrc.ranking.rules."""
-    stuck_horizon_growths: int = 2
-    """A finisher that needs more steps: a candidate that ends ``recovery_rounds`` rounds not controllable again after a recovery with the same held set (so more data did not change its estimated parents) has the primitive horizon of its own policy doubled (``policy.horizon`` × 2^k for its k-th growth, up to this many) and its rounds count from zero; every other subgoal keeps ``policy.horizon``; 0: horizons never grow. Decision: on in every world, since the trigger is the candidate's own repeated failure: a policy that must fetch an ingredient it cannot see cannot succeed within a short horizon however long it trains, and a candidate that learns does not trigger it."""
-    oracle_activation_prob: float = 0.05
-    """oracle-* rules in crafting worlds: probability that a random action performs a due activation in the true model's ECE rollouts."""
     n_replay: int = 3
     """Intervention-sampling trajectories kept in full per InterventionSampled event (for the app's replay)."""
     torch_threads: int = 1
     """torch intra-op threads (small MLPs: one thread avoids sync overhead on 2 cores)."""
+    ranking: RankingConfig = field(default_factory=RankingConfig)
+    """The ranking rules' settings (RankingConfig, ``ranking.X``)."""
+    recovery: RecoveryConfig = field(default_factory=RecoveryConfig)
+    """Recoveries, stalls, episode memory and step-limit growth (RecoveryConfig, ``recovery.X``)."""
     policy: PolicyConfig = field(default_factory=PolicyConfig)
-    """Hierarchical DQN settings (hrc.policies.config.PolicyConfig)."""
+    """Hierarchical DQN settings (hrc.policies.config.PolicyConfig, ``policy.X``)."""
 
     # ------------------------------------------------------------------ checks
     def validate(self) -> None:
         """Raise ValueError naming the first bad setting (names that can be checked without building the world)."""
-        check_setting_types(HRCConfig, {f.name: getattr(self, f.name) for f in fields(self)})  # budget=True too
-        if isinstance(self.policy, PolicyConfig):
-            check_setting_types(PolicyConfig, {f.name: getattr(self.policy, f.name) for f in fields(self.policy)},
-                                "policy.")
+        check_setting_types(HRCConfig, {f.name: getattr(self, f.name) for f in fields(self)
+                                        if f.name not in GROUPS})  # budget=True too
+        for name, cls in GROUPS.items():
+            group = getattr(self, name)
+            if not isinstance(group, cls):
+                raise ValueError(f"{name} must be a {cls.__name__}")
+            check_setting_types(cls, {f.name: getattr(group, f.name) for f in fields(group)}, f"{name}.")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
         if not isinstance(self.budget, int) or self.budget <= 0:
@@ -132,9 +212,6 @@ class HRCConfig:
         rules = rule_names()
         if self.rule not in rules:
             raise ValueError(f"unknown rule {self.rule!r}; valid: {', '.join(rules)}")
-        from hrc.ranking import TIE_BREAKS
-        if self.tie_break not in TIE_BREAKS:
-            raise ValueError(f"unknown tie_break {self.tie_break!r}; valid: {', '.join(TIE_BREAKS)}")
         methods = discovery_names()
         if self.discovery not in methods:
             raise ValueError(f"unknown discovery method {self.discovery!r}; valid: {', '.join(methods)}")
@@ -144,39 +221,27 @@ class HRCConfig:
             raise ValueError(f"env_options must be a dict, got {self.env_options!r}")
         from hrc.envs.specs import check_env_options
         check_env_options(self.env, self.env_options)   # known world options, values checked as a spec's
-        for name in ("num_envs", "samples_per_iteration", "delta", "attempts_per_iteration", "train_chunk_attempts",
-                     "success_window", "eval_episodes", "rank_rollouts", "rank_max_enumerate", "torch_threads"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or isinstance(v, bool) or v <= 0:
-                raise ValueError(f"{name} must be a positive integer, got {v!r}")
-        for name in ("min_attempts", "goal_extra_attempts", "n_replay", "max_stall_rounds", "recovery_rounds",
-                     "goal_first_rounds", "stuck_horizon_growths", "empty_recovery_rounds", "empty_recovery_delta",
-                     "empty_recovery_min_positives", "empty_recovery_max_rounds"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or v < 0:
-                raise ValueError(f"{name} must be a non-negative integer, got {v!r}")
-        for name in ("controllable_threshold", "keep_threshold", "goal_target_success", "oracle_activation_prob",
-                     "new_only_fraction", "min_improvement"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or not 0 <= v <= 1:
-                raise ValueError(f"{name} must lie in [0, 1], got {v!r}")
+        _check_ints(self, "", ("num_envs", "samples_per_iteration", "delta", "attempts_per_iteration",
+                               "train_chunk_attempts", "success_window", "eval_episodes", "torch_threads"), 1)
+        _check_ints(self, "", ("min_attempts", "goal_extra_attempts", "n_replay"), 0)
+        _check_ratios(self, "", ("controllable_threshold", "keep_threshold", "goal_target_success",
+                                 "new_only_fraction"))
         if self.reachable_training not in REACHABLE_TRAINING:
             raise ValueError(f"unknown reachable_training {self.reachable_training!r}; "
                              f"valid: {', '.join(REACHABLE_TRAINING)}")
-        if self.episode_memory not in MEMORY_MODES:
-            raise ValueError(f"episode_memory must be one of {', '.join(MEMORY_MODES)}, got {self.episode_memory!r}")
         if self.keep_threshold > self.controllable_threshold:
             raise ValueError(f"keep_threshold ({self.keep_threshold}) must not exceed controllable_threshold "
                              f"({self.controllable_threshold})")
-        if not isinstance(self.policy, PolicyConfig):
-            raise ValueError("policy must be a PolicyConfig")
+        self.ranking.validate()
+        self.recovery.validate()
         self.policy.validate()
         check_maxima(self)
 
     # ------------------------------------------------------------------ files
     def to_dict(self) -> dict:
         d: dict[str, Any] = {f.name: getattr(self, f.name) for f in fields(self)}
-        d["policy"] = self.policy.to_dict()
+        for name in GROUPS:
+            d[name] = getattr(self, name).to_dict()
         d["env_options"] = dict(self.env_options)
         return d
 
@@ -186,22 +251,32 @@ class HRCConfig:
             raise ValueError(f"a configuration must be a JSON object, got {type(d).__name__}")
         known = {f.name for f in fields(cls)}
         unknown = set(d) - known
-        from hrc.engine.migration import COMMITS, LATER, LATER_TAG, RETIRED, TAG
+        from hrc.engine.migration import COMMITS, LATER, LATER_TAG, MOVED, RETIRED, TAG
         if unknown & set(RETIRED):
             names = sorted(unknown & set(RETIRED))
             tag = LATER_TAG if all(f"{n}={d[n]}".startswith(LATER) for n in names) else TAG
             raise ValueError(f"{', '.join(names)}: not a setting of this engine (the variant runs at git tag "
                              f"{tag}, commit {COMMITS[tag]}); valid: {sorted(known)}")
+        if unknown & set(MOVED):
+            names = sorted(unknown & set(MOVED))
+            raise ValueError(f"unknown setting(s) {names}: this engine names them "
+                             f"{', '.join(MOVED[n] for n in names)}")
         if unknown:
             raise ValueError(f"unknown setting(s) {sorted(unknown)}; valid: {sorted(known)}")
         d = dict(d)
-        check_setting_types(cls, d)
-        if "policy" in d:
-            if not isinstance(d["policy"], (dict, PolicyConfig)):
-                raise ValueError(f"policy must be an object of policy settings, got {d['policy']!r}")
-        if "policy" in d and isinstance(d["policy"], dict):
-            check_setting_types(PolicyConfig, d["policy"], "policy.")
-            d["policy"] = PolicyConfig.from_dict(d["policy"])
+        check_setting_types(cls, {k: v for k, v in d.items() if k not in GROUPS})
+        for name, group in GROUPS.items():
+            if name not in d or isinstance(d[name], group):
+                continue
+            if not isinstance(d[name], dict):
+                raise ValueError(f"{name} must be an object of {name} settings, got {d[name]!r}")
+            if name == "policy":
+                renamed = sorted(k for k in d[name] if f"policy.{k}" in MOVED)
+                if renamed:
+                    raise ValueError(f"unknown policy setting(s) {renamed}: this engine names them "
+                                     f"{', '.join(MOVED['policy.' + k] for k in renamed)}")
+                check_setting_types(PolicyConfig, d[name], "policy.")
+            d[name] = group.from_dict(d[name])
         cfg = cls(**d)
         cfg.validate()
         return cfg
@@ -219,11 +294,12 @@ def check_setting_types(cls, d: dict, prefix: str = "") -> None:
 
     ``--set budget=true`` (a bool for an int), ``policy.lr=nan`` (the string "nan", or a
     non-finite float), ``seed=1.5`` and a list where a number belongs are refused with one
-    line naming the setting; validate() then checks the ranges.
+    line naming the setting; validate() then checks the ranges. The nested groups are
+    checked by their own call, with their prefix.
     """
     defaults = cls()
     for f in fields(cls):
-        if f.name not in d:
+        if f.name not in d or f.name in GROUPS:
             continue
         name, v, default = prefix + f.name, d[f.name], getattr(defaults, f.name)
         if isinstance(default, bool):
@@ -251,10 +327,11 @@ def check_setting_types(cls, d: dict, prefix: str = "") -> None:
 
 def check_maxima(cfg: "HRCConfig") -> None:
     """The upper bounds of hrc.limits, stated in the error (the lower ones are validate()'s)."""
-    for name, limit in CONFIG_MAXIMA.items():
-        check_at_most(getattr(cfg, name), limit, name)
-    for name, limit in POLICY_MAXIMA.items():
-        check_at_most(getattr(cfg.policy, name), limit, f"policy.{name}")
+    for group, maxima in (("", CONFIG_MAXIMA), ("ranking", RANKING_MAXIMA), ("recovery", RECOVERY_MAXIMA),
+                          ("policy", POLICY_MAXIMA)):
+        owner = getattr(cfg, group) if group else cfg
+        for name, limit in maxima.items():
+            check_at_most(getattr(owner, name), limit, f"{group}.{name}" if group else name)
     hidden = tuple(cfg.policy.hidden)
     check_at_most(len(hidden), MAX_HIDDEN_LAYERS, "the number of policy.hidden layers")
     for h in hidden:

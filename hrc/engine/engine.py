@@ -35,10 +35,10 @@ Decisions (where docs/method.md §3 leaves the loop open):
   and is trained no further as a candidate; the round ends when every candidate is
   accepted or has spent its own ``attempts_per_iteration``, and only
   then does the rule choose. A candidate that keeps failing triggers a recovery phase
-  (``HRCConfig.recovery_rounds``, a RecoveryStarted event) before the next choice. At the round's end a candidate at or
+  (``RecoveryConfig.rounds``, a RecoveryStarted event) before the next choice. At the round's end a candidate at or
   below ``keep_threshold`` that is not rising is set aside until its estimated parents
   change. When CS is empty the reachable candidates (set-aside ones included) get up to
-  ``max_stall_rounds`` more rounds before the run ends with "controllable set empty".
+  ``recovery.max_stall_rounds`` more rounds before the run ends with "controllable set empty".
 * Decision: the hybrid rule's plan (the members of the chosen subset) is followed one
   member per iteration while its members stay in CS, without re-ranking.
 * Decision: g costs passed to the rules are in docs/method.md §5's units: a subgoal made
@@ -48,11 +48,11 @@ Decisions (where docs/method.md §3 leaves the loop open):
   (``hrc.sampling.sampler.sample_plans``, also behind ``hrc discover``) driven by the
   trained policies through ``HierarchicalRunner.sample``: every IS member is achieved in
   turn (any number of them), then Δ random steps.
-* Decision (hidden EVs): the policies step the world through ``EpisodeMemory`` (HRCConfig.episode_memory);
+* Decision (hidden EVs): the policies step the world through ``EpisodeMemory`` (RecoveryConfig.episode_memory);
   when nothing is reachable the loop's recovery sampling runs first, exploring to the episode's end
-  (HRCConfig.empty_recovery_*), before the run ends "controllable set empty".
+  (RecoveryConfig.empty_*), before the run ends "controllable set empty".
 * Decision: oracle-* rules in a crafting world rank on ``TrueModel(true graph,
-  oracle_activation_prob)``; in the synthetic world the activation probability is 1 and
+  ranking.oracle_activation_prob)``; in the synthetic world the activation probability is 1 and
   the noise is the world's ρ.
 """
 
@@ -108,9 +108,9 @@ class HRCEngine:
         self.n = len(self.names)
         self.goal = int(self.true_graph.goal)
         self._check_goal_reachable()
-        # the world as the agent's policies step it: with its episode memory (HRCConfig.episode_memory)
+        # the world as the agent's policies step it: with its episode memory (RecoveryConfig.episode_memory)
         # nothing here reads what the agent cannot know (the hidden list, the true graph, the rule's model)
-        agent_world = EpisodeMemory(self.world) if cfg.episode_memory != "off" else self.world
+        agent_world = EpisodeMemory(self.world) if cfg.recovery.episode_memory != "off" else self.world
         self.memory = agent_world if isinstance(agent_world, EpisodeMemory) else None
         # the replay buffers' size from the world's shape, refused before any of them is allocated
         check_replay_memory(self.n, agent_world.obs_dim, cfg.policy.replay_capacity, cfg.policy.replay_capacity_high)
@@ -162,9 +162,9 @@ class HRCEngine:
         ``choice`` (only in the choose phase): a subgoal name or subgoal index of a member of
         CS; the engine intervenes on it instead of the rule's pick (see :meth:`_choose`).
         """
-        self._apply_horizons()
-        if self.memory is not None:     # HRCConfig.episode_memory (a load restores memory_shown)
-            self.memory.enabled = self.config.episode_memory == "on" or self.state.memory_shown
+        self._apply_step_limits()
+        if self.memory is not None:     # RecoveryConfig.episode_memory (a load restores memory_shown)
+            self.memory.enabled = self.config.recovery.episode_memory == "on" or self.state.memory_shown
         if self.state.phase == "done":
             raise RuntimeError(f"the run has finished ({self.state.finish_reason}); nothing left to step")
         if choice is not None:
@@ -180,12 +180,12 @@ class HRCEngine:
         self.events.append(event)
         return event
 
-    def _apply_horizons(self) -> None:
-        """The runner's primitive horizons from the state (HRCConfig.stuck_horizon_growths; a load restores them)."""
-        horizon = self.runner.primitive_horizon
-        horizon[:] = self.config.policy.horizon
-        for i, h in self.state.horizons.items():
-            horizon[i] = h
+    def _apply_step_limits(self) -> None:
+        """The runner's primitive step limits from the state (RecoveryConfig.step_limit_growths; a load restores them)."""
+        limit = self.runner.primitive_step_limit
+        limit[:] = self.config.policy.step_limit
+        for i, h in self.state.step_limits.items():
+            limit[i] = h
 
     def _choice_set(self) -> list[int]:
         """What the rule chooses among: CS, and with reachable_training "on-demand" the deferred reachable set."""
@@ -250,8 +250,8 @@ class HRCEngine:
         if train_first:                  # HRCConfig.reachable_training "on-demand": train x, then intervene on it
             self.state.deferred.remove(x)
             self.state.demanded = [x]
-            if x not in self.state.candidates:
-                self.state.candidates.append(x)
+            if x not in self.state.reachable:
+                self.state.reachable.append(x)
             self.state.phase = "train"
         else:
             self.state.intervened.append(x)
@@ -280,10 +280,10 @@ class HRCEngine:
                     "plan": [names[p] for p in self.state.plan[1:]],
                     "tie_break": f"following the hybrid plan: {names[x]} is the next member of the chosen subset",
                     "ece_defined": self._goal_in_data()}
+        opts = cfg.ranking
         res = rank(rule, choosable, self.state.intervened, self._ranking_model(), self.goal,
-                   self._g_costs(choosable), rng, n_rollouts=cfg.rank_rollouts,
-                   horizon=cfg.delta, max_enumerate=cfg.rank_max_enumerate, tie_break=cfg.tie_break,
-                   goal_in_data=self._goal_in_data())
+                   self._g_costs(choosable), rng, n_rollouts=opts.rollouts, horizon=cfg.delta,
+                   max_enumerate=opts.max_enumerate, tie_break=opts.tie_break, goal_in_data=self._goal_in_data())
         return {"x": int(res.chosen), "result": res, "rule": res.rule,
                 "candidates": [c.to_dict(names) for c in res.candidates], "plan": [names[p] for p in res.plan],
                 "tie_break": res.tie_break, "ece_defined": res.ece_defined}
@@ -361,7 +361,7 @@ class HRCEngine:
 
         if self.world.noise is not None:  # synthetic A-SCM: every due node activates each step w.p. 1 - ρ
             return TrueModel(self.true_graph, 1.0, noise=float(self.world.noise))
-        return TrueModel(self.true_graph, self.config.oracle_activation_prob, noise=0.0)
+        return TrueModel(self.true_graph, self.config.ranking.oracle_activation_prob, noise=0.0)
 
     # ------------------------------------------------------------------ sample
     def _sample(self) -> Event:
@@ -418,7 +418,7 @@ class HRCEngine:
         reachable = sorted(res.reachable(self.state.intervened, self.state.controllable)) if res is not None else []
         # update H: a reachable subgoal's hierarchy parents are its estimated parents (all in IS)
         on_demand = self.config.reachable_training == "on-demand"
-        self.state.candidates = []
+        self.state.reachable = []
         self.state.deferred = []
         for i in reachable:
             parents = res.held_parents(i, self.state.intervened)   # a twin outside IS stands for its member in IS
@@ -431,7 +431,7 @@ class HRCEngine:
             if on_demand and i != self.goal and i not in self.state.demanded:
                 self.state.deferred.append(i)   # trained only once the rule chooses it
             else:
-                self.state.candidates.append(i)
+                self.state.reachable.append(i)
         self._install_hierarchy(res)
         cmp = res.compare(self.true_graph, self.twins, self.world.full_graph) if res is not None else None
         pick = (lambda d: {"shd": int(d["shd"]), "missing": int(d["missing"]), "extra": int(d["extra"])})
@@ -461,7 +461,7 @@ class HRCEngine:
 
     # ------------------------------------------------------------------ train
     def _training_goals(self) -> list[int]:
-        goals = [i for i in self.state.candidates if i not in self.state.controllable]
+        goals = [i for i in self.state.reachable if i not in self.state.controllable]
         if self.goal in self.state.controllable and self.state.goal_extra_used < self.config.goal_extra_attempts:
             goals.append(self.goal)  # keep improving the goal policy toward goal_target_success
         return goals
@@ -527,7 +527,7 @@ class HRCEngine:
                     "success": self._ratio(i), "probes": self.state.stats[i].round_probes,
                     "chunk_probes": self.state.stats[i].probes - before[i],
                     "accepted": i in self.state.controllable or i in self.state.intervened,
-                    **({"horizon": self.state.horizons[i]} if i in self.state.horizons else {})} for i in goals]
+                    **({"horizon": self.state.step_limits[i]} if i in self.state.step_limits else {})} for i in goals]
         return SubgoalsTrained(**self._common(), results=results,
                                controllable=[self.names[i] for i in self.state.controllable],
                                round_attempts=self.state.round_attempts)
@@ -646,7 +646,7 @@ class HRCEngine:
             "finish_reason": self.state.finish_reason, "goal": nm[self.goal],
             "intervention_set": [nm[i] for i in self.state.intervened],
             "controllable_set": [nm[i] for i in self.state.controllable],
-            "reachable": [nm[i] for i in self.state.candidates],
+            "reachable": [nm[i] for i in self.state.reachable],
             "deferred": [nm[i] for i in self.state.deferred],
             "hierarchy": {nm[i]: {"parents": [nm[p] for p in ps], "level": self.level(i)}
                           for i, ps in sorted(self.state.hierarchy.items())},

@@ -44,9 +44,9 @@ def round_open(state: EngineState, config: HRCConfig, pending: Sequence[int]) ->
 
 
 def goal_trains_first(state: EngineState, config: HRCConfig, goal: int, pending: Sequence[int]) -> bool:
-    """HRCConfig.goal_first_rounds: the goal is reachable, not controllable, and has ended fewer than
+    """RecoveryConfig.goal_first_rounds: the goal is reachable, not controllable, and has ended fewer than
     that many rounds (this one included) not controllable with its current estimated parents."""
-    return goal in pending and state.failed_rounds.get(goal, 0) + 1 < config.goal_first_rounds
+    return goal in pending and state.failed_rounds.get(goal, 0) + 1 < config.recovery.goal_first_rounds
 
 
 def after_evaluation(state: EngineState, config: HRCConfig, goal: int, training_probes: int,
@@ -62,7 +62,7 @@ def after_evaluation(state: EngineState, config: HRCConfig, goal: int, training_
         return Next("finish", "goal controllable")
     if training_probes >= config.budget:
         return Next("finish", "budget")
-    pending = [i for i in s.candidates if i not in s.controllable]
+    pending = [i for i in s.reachable if i not in s.controllable]
     if goal in s.controllable:
         return Next("train")  # the goal trains on (capped by goal_extra_attempts)
     if pending and round_open(s, config, pending):
@@ -72,12 +72,12 @@ def after_evaluation(state: EngineState, config: HRCConfig, goal: int, training_
     blocked = []
     for i in pending:
         start = s.stats[i].round_start_ratio if i in s.stats else 0.0
-        rising = ratio(s, i) >= start + config.min_improvement
+        rising = ratio(s, i) >= start + config.recovery.min_improvement
         if ratio(s, i) <= config.keep_threshold and not rising:
             if not (goal_first and i == goal):
                 s.set_aside[i] = s.hierarchy.get(i, ())
             blocked.append(i)    # the goal under goal-first trains on, but its recovery is due now
-    s.candidates = [i for i in pending if i not in s.set_aside]
+    s.reachable = [i for i in pending if i not in s.set_aside]
     s.round_attempts = 0
     for st in s.stats.values():
         st.new_round()
@@ -90,21 +90,21 @@ def after_evaluation(state: EngineState, config: HRCConfig, goal: int, training_
             s.intervened.append(x)
             s.controllable.remove(x)
             return Next("sample")
-        if x in s.candidates:
+        if x in s.reachable:
             return Next("train")     # still learning: the rule does not choose again meanwhile
         s.demanded = []              # set aside: the rule chooses again
     if goal_first:
-        return Next("train")         # HRCConfig.goal_first_rounds: no new choice while the reachable goal trains
+        return Next("train")         # RecoveryConfig.goal_first_rounds: no new choice while the reachable goal trains
     if s.controllable or s.deferred:
         s.iteration += 1
         return Next("choose")
-    if s.stall_rounds < config.max_stall_rounds and (pending or s.set_aside):
+    if s.stall_rounds < config.recovery.max_stall_rounds and (pending or s.set_aside):
         # nothing to intervene on: give every reachable candidate (set-aside ones too) another round
         s.stall_rounds += 1
-        s.candidates = sorted(set(pending) | {i for i in s.set_aside if i in s.hierarchy})
+        s.reachable = sorted(set(pending) | {i for i in s.set_aside if i in s.hierarchy})
         s.set_aside.clear()
         return Next("train")
-    if s.stall_rounds < config.max_stall_rounds and s.intervened and not pending and not s.set_aside:
+    if s.stall_rounds < config.recovery.max_stall_rounds and s.intervened and not pending and not s.set_aside:
         # Decision: nothing reachable and nothing to intervene on: sample IS again (D grows), because a
         # child that needs every member of IS together (an AND across branches) may just not have shown up
         s.stall_rounds += 1

@@ -2,7 +2,7 @@
 
 Everything the loop decides from, beyond the configuration, the world and the learner, lives in
 one :class:`EngineState` (``HRCEngine.state``): IS and CS, the hierarchy H, the reachable
-candidates and their training records, the probe counters, the recovery bookkeeping. A checkpoint
+set R being trained and its training records, the probe counters, the recovery bookkeeping. A checkpoint
 is this dataclass as JSON (:meth:`EngineState.to_json`, :meth:`EngineState.from_json`) plus the
 tensors: the intervention data D, the networks and their replay buffers (see
 :mod:`hrc.engine.checkpoint`).
@@ -137,7 +137,7 @@ def _counts_per_subgoal(v, w, name) -> dict[int, int]:
     return {_key(k, w, name): check_int(x, f"{name}[{k}]") for k, x in check_dict(v, name).items()}
 
 
-def _horizons(v, w, name) -> dict[int, int]:
+def _step_limits(v, w, name) -> dict[int, int]:
     return {_key(k, w, name): check_int(x, f"{name}[{k}]", 1) for k, x in check_dict(v, name).items()}
 
 
@@ -249,8 +249,8 @@ class EngineState:
     """CS: controllable subgoals not yet intervened on, in the order they were accepted."""
     hierarchy: dict[int, tuple[int, ...]] = state_field(dict, _dump_parents, _parents_map)
     """H: subgoal -> its hierarchy parents (levels derive from it)."""
-    candidates: list[int] = state_field(list, list, _subgoals)
-    """The reachable subgoals being trained this round."""
+    reachable: list[int] = state_field(list, list, _subgoals)
+    """R: the reachable subgoals being trained this round (the round's candidates)."""
     set_aside: dict[int, tuple[int, ...]] = state_field(dict, _dump_parents, _parents_map)
     """Failed candidates and the parents they failed with (they wait for the estimate to change)."""
     stats: dict[int, CandidateStats] = state_field(dict, lambda d: {str(k): v.to_dict() for k, v in d.items()}, _stats)
@@ -276,7 +276,7 @@ class EngineState:
     edges: list[tuple[str, str]] = state_field(list, lambda es: [list(e) for e in es], _edges)
     """The latest estimated edges, by name."""
     trained_order: list[str] = state_field(list, list, _names)
-    # recovery (HRCConfig.recovery_rounds); absent in checkpoints written before recovery existed
+    # recovery (RecoveryConfig.rounds); absent in checkpoints written before recovery existed
     failed_rounds: dict[int, int] = state_field(dict, _dump_keyed, _counts_per_subgoal, legacy=True)
     """Rounds a candidate ended not controllable with its current estimated parents."""
     recovered_with: dict[int, list[int]] = state_field(dict, _dump_parents, _parents_lists, legacy=True)
@@ -288,9 +288,9 @@ class EngineState:
     empty_recoveries: dict[tuple[int, ...], int] = state_field(dict, _dump_per_held_set, _per_held_set, legacy=True)
     """Recoveries with nothing reachable, per held set."""
     memory_shown: bool = state_field(lambda: False, _same, _bool, legacy=True)
-    """HRCConfig.episode_memory "on-failure": the episode memory is shown to the policies from now on."""
-    horizons: dict[int, int] = state_field(dict, _dump_keyed, _horizons, legacy=True)
-    """Subgoals whose primitive horizon grew (HRCConfig.stuck_horizon_growths): subgoal -> steps."""
+    """RecoveryConfig.episode_memory "on-failure": the episode memory is shown to the policies from now on."""
+    step_limits: dict[int, int] = state_field(dict, _dump_keyed, _step_limits, legacy=True)
+    """Subgoals whose primitive step limit grew (RecoveryConfig.step_limit_growths): subgoal -> steps."""
 
     # ------------------------------------------------------------------ JSON
     def to_json(self) -> dict:

@@ -23,10 +23,10 @@ class PolicyConfig:
     """Discount of the level-0 (primitive-action) policies (reference 0.9)."""
     gamma_high: float = 0.95
     """Discount of every higher level (reference 0.95 for the task level; Decision: every option level is some subgoal's task level, so all use it)."""
-    horizon: int = 15
-    """Primitive steps a level-0 policy gets to achieve its subgoal (reference 15)."""
-    horizon_high: int = 5
-    """Option choices a higher-level policy gets (reference 5)."""
+    step_limit: int = 15
+    """Primitive steps a level-0 policy gets to achieve its subgoal (the reference's horizon, 15)."""
+    step_limit_high: int = 5
+    """Option choices a higher-level policy gets (the reference's higher-level horizon, 5)."""
     eps_explore: float = 0.2
     """epsilon-greedy exploration of the policies being trained (candidates of the reachable set)."""
     eps_option: float = 0.05
@@ -34,9 +34,9 @@ class PolicyConfig:
     eps_eval: float = 0.05
     """Decision: epsilon 0.05 at evaluation (a little noise breaks deterministic loops of a greedy policy; on Mini-Craft greedy 0.89 vs 0.93 at 0.05)."""
     subgoal_test_prob: float = 0.2
-    """HAC subgoal testing: probability that an option runs greedily; if it then fails the chooser gets -horizon_high (reference 0.2, penalty -horizon)."""
+    """HAC subgoal testing: probability that an option runs greedily; if it then fails the chooser gets -step_limit_high (reference 0.2, penalty -horizon)."""
     hindsight: bool = True
-    """Hindsight relabelling: every subgoal newly achieved becomes the goal of the last `horizon` level-0 steps (reward 0 and terminal on the step that achieved it). Decision: higher levels are not relabelled (their options are masked per goal, so a relabelled choice is often invalid for the new goal)."""
+    """Hindsight relabelling: every subgoal newly achieved becomes the goal of the last `step_limit` level-0 steps (reward 0 and terminal on the step that achieved it). Decision: higher levels are not relabelled (their options are masked per goal, so a relabelled choice is often invalid for the new goal)."""
     replay_ratio: float = 8.0
     """Gradient samples per stored on-policy transition (updates = new transitions x ratio / batch). Decision: 8; measured on Minecraft iron (seed 0): ratio 4 needed 525 k probes to success 0.5, ratio 8 338 k."""
     learning_starts: int = 256
@@ -53,7 +53,7 @@ class PolicyConfig:
     """Decision: the 'make it yourself' option of an AND subgoal is offered only once all its estimated parents are held (OR: one); held parents are never offered."""
 
     def validate(self) -> None:
-        positive = ("lr", "batch_size", "horizon", "horizon_high", "replay_capacity", "replay_capacity_high",
+        positive = ("lr", "batch_size", "step_limit", "step_limit_high", "replay_capacity", "replay_capacity_high",
                     "target_period", "replay_ratio", "grad_clip")
         for name in positive:
             if not getattr(self, name) > 0:

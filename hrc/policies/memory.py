@@ -4,7 +4,7 @@ With some subgoals hidden (world option ``hidden=``), the level-0 policy of a vi
 hidden item has to make that item without seeing it: its observation is the same before and
 after it picked the hidden item up, so a memoryless policy cannot tell "fetch it" from "go on
 to the station" (measured, Mini-Craft ``hidden=stone``, seed 0: the pickaxe's policy stayed at
-success 0.0–0.06 over 1000 attempts with any level-0 horizon 15, 30 or 60).
+success 0.0–0.06 over 1000 attempts with any level-0 step limit 15, 30 or 60).
 
 :class:`EpisodeMemory` wraps the world the *agent* steps (runner and learner) and appends to
 every observation one flag per (operation, map-object type): "this episode, I did this
@@ -38,7 +38,7 @@ class EpisodeMemory:
         self.obs_dim = int(world.obs_dim) + self.n_memory
         self._mem = np.zeros((world.num_envs, self.n_memory), dtype=np.float32)
         self.enabled = True
-        """False: the flags are kept but the policies see zeros in their place (HRCConfig.episode_memory
+        """False: the flags are kept but the policies see zeros in their place (RecoveryConfig.episode_memory
         "on-failure" before its trigger), so enabling it mid-episode shows the whole episode's record."""
 
     def __getattr__(self, name: str):  # world-specific members (e.g. a crafting world's ``under``)

@@ -5,9 +5,9 @@ Each env carries a *call stack* of frames (numpy arrays indexed [env, depth]):
 
 * a **higher frame** pursues subgoal g at level ≥ 1: it chooses an option (an unheld
   hierarchy parent of g, or SELF), pushes that option's frame, and when the option ends
-  stores the option transition and chooses again (at most ``horizon_high`` choices);
+  stores the option transition and chooses again (at most ``step_limit_high`` choices);
 * a **primitive frame** pursues subgoal g with the level-0 policy conditioned on g for
-  at most ``horizon`` primitive steps (a level-0 subgoal, or SELF of a higher one).
+  at most ``step_limit`` primitive steps (a level-0 subgoal, or SELF of a higher one).
 
 A frame ends when its subgoal or that of any frame below it is achieved, when its
 budget is spent, or when the episode is over. Everything per step is vectorised over
@@ -69,15 +69,15 @@ class HierarchicalRunner:
         self.frame_option = np.zeros((B, self.D), dtype=np.int64)     # a higher frame's current option (SELF = n)
         self.frame_option_obs = np.zeros((B, self.D, world.obs_dim), dtype=np.float32)  # obs when that option began
         self.frame_testing = np.zeros((B, self.D), dtype=bool)        # HAC subgoal testing: act greedily
-        self.primitive_horizon = np.full(n, cfg.horizon, dtype=np.int64)
-        """Primitive steps a level-0 frame pursuing each subgoal gets (``PolicyConfig.horizon``; the engine
-        lengthens a stuck subgoal's, HRCConfig.stuck_horizon_growths)."""
+        self.primitive_step_limit = np.full(n, cfg.step_limit, dtype=np.int64)
+        """Primitive steps a level-0 frame pursuing each subgoal gets (``PolicyConfig.step_limit``; the engine
+        lengthens a stuck subgoal's, RecoveryConfig.step_limit_growths)."""
         self.job = np.zeros(B, dtype=np.int64)
         self._last_actions = np.zeros(B, dtype=np.int64)
         self.obs = world.reset()
         self.items = world.items
-        # level-0 history for hindsight relabelling (last `horizon` steps per env)
-        H = cfg.horizon
+        # level-0 history for hindsight relabelling (last `step_limit` steps per env)
+        H = cfg.step_limit
         self.h_obs = np.zeros((B, H, world.obs_dim), dtype=np.float32)
         self.h_next = np.zeros((B, H, world.obs_dim), dtype=np.float32)
         self.h_act = np.zeros((B, H), dtype=np.int64)
@@ -243,7 +243,7 @@ class HierarchicalRunner:
                                discount=np.where(ach, 0.0, cfg.gamma).astype(np.float32), next_items=items[pol])
         # history ring for hindsight relabelling
         envs = np.flatnonzero(stepped)
-        H = cfg.horizon
+        H = cfg.step_limit
         p = self.h_pos[envs]
         self.h_obs[envs, p] = prev_obs[envs]
         self.h_next[envs, p] = obs[envs]
@@ -283,8 +283,8 @@ class HierarchicalRunner:
             ach = items[self.arange[:, None], self.frame_goal] & in_stack
             ach_below = np.logical_or.accumulate(ach, axis=1)  # some frame at or below this depth is achieved
             top = np.maximum(self.depth - 1, 0)
-            limit = np.where(self.frame_is_higher[self.arange, top], cfg.horizon_high,
-                             self.primitive_horizon[self.frame_goal[self.arange, top]])
+            limit = np.where(self.frame_is_higher[self.arange, top], cfg.step_limit_high,
+                             self.primitive_step_limit[self.frame_goal[self.arange, top]])
             end = live & (ach_below[self.arange, top] | (self.frame_used[self.arange, top] >= limit) | over)
             e = np.flatnonzero(end)
             if e.size == 0:
@@ -316,7 +316,7 @@ class HierarchicalRunner:
         success = items[envs, g]
         option_ok = items[envs, option_goal]
         failed_test = self.frame_testing[envs, child_d] & ~self.frame_testing[envs, p] & ~option_ok
-        reward = np.where(success, 0.0, np.where(failed_test, -float(cfg.horizon_high), -1.0)).astype(np.float32)
+        reward = np.where(success, 0.0, np.where(failed_test, -float(cfg.step_limit_high), -1.0)).astype(np.float32)
         discount = np.where(success | failed_test, 0.0, cfg.gamma_high).astype(np.float32)
         lv = learner.level_of[g]
         for L in np.unique(lv):

@@ -20,7 +20,7 @@ information about the structure (the public reference code keeps the same rows).
 the synthetic world every action addresses a node and every step is kept.
 
 Decision (episode limits): each segment's reaching gets at most ``world.max_steps``
-steps (one episode); a reach that ends without its target (a policy's horizon spent) is
+steps (one episode); a reach that ends without its target (a policy's step limit spent) is
 retried within that limit. When the limit is hit the segment's remaining targets are
 skipped, its exploration still runs (the rows record the state that was reached, so they
 are valid data) and the trajectory counts as ``failed``. Exploration continues past the

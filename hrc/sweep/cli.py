@@ -27,7 +27,8 @@ def register(sub) -> None:
     p.add_argument("--discovery", default=DEFAULT_DISCOVERY, help="ssd (default), ssd-l0, sdi or oracle")
     p.add_argument("--budget", type=int, default=DEFAULT_BUDGET, help="system probes per run (default 2,000,000)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="an HRCConfig field for every run, as in hrc run (policy.X for policy settings)")
+                   help="an HRCConfig field for every run, as in hrc run (ranking.X, recovery.X, policy.X for a "
+                        "group's settings)")
     p.add_argument("--out", required=True, help="sweep folder (created; reused to resume)")
     p.add_argument("--workers", type=int, default=1, help="local worker processes (default 1); with --ray: CPUs of a local instance")
     p.add_argument("--ray", default=None, metavar="ADDRESS",

@@ -55,7 +55,8 @@ _SLUG_MAX = 48
 @dataclass(frozen=True)
 class SweepSpec:
     """What to run: every (world, rule, seed). ``settings`` are ``--set KEY=VALUE`` strings
-    (any HRCConfig field, ``policy.X`` for policy settings), applied to every run."""
+    (any HRCConfig field; ``ranking.X``, ``recovery.X``, ``policy.X`` for a group's settings), applied
+    to every run."""
 
     worlds: tuple[str, ...]
     rules: tuple[str, ...]
