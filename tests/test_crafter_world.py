@@ -209,3 +209,42 @@ def test_the_oracle_reaches_stone():
             break
     # every prerequisite was made on the way, in the order the graph demands
     assert items[:, goal].sum() >= 3
+
+
+TINY_RUN = ["--env", "crafter:goal=collect_wood,size=16,worlds=1,max_steps=40,creatures=off", "--discovery", "ssd",
+            "--seed", "0", "--budget", "2000", "--quiet",
+            "--set", "num_envs=4", "--set", "samples_per_iteration=4", "--set", "delta=10",
+            "--set", "attempts_per_iteration=24", "--set", "train_chunk_attempts=12", "--set", "eval_episodes=4",
+            "--set", "policy.replay_capacity=2000", "--set", "policy.replay_capacity_high=500"]
+
+
+@pytest.mark.slow
+def test_a_tiny_hrc_run_on_crafter_writes_every_run_file(tmp_path):
+    import json
+
+    from hrc.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", *TINY_RUN, "--out", str(out)]) == 0
+    assert {"events.jsonl", "curve.csv", "summary.json", "checkpoint"} <= {p.name for p in out.iterdir()}
+    summary = json.loads((out / "summary.json").read_text())
+    # the run knew the world it ran on, and spent probes on it
+    assert summary["config"]["env"].startswith("crafter:")
+    kinds = [json.loads(line)["kind"] for line in (out / "events.jsonl").read_text().splitlines()]
+    assert "InterventionSampled" in kinds and "GraphUpdated" in kinds
+
+
+def test_the_oracle_gathers_for_the_station_the_make_and_a_spare_before_placing():
+    w = make_batched("crafter:size=16,worlds=1,creatures=off", 1, seed=0)
+    o = CrafterOracle(w, seed=0)
+    spare = {"wood": 1}          # what make_wood_pickaxe uses, held once more when it is reached
+    plan = lambda wood, near: o.subtask("make_wood_pickaxe", {"wood": wood}, near, spare)  # noqa: E731
+    # a table costs 2 wood, the pickaxe 1, the spare 1: the table is placed only once 4 are held,
+    # so placing it never spends what the pickaxe needs
+    assert plan(0, set()) == plan(3, set()) == "collect_wood"
+    assert plan(4, set()) == "place_table"
+    assert plan(1, {"table"}) == "collect_wood" and plan(2, {"table"}) == "make_wood_pickaxe"
+    # a collect needs its tool first, and the tool its own chain
+    assert o.subtask("collect_stone", {"wood": 0}, set()) == "collect_wood"
+    assert o.subtask("collect_stone", {"wood": 1}, {"table"}) == "make_wood_pickaxe"
+    assert o.subtask("collect_stone", {"wood_pickaxe": 1}, set()) == "collect_stone"

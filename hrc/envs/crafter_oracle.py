@@ -11,6 +11,10 @@ provided first, recursively, by the entry that produces it (wood by collecting a
 making it, a table by placing it). Decision: a missing ``nearby`` station is placed next to the
 player rather than walked to, and the wood or stone for it is gathered together with what the make
 uses, so placing it never spends what the make needs (a table costs two wood, the pickaxe one more).
+Decision: a place or make target is reached still holding what it used once more (a spare), because
+Crafter consumes materials: the random steps that follow an intervention can then repeat or extend
+it (a table placed with two wood left can be followed by a pickaxe), as in a world that consumes
+nothing.
 
 **Acting.** A collect faces the nearest cell of its material (breadth-first search over walkable
 cells within :data:`SEARCH_RADIUS`, never into lava, cells with creatures blocked) and does ``do``;
@@ -99,7 +103,9 @@ class CrafterOracle:
         w = self.world
         inv = w.inventory(b)
         near = set(w.nearby_materials(b, 1))
-        task = self.subtask(ev, inv, near)
+        section, _, info = self.entries[ev]
+        spare = dict(info.get("uses", {})) if section != "collect" else {}
+        task = self.subtask(ev, inv, near, spare)
         section, key, info = self.entries[task]
         if section == "make":
             return self._a[f"make_{key}"]
