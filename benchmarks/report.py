@@ -412,6 +412,61 @@ def memory_table(data: dict) -> str:
     return "\n".join(rows)
 
 
+def _met(ok) -> str:
+    return "met" if ok else "**missed**"
+
+
+def _load(pair) -> str:
+    """A (start, end) pair of load-average triples as "a–b" of their one-minute values."""
+    vals = [p[0] for p in pair] if pair and isinstance(pair[0], (list, tuple)) else [pair[0]]
+    lo, hi = min(vals), max(vals)
+    return f"{lo:.1f}" if abs(hi - lo) < 0.05 else f"{lo:.1f}–{hi:.1f}"
+
+
+def app_table(data: dict) -> str:
+    """benchmarks/bench_app.py: each measured figure of the app beside its target and the load it ran at."""
+    rows = ["| what | measured | target | | load |", "|---|---|---|---|---|"]
+    c = data.get("cold_start")
+    if c:
+        rows.append(f"| cold load, server up → Explore drawn (median of {len(c['restart_seconds'])} restarts; "
+                    f"first-ever start {c['first_ever_start_s']:.1f} s) | {c['median_s']:.1f} s | "
+                    f"≤ {c['target_s']:g} s | {_met(c['met'])} | {_load(c['loadavg'])} |")
+    b = data.get("browser_step")
+    if b:
+        first_ok = b["first_step_s"] <= b["first_step_target_s"]
+        rows.append(f"| first Step in Chromium ({b['world']}, engine built) | {b['first_step_s']:.2f} s | "
+                    f"≤ {b['first_step_target_s']:g} s | {_met(first_ok)} | {b['loadavg'][0]:.1f} |")
+        rows.append(f"| later Steps in Chromium (median) | {b['median_s']:.2f} s | ≤ {b['target_s']:g} s | "
+                    f"{_met(b['met'])} | {b['loadavg'][0]:.1f} |")
+    s = data.get("step")
+    if s:
+        rows.append(f"| a Step's page rerun (AppTest, median; engine alone {s['engine_step_median_s']:.2f} s) | "
+                    f"{s['median_s']:.2f} s | ≤ {s['target_s']:g} s | {_met(s['met'])} | — |")
+    g = data.get("graph_500")
+    if g:
+        rows.append(f"| 500-node graph: first draw / zoom-pan frame rate | {g['browser_first_draw_s']:.2f} s / "
+                    f"{g['zoom_pan_fps']:.0f} fps | ≥ {g['smooth_fps_target']} fps | {_met(g['met'])} | — |")
+    for world, v in (data.get("live") or {}).items():
+        if world == "stop" or not isinstance(v, dict) or "app" not in v:
+            continue
+        of = "to success 0.5" if v["ratio_of"] == "to_success_0.5_s" else "to the finished page"
+        app_s, plain_s = v["app"][v["ratio_of"]], v["plain"][v["ratio_of"]]
+        rows.append(f"| Run to end, {world} preset, {of}: app {app_s:.1f} s, plain engine {plain_s:.1f} s | "
+                    f"{v['ratio_app_to_plain']:.2f}× | ≤ {v['ratio_target']:g}× | {_met(v['ratio_met'])} | "
+                    f"{_load(v['loadavg'])} |")
+        rows.append(f"| the same run against the preset's promise | {app_s:.1f} s | ≤ {v['classroom_target_s']:g} s | "
+                    f"{_met(v['classroom_met'])} | |")
+    stop = (data.get("live") or {}).get("stop")
+    if stop:
+        rows.append(f"| Stop on {stop['world']} ({stop['after_s']:g} s into a run): the worker told / the run "
+                    f"controls back | {stop['acknowledged_s']:.1f} s / {stop['latency_s']:.1f} s | "
+                    f"≤ {stop['target_s']:g} s | {_met(stop['met'])} | {stop['loadavg'][0]:.1f} |")
+    prov = data.get("provenance") or {}
+    rows += ["", f"Machine: {data.get('machine', '?')}; commit {str(prov.get('commit', '?'))[:10]}"
+                 f"{' (with uncommitted changes)' if prov.get('dirty') else ''}; the last call (each section keeps the load it was measured at): `{_command(data)}`."]
+    return "\n".join(rows)
+
+
 BLOCKS: dict[str, tuple[str | None, Callable[[dict], str]]] = {
     "engine_iron": ("engine.json", engine_table),
     "engine_iron_per_seed": ("engine.json", engine_per_seed),
@@ -430,6 +485,7 @@ BLOCKS: dict[str, tuple[str | None, Callable[[dict], str]]] = {
     "pregoal_eval_verdict": ("pregoal_eval.json", pregoal_verdict),
     "pregoal_eval_headline": ("pregoal_eval.json", pregoal_headline),
     "episode_memory": ("episode_memory.json", memory_table),
+    "app": ("app.json", app_table),
     "limits": (None, limits_table),
     "cli": (None, cli_help),
 }

@@ -158,3 +158,23 @@ def test_the_readme_tables_are_the_json_figures():
     """README.md's generated blocks are what benchmarks/results says (python benchmarks/report.py)."""
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     assert report.regenerate(text)[1] == []
+
+
+def test_app_table_marks_each_figure_against_its_target():
+    # The App section of docs/benchmarks.md is written from app.json: a figure over its target reads
+    # "missed", one within it "met", and every row carries the load it was measured at.
+    live = {"config": {}, "plain": {"wall_s": 2.0}, "app": {"wall_s": 2.4}, "ratio_app_to_plain": 1.2,
+            "ratio_of": "wall_s", "ratio_target": 1.3, "ratio_met": True, "classroom_target_s": 15.0,
+            "classroom_met": True, "loadavg": [[0.4, 0.3, 0.2], [0.9, 0.5, 0.3]]}
+    data = {"cold_start": {"restart_seconds": [3.5, 3.6, 3.7], "first_ever_start_s": 4.0, "median_s": 3.6,
+                           "target_s": 3.0, "met": False, "loadavg": [[0.5, 0, 0], [0.7, 0, 0]]},
+            "live": {"tree": live, "stop": {"world": "tree", "after_s": 6.0, "latency_s": 0.8,
+                                            "acknowledged_s": 0.3, "target_s": 1.0, "met": True,
+                                            "loadavg": [1.1, 1.0, 0.9]}}}
+    rows = report.app_table(data).splitlines()
+    cold = next(r for r in rows if r.startswith("| cold load"))
+    assert "3.6 s" in cold and "**missed**" in cold and "0.5–0.7" in cold
+    tree = next(r for r in rows if r.startswith("| Run to end, tree"))
+    assert "1.20×" in tree and "| met |" in tree and "0.4–0.9" in tree
+    stop = next(r for r in rows if r.startswith("| Stop on tree"))
+    assert "0.3 s / 0.8 s" in stop and "| met |" in stop
