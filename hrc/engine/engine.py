@@ -65,13 +65,13 @@ from typing import Callable
 import numpy as np
 import torch
 
-from hrc.engine import pacing, recovery
-from hrc.engine.candidate_stats import CandidateStats
+from hrc.engine import recovery
+from hrc.engine.choosing import ChoosePhase
 from hrc.engine.config import ORACLE_DISCOVERY, HRCConfig
-from hrc.engine.events import (Evaluated, Event, Finished, GraphUpdated, InterventionChosen, InterventionSampled,
-                               RecoveryStarted, SubgoalsTrained)
+from hrc.engine.events import Event, Finished, GraphUpdated, InterventionChosen, InterventionSampled, RecoveryStarted
 from hrc.engine.oracle_discovery import OracleDiscovery
 from hrc.engine.state import EngineState
+from hrc.engine.training import TrainPhase
 from hrc.envs.hidden_world import world_twin_groups
 from hrc.graphs import discoverable_parents
 from hrc.limits import check_replay_memory
@@ -83,8 +83,9 @@ from hrc.sampling.plans import intervention_plans
 UNTIL = ("intervention", "iteration", "end")
 
 
-class HRCEngine:
-    """One HRC run. See the module docstring for the loop."""
+class HRCEngine(ChoosePhase, TrainPhase):
+    """One HRC run. See the module docstring for the loop; the choose phase is
+    :class:`~hrc.engine.choosing.ChoosePhase`, training and evaluation :class:`~hrc.engine.training.TrainPhase`."""
 
     def __init__(self, config: HRCConfig):
         from hrc.envs import make_batched
@@ -187,22 +188,6 @@ class HRCEngine:
         for i, h in self.state.step_limits.items():
             limit[i] = h
 
-    def _choice_set(self) -> list[int]:
-        """What the rule chooses among: CS, and with reachable_training "on-demand" the deferred reachable set."""
-        return list(self.state.controllable) + list(self.state.deferred)
-
-    def _resolve_choice(self, choice: int | str) -> int:
-        valid = ", ".join(self.names[i] for i in self._choice_set())
-        if isinstance(choice, str) and choice in self.names:
-            x = self.names.index(choice)
-        elif isinstance(choice, (int, np.integer)) and not isinstance(choice, bool) and 0 <= int(choice) < self.n:
-            x = int(choice)
-        else:
-            raise ValueError(f"choice {choice!r} is not a subgoal name or index; valid candidates: {valid}")
-        if x not in self._choice_set():
-            raise ValueError(f"choice {self.names[x]!r} is not in the controllable set; valid candidates: {valid}")
-        return x
-
     def run(self, until: str | int = "end", max_probes: int | None = None,
             callback: Callable[[Event], None] | None = None) -> list[Event]:
         """Step until the next intervention is chosen, the iteration ends, the run ends, or
@@ -224,144 +209,6 @@ class HRCEngine:
             if until == "iteration" and self.state.phase in ("choose", "finish"):
                 break
         return out
-
-    # ------------------------------------------------------------------ choose (RANK)
-    def _choose(self, choice: int | None = None) -> Event:
-        """RANK, then IS += x, CS -= x.
-
-        Decision (user override): with ``choice`` the rule is still evaluated exactly as without
-        it (same RNG consumption), so a run is a deterministic function of (seed, choices); the
-        event records ``chosen_by`` = "user" and the rule's own pick in ``rule_pick``. A choice
-        that differs from the rule's pick clears the hybrid plan (the plan was built for the
-        rule's subset); a choice equal to it keeps the plan.
-        """
-        names = self.names
-        pick = self._rule_pick(self.rng)
-        x_rule, res = pick["x"], pick["result"]
-        if res is None:                  # following the hybrid plan
-            self.state.plan.pop(0)
-        else:
-            choosable = self._choice_set()
-            self.state.plan = [int(p) for p in res.plan if int(p) != x_rule and int(p) in choosable]
-        x = x_rule if choice is None else choice
-        if x != x_rule:
-            self.state.plan = []
-        train_first = x in self.state.deferred
-        if train_first:                  # HRCConfig.reachable_training "on-demand": train x, then intervene on it
-            self.state.deferred.remove(x)
-            self.state.demanded = [x]
-            if x not in self.state.reachable:
-                self.state.reachable.append(x)
-            self.state.phase = "train"
-        else:
-            self.state.intervened.append(x)
-            self.state.controllable.remove(x)
-            self.state.phase = "sample"
-        return InterventionChosen(**self._common(), rule=pick["rule"], candidates=pick["candidates"],
-                                  tie_break=pick["tie_break"], chosen=names[x], plan=pick["plan"],
-                                  chosen_by="rule" if choice is None else "user", rule_pick=names[x_rule],
-                                  ece_defined=pick["ece_defined"], goal_in_data=self.goal_seen(),
-                                  train_first=train_first)
-
-    def _rule_pick(self, rng: np.random.Generator, rule: str | None = None, follow_plan: bool = True) -> dict:
-        """What ``rule`` (default: the configured one) picks now, consuming ``rng`` like the step does.
-
-        With ``follow_plan`` and a hybrid plan still in CS, the pick is the plan's next member and
-        nothing is ranked (``result`` None, no candidates, no randomness used).
-        """
-        from hrc.ranking import rank
-
-        cfg, names = self.config, self.names
-        rule = cfg.rule if rule is None else rule
-        choosable = self._choice_set()
-        if follow_plan and self.state.plan and self.state.plan[0] in choosable:
-            x = self.state.plan[0]
-            return {"x": x, "result": None, "rule": rule, "candidates": [],
-                    "plan": [names[p] for p in self.state.plan[1:]],
-                    "tie_break": f"following the hybrid plan: {names[x]} is the next member of the chosen subset",
-                    "ece_defined": self._goal_in_data()}
-        opts = cfg.ranking
-        res = rank(rule, choosable, self.state.intervened, self._ranking_model(), self.goal,
-                   self._g_costs(choosable), rng, n_rollouts=opts.rollouts, horizon=cfg.delta,
-                   max_enumerate=opts.max_enumerate, tie_break=opts.tie_break, goal_in_data=self._goal_in_data())
-        return {"x": int(res.chosen), "result": res, "rule": res.rule,
-                "candidates": [c.to_dict(names) for c in res.candidates], "plan": [names[p] for p in res.plan],
-                "tie_break": res.tie_break, "ece_defined": res.ece_defined}
-
-    def _g_costs(self, choosable: list[int]) -> dict[int, float]:
-        """g of each candidate (docs/method.md, "Costs"): the cost accumulated when it joined CS; a deferred
-        subgoal (reachable_training "on-demand") is scored with what joining CS now would make it."""
-        s = self.state
-        pending = s.cum_cost + len(s.intervened) + 1
-        return {i: s.g_costs[i] if i in s.g_costs else pending for i in choosable}
-
-    def preview_choice(self) -> dict:
-        """The coming choice, without changing the engine: a JSON-able dict for "be the rule".
-
-        Keys: ``iteration``, ``rule``, ``rule_pick`` (what ``step()`` would choose), ``following_plan``
-        (the pick is the next member of a hybrid plan: the step then ranks nothing), ``plan``,
-        ``tie_break`` (the rule's sentence), ``ece_defined`` (False: the goal has not appeared in the
-        data yet), ``candidates`` (as the rule scores them now, each {subgoal, ece, ece_se, g, h, f,
-        has_path, h_kind, subset, score}; infinite h/f/score are null, ``has_path`` False where h is
-        infinite), ``valid_choices`` (names accepted by ``step(choice=...)``) and ``base_rules``
-        ({random, ece, shortest-path, hybrid} → the name each would pick, on the same model).
-        Every ranking here runs on a copy of the engine's generator: the run is left untouched.
-        """
-        if self.state.phase != "choose":
-            raise ValueError("preview_choice needs the engine in the choose phase; "
-                             f"it is in the {self.state.phase!r} phase")
-        import copy
-
-        from hrc.ranking import BASE_RULES
-
-        names = self.names
-        pick = self._rule_pick(copy.deepcopy(self.rng))
-        following = pick["result"] is None
-        scored = self._rule_pick(copy.deepcopy(self.rng), follow_plan=False) if following else pick
-        base = {}
-        for r in BASE_RULES:     # the configured rule's own ranking is reused: same generator state, same result
-            res = scored if r == self.config.rule else self._rule_pick(copy.deepcopy(self.rng), r, follow_plan=False)
-            base[r] = names[res["x"]]
-        return {"iteration": self.state.iteration, "rule": self.config.rule, "rule_pick": names[pick["x"]],
-                "following_plan": following, "plan": pick["plan"], "tie_break": pick["tie_break"],
-                "ece_defined": pick["ece_defined"], "candidates": scored["candidates"],
-                "valid_choices": [names[i] for i in self._choice_set()], "base_rules": base}
-
-    def _goal_in_data(self) -> bool:
-        """Is ECE toward the goal defined? It is once the goal has turned on in D (:meth:`goal_seen`);
-        oracle rules rank on the true model, where it always is."""
-        if self.config.rule.startswith("oracle-"):
-            return True
-        return self.goal_seen()
-
-    def goal_seen(self) -> bool:
-        """Has the goal ever turned on in D? Until it has, every choice is blind (docs/method.md, "The blind
-        phase"), whatever the rule ranks on."""
-        return bool(self.data_xn[:, self.goal].any() or self.data_x[:, self.goal].any())
-
-    def _ranking_model(self):
-        """The model the rules rank on: the true one (oracle-* rules, oracle discovery), else
-        :class:`hrc.ranking.data_model.AllDataModel` fitted on every row of D, once per size of D (a
-        derived cache, refitted identically after a load).
-        """
-        from hrc.ranking.data_model import AllDataModel
-
-        if self.config.rule.startswith("oracle-"):
-            return self._true_model()
-        if isinstance(self.result, OracleDiscovery):
-            return self.result.mechanisms
-        cached = self._data_model
-        if cached is None or cached[0] != len(self.data_a):
-            model = AllDataModel.fit(self.data_x, self.data_xn, self.data_a, self.names, self.goal)
-            self._data_model = cached = (len(self.data_a), model)
-        return cached[1]
-
-    def _true_model(self):
-        from hrc.ranking import TrueModel
-
-        if self.world.noise is not None:  # synthetic A-SCM: every due node activates each step w.p. 1 - ρ
-            return TrueModel(self.true_graph, 1.0, noise=float(self.world.noise))
-        return TrueModel(self.true_graph, self.config.ranking.oracle_activation_prob, noise=0.0)
 
     # ------------------------------------------------------------------ sample
     def _sample(self) -> Event:
@@ -458,128 +305,6 @@ class HRCEngine:
         levels = np.array([self.level(i) for i in range(self.n)], dtype=np.int64)
         types = res.graph.types if res is not None else self.true_graph.types
         self.learner.set_hierarchy(parents, levels, np.array([t == "and" for t in types]))
-
-    # ------------------------------------------------------------------ train
-    def _training_goals(self) -> list[int]:
-        goals = [i for i in self.state.reachable if i not in self.state.controllable]
-        if self.goal in self.state.controllable and self.state.goal_extra_used < self.config.goal_extra_attempts:
-            goals.append(self.goal)  # keep improving the goal policy toward goal_target_success
-        return goals
-
-    def _train(self) -> Event:
-        cfg = self.config
-        goals = self._training_goals()
-        chunk = cfg.train_chunk_attempts   # the round's budget is per candidate (attempts_per_iteration): in pick()
-        if self.goal in self.state.controllable:  # improving the goal policy is not bound to an iteration's budget
-            chunk = min(cfg.train_chunk_attempts, cfg.goal_extra_attempts - self.state.goal_extra_used)
-        active = list(goals)
-        assigned = 0          # attempts handed out in this chunk
-        turn = 0              # round-robin position over ``active``
-        for i in goals:
-            st = self.state.stats.setdefault(i, CandidateStats())
-            if st.round_attempts == 0:
-                st.round_start_ratio = st.ratio
-        before = {i: self.state.stats[i].probes for i in goals}
-
-        # attempts each candidate may still start in this round
-        left = {i: cfg.attempts_per_iteration - self.state.stats[i].round_attempts for i in goals}
-
-        def pick(k: int) -> np.ndarray:
-            nonlocal assigned, turn
-            out = []
-            while len(out) < k and assigned < chunk and active:
-                i = active[turn % len(active)]
-                if i not in self.state.controllable and left[i] <= 0:
-                    active.remove(i)  # its round budget is spent; the others go on
-                    continue
-                left[i] -= 1
-                out.append(i)
-                turn += 1
-                assigned += 1
-            return np.array(out, dtype=np.int64)
-
-        def report(g: np.ndarray, ok: np.ndarray, steps: np.ndarray) -> None:
-            for gi, oi, si in zip(g.tolist(), ok.tolist(), steps.tolist()):
-                st = self.state.stats[gi]
-                st.probes += int(si)
-                st.round_probes += int(si)
-                if gi in self.state.controllable and gi != self.goal:
-                    continue  # accepted while this attempt was in flight: its ratio is settled
-                st.record(bool(oi), cfg.success_window)
-                if gi == self.goal and gi in self.state.controllable:
-                    self.state.goal_extra_used += 1
-                if gi not in self.state.controllable and st.ratio >= cfg.controllable_threshold \
-                        and len(st.window) >= cfg.min_attempts:
-                    self._accept(gi)
-                    if gi in active and gi != self.goal:
-                        active.remove(gi)
-
-        spent = 0
-        if goals and chunk > 0:
-            explore = np.zeros(self.n, dtype=bool)
-            explore[goals] = True
-            cap = cfg.budget - self.training_probes
-            spent = self.runner.run_attempts(pick, report, learn=True, explore_goals=explore, probe_cap=cap)
-        self.state.probes["training"] += spent
-        self.state.round_attempts += max(assigned, chunk if not goals else 0)
-        self.state.phase = "evaluate"
-        results = [{"subgoal": self.names[i], "attempts": self.state.stats[i].round_attempts,
-                    "success": self._ratio(i), "probes": self.state.stats[i].round_probes,
-                    "chunk_probes": self.state.stats[i].probes - before[i],
-                    "accepted": i in self.state.controllable or i in self.state.intervened,
-                    **({"horizon": self.state.step_limits[i]} if i in self.state.step_limits else {})} for i in goals]
-        return SubgoalsTrained(**self._common(), results=results,
-                               controllable=[self.names[i] for i in self.state.controllable],
-                               round_attempts=self.state.round_attempts)
-
-    def _ratio(self, i: int) -> float:
-        return pacing.ratio(self.state, i)
-
-    def _accept(self, i: int) -> None:
-        """Candidate i joins CS; g(i) = the docs/method.md §5 cost accumulated so far (|IS| + 1 per subgoal)."""
-        self.state.controllable.append(i)
-        self.state.cum_cost += len(self.state.intervened) + 1
-        self.state.g_costs[i] = self.state.cum_cost
-        self.state.trained_order.append(self.names[i])
-        self.state.stall_rounds = 0
-
-    # ------------------------------------------------------------------ evaluate
-    def _evaluate(self) -> Event:
-        cfg = self.config
-        if self.learner.level_of[self.goal] >= 0:
-            results: list[bool] = []
-            left = {"n": cfg.eval_episodes}
-
-            def pick(k: int) -> np.ndarray:
-                m = min(k, left["n"])
-                left["n"] -= m
-                return np.full(m, self.goal, dtype=np.int64)
-
-            def report(g, ok, steps) -> None:
-                results.extend(bool(v) for v in ok)
-
-            none = np.zeros(self.n, dtype=bool)
-            spent = self.runner.run_attempts(pick, report, learn=False, explore_goals=none, evaluation=True)
-            self.state.probes["evaluation"] += spent
-            self.state.success, episodes, note = float(np.mean(results)), len(results), ""
-        else:
-            spent, episodes, self.state.success = 0, 0, 0.0
-            note = "the goal has no policy yet (not reachable in the estimated graph): success 0 by definition"
-        self.state.phase = self._after_evaluation()
-        return Evaluated(**self._common(), goal=self.names[self.goal], episodes=episodes, success=self.state.success,
-                         eval_probes=spent, training_probes=self.training_probes, note=note)
-
-    def _after_evaluation(self) -> str:
-        """Where the loop goes after a training chunk and its evaluation (hrc.engine.pacing)."""
-        s, cfg = self.state, self.config
-        nxt = pacing.after_evaluation(
-            s, cfg, self.goal, self.training_probes,
-            queue_recovery=lambda pending, blocked: recovery.queue_recovery(s, cfg, pending, blocked),
-            queue_empty_recovery=lambda: recovery.queue_empty_recovery(
-                s, cfg, lambda held: recovery.undecided_children(self.data_x, self.data_xn, held, s, cfg)))
-        if nxt.phase == "finish":
-            s.finish_reason = nxt.reason
-        return nxt.phase
 
     # ------------------------------------------------------------------ recover
     def _recover(self) -> Event:
