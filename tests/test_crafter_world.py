@@ -248,3 +248,15 @@ def test_the_oracle_gathers_for_the_station_the_make_and_a_spare_before_placing(
     assert o.subtask("collect_stone", {"wood": 0}, set()) == "collect_wood"
     assert o.subtask("collect_stone", {"wood": 1}, {"table"}) == "make_wood_pickaxe"
     assert o.subtask("collect_stone", {"wood_pickaxe": 1}, set()) == "collect_stone"
+
+
+def test_a_run_records_every_option_resolved_and_no_other_world_is_built_over_the_graph():
+    from hrc.envs import make_env, world_args
+
+    family, graph, kw = world_args("crafter:size=24")
+    assert family == "crafter" and graph is crafter_graph()
+    assert kw == {"goal": "collect_diamond", "max_steps": 250, "size": 24, "world_seed": None, "creatures": "on",
+                  "worlds": 16}
+    # Crafter has no Gymnasium view: asking for one must fail, not give a synthetic world over Crafter's graph
+    with pytest.raises((TypeError, ValueError)):
+        make_env("crafter:size=24")

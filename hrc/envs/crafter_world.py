@@ -79,6 +79,8 @@ MIN_SIZE, MAX_SIZE = 16, 128
 MAX_WORLDS = 1024
 MAX_WORLD_SEED = 2**31 - 2   # Crafter seeds numpy's RandomState, which takes 32-bit seeds
 CREATURES = ("on", "off")
+DEFAULT_OPTIONS = {"goal": DEFAULT_GOAL, "max_steps": DEFAULT_MAX_STEPS, "size": DEFAULT_SIZE, "world_seed": None,
+                   "creatures": "on", "worlds": DEFAULT_WORLDS}
 VIEW = (9, 9)                # Crafter's default view: 9 × 7 of terrain above a 9 × 2 inventory strip
 LOCAL = (9, 7)
 OPERATION_PREFIXES = ("do", "place_", "make_")

@@ -280,8 +280,9 @@ def world_args(spec: str | EnvSpec, **options) -> tuple[str, Any, dict[str, Any]
     p = {k: v for k, v in es.params.items() if k not in _HIDDEN_KEYS}  # hidden: see hidden_request
     if es.kind == CRAFTER_KIND:
         graph = crafter_world.crafter_graph()
-        kw = {k: p[k] for k in crafter_world.KEYS if k in p}
-        kw["goal"] = _goal(p.get("goal", crafter_world.DEFAULT_GOAL), graph.names)
+        # every option resolved (the world's defaults written out): what a run records is the whole world
+        kw = {**crafter_world.DEFAULT_OPTIONS, **{k: p[k] for k in crafter_world.KEYS if k in p}}
+        kw["goal"] = _goal(kw["goal"], graph.names)
         _check_max_steps(kw)
         return CRAFTER_KIND, graph, kw
     if es.is_crafting:
