@@ -191,10 +191,12 @@ def test_bad_run_zips_are_refused_with_a_reason(files, message):
 
 def test_oversized_zip_is_refused_before_it_is_opened(monkeypatch):
     raw = _zip({"events.jsonl": b'{"kind": "Finished"}\n'})
-    monkeypatch.setattr(R, "MAX_ZIP_BYTES", len(raw) - 1)   # one byte over the bound
+    from app import run_uploads   # the module that reads the bound when a zip arrives
+
+    monkeypatch.setattr(run_uploads, "MAX_ZIP_BYTES", len(raw) - 1)   # one byte over the bound
     with pytest.raises(R.RunError, match=rf"big.zip is too large \({len(raw):,} bytes; the limit is {len(raw) - 1:,}\)"):
         R.load_run_zip(raw, "big.zip")
-    monkeypatch.setattr(R, "MAX_ZIP_BYTES", len(raw))        # at the bound: opened and read
+    monkeypatch.setattr(run_uploads, "MAX_ZIP_BYTES", len(raw))        # at the bound: opened and read
     with pytest.raises(R.RunError, match="missing curve.csv"):
         R.load_run_zip(raw, "big.zip")
 
