@@ -6,31 +6,60 @@ from the true graph, the discoverable-parent graph and what HRC has estimated so
 link survives (pyvis still links Bootstrap even with ``cdn_resources="in_line"``), physics is off
 and every node gets an ``x``/``y`` from a layered layout, so 500 nodes draw at once.
 
+The page is built from parts with one job each, re-exported here: node positions and label
+sizes (:mod:`app.views.graph_layout`), each node's and edge's vis-network options
+(:mod:`app.views.vis_elements`), and where vis-network itself is loaded from
+(:mod:`app.views.pyvis_assets`).
+
 Decision: node positions come from the *true* graph's hierarchy levels, so nodes do not jump as
 the estimate changes; the estimated level is shown in each node's tooltip.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
-import re
 import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Iterable, Sequence
 
 from app.views import hidden_style
-from app.views.colors import EDGE_COLORS, EDGE_LABELS, ROLE_COLORS, ROLE_FONT, ROLE_LABELS
+from app.views.colors import EDGE_COLORS, EDGE_LABELS, ROLE_COLORS, ROLE_LABELS
+from app.views.graph_layout import (FONT_PX, LARGE_GRAPH_NODES, LEVEL_GAP_PX, MIN_LABEL_PX, MIN_PANE_PX,
+                                    NODE_GAP_PX, NODE_MARGIN_PX, PANE_WIDTH_PX, SUBROW_PX, fitted_height,
+                                    label_screen_px, label_width, layered_positions)
+from app.views.pyvis_assets import SERVED_FILES, STATIC_DIR, served_assets, served_tags, strip_external
+from app.views.vis_elements import bent_edges, styled, vis_edge_dict, vis_node_dict
+
+_node_dict, _edge_dict = vis_node_dict, vis_edge_dict   # the names hidden_style's callers pass in
+
+__all__ = [
+    "ACTION", "CANVAS_HEIGHT_PX", "FONT_PX", "IFRAME_PADDING_PX", "LARGE_GRAPH_NODES", "LEVEL_GAP_PX",
+    "MAX_CANVAS_PX", "MIN_CANVAS_PX", "MIN_LABEL_PX", "MIN_PANE_PX", "NODE_GAP_PX", "NODE_MARGIN_PX",
+    "PANE_WIDTH_PX", "RENDERER_VERSION", "RENDERING_FILES", "SERVED_FILES", "STATIC_DIR", "SUBROW_PX", "VIEW_MODES",
+    "GraphView", "ViewEdge", "ViewNode", "bent_edges", "edge_statuses", "fitted_height", "graph_to_html",
+    "iframe_height", "jinja_cache_dir", "label_screen_px", "label_width", "layered_positions", "legend_html",
+    "node_roles", "overlay_view", "served_assets", "served_tags", "side_by_side_views", "strip_external",
+    "styled", "true_positions", "view_from_key", "vis_edge_dict", "vis_node_dict",
+]
 
 ACTION = "A"
-RENDERER_VERSION = __import__("hashlib").sha1(Path(__file__).read_bytes()).hexdigest()[:12]
-"""Changes whenever this file changes: part of every cached graph page's key."""
-LEVEL_GAP_PX = 80
-"""Vertical distance between hierarchy levels."""
-NODE_GAP_PX = 140
-"""Horizontal distance between neighbours on one level (small graphs)."""
-LARGE_GRAPH_NODES = 120
-"""From this many nodes on, labels shrink and spacing tightens so the whole graph stays legible."""
+RENDERING_FILES = ("graph_view.py", "graph_layout.py", "vis_elements.py", "pyvis_assets.py", "hidden_style.py",
+                   "colors.py")
+"""The files in app/views that shape a graph page's HTML (what :data:`RENDERER_VERSION` hashes)."""
+
+
+def _renderer_version() -> str:
+    h = hashlib.sha1()
+    for name in RENDERING_FILES:
+        h.update(name.encode() + b"\0" + (Path(__file__).parent / name).read_bytes())
+    return h.hexdigest()[:12]
+
+
+RENDERER_VERSION = _renderer_version()
+"""Changes whenever a file that shapes a graph page changes (:data:`RENDERING_FILES`): part of every
+cached graph page's key, so a changed renderer never serves an old picture."""
 CANVAS_HEIGHT_PX = 520
 MIN_CANVAS_PX, MAX_CANVAS_PX = 420, 760
 """overlay_view sizes the canvas to the number of levels within these bounds (deep graphs stay legible)."""
@@ -168,25 +197,6 @@ def overlay_view(true_graph, discoverable_graph, estimated_edges, intervened=(),
     return GraphView(tuple(nodes), edges, height, counts)
 
 
-PANE_WIDTH_PX = 560
-"""Width of one of two side-by-side panes in a 1500-px window (sidebar open): the panes' height is
-fitted to it, so a wide graph (a tree's leaf row) is not a thin strip in a tall empty canvas."""
-MIN_PANE_PX = 300
-
-
-def fitted_height(view: GraphView, width_px: int = PANE_WIDTH_PX) -> int:
-    """Canvas height that shows the whole layout at the scale a ``width_px`` wide canvas gives it
-    (vis-network fits the drawing to the canvas), within [MIN_PANE_PX, view.height]."""
-    xs = [n.x for n in view.nodes if n.x is not None]
-    ys = [n.y for n in view.nodes if n.y is not None]
-    if not xs:
-        return view.height
-    graph_w = max(xs) - min(xs) + max(label_width(n.name) for n in view.nodes)
-    graph_h = max(ys) - min(ys) + LEVEL_GAP_PX
-    scale = min(1.0, width_px / graph_w)
-    return int(min(view.height, max(MIN_PANE_PX, graph_h * scale + 60)))
-
-
 def side_by_side_views(true_graph, discoverable_graph, estimated_edges, *args, **kwargs) -> tuple[GraphView, GraphView]:
     """The discovered graph and the ground truth as two panes with one layout and one height."""
     if kwargs.get("height") is None:
@@ -207,152 +217,13 @@ def true_positions(names: Sequence[str], levels: Sequence[int],
     return layered_positions(GraphView(tuple(nodes), edges))
 
 
-# ------------------------------------------------------------------------- layout
-FONT_PX = 18
-"""Label size of a small graph, in canvas units (vis-network scales it with the fitted drawing)."""
-MIN_LABEL_PX = 14
-"""Labels must read at least this size on screen in a side-by-side pane (a projector at the back of
-a room): rows are compressed or staggered until the fitted drawing keeps them there."""
-SUBROW_PX = 44
-"""Vertical offset between the staggered sub-rows of one level (a label box is about 36 high)."""
-NODE_MARGIN_PX = 9
-
-
-def label_width(name: str, font: float = FONT_PX) -> float:
-    """Estimated width of a node's label box in canvas units (Source Sans: about 0.56 em a letter)."""
-    return 0.56 * font * (len(name) + 2) + 2 * NODE_MARGIN_PX
-
-
-def _row_budget(width_px: int) -> float:
-    """Canvas width a row may take so that a ``width_px`` pane shows labels at MIN_LABEL_PX or more
-    (planned for one pixel more: the label widths are estimates)."""
-    return width_px * FONT_PX / (MIN_LABEL_PX + 1)
-
-
-def layered_positions(view: GraphView, width_px: int | None = None) -> dict[str, tuple[float, float]]:
-    """x/y per node: one row per level, order within a row by the mean x of the row above's
-    neighbours (one barycentre sweep, deterministic), rows centred on x = 0.
-
-    A small graph's rows are kept within the width at which a ``width_px`` pane (default: one of
-    the two side-by-side panes) shows labels at MIN_LABEL_PX: neighbours move closer, down to their
-    labels' width, and a row that still does not fit (a tree's leaves) is staggered over two to
-    four sub-rows, so neighbouring labels sit above and below each other instead of shrinking."""
-    rows: dict[int, list[str]] = {}
-    for n in view.nodes:
-        rows.setdefault(n.level, []).append(n.name)
-    parents: dict[str, list[str]] = {}
-    for e in view.edges:
-        parents.setdefault(e.target, []).append(e.source)
-    big = len(view.nodes) >= LARGE_GRAPH_NODES
-    pos: dict[str, tuple[float, float]] = {}
-    if all(n.x is not None and n.y is not None for n in view.nodes):
-        return {n.name: (float(n.x), float(n.y)) for n in view.nodes}
-    widest = max((label_width(n.name) for n in view.nodes), default=0.0)
-    budget = max(NODE_GAP_PX, _row_budget(width_px or PANE_WIDTH_PX) - widest)
-    y = 0.0
-    for level in sorted(rows):
-        row = rows[level]
-        def bary(name: str, row=row) -> float:
-            xs = [pos[p][0] for p in parents.get(name, []) if p in pos]
-            return sum(xs) / len(xs) if xs else float(row.index(name))
-        row = sorted(row, key=lambda nm: (bary(nm), nm))
-        y += LEVEL_GAP_PX
-        if big:
-            gap, sub = NODE_GAP_PX * 0.6, 1
-        else:
-            slot = max(label_width(nm) for nm in row) + 12  # a label box and a little air
-            sub = 1
-            while sub < 4 and (len(row) - 1) * slot / sub > budget:
-                sub += 1
-            gap = max(slot / sub, min(NODE_GAP_PX, budget / max(1, len(row) - 1)))
-        width = (len(row) - 1) * gap
-        for k, name in enumerate(row):
-            pos[name] = (k * gap - width / 2, y + (k % sub) * SUBROW_PX)
-        y += (sub - 1) * SUBROW_PX
-    return pos
-
-
-def label_screen_px(view: GraphView, width_px: int = PANE_WIDTH_PX) -> float:
-    """The on-screen label size once vis-network fits the drawing into a ``width_px`` x view.height
-    canvas (the fit scales canvas units by the tighter of the two ratios)."""
-    xs = [n.x for n in view.nodes if n.x is not None]
-    ys = [n.y for n in view.nodes if n.y is not None]
-    if not xs:
-        return float(FONT_PX)
-    w = max(xs) - min(xs) + max(label_width(n.name) for n in view.nodes)
-    h = max(ys) - min(ys) + 2 * FONT_PX
-    return FONT_PX * min(width_px / w, view.height / h)
-
-
 # ------------------------------------------------------------------------- html
-_EXTERNAL_TAGS = re.compile(
-    r"<link\b[^>]*href=\"(?:https?:)?//[^\"]*\"[^>]*/?>|"
-    r"<link\b[^>]*href=\"\.\./[^\"]*\"[^>]*/?>|"
-    r"<script\b[^>]*src=\"[^\"]*\"[^>]*>\s*</script>",
-    re.S,
-)
-
 _EXTRA_CSS = """<style>
 html, body { margin: 0; padding: 0; background: #ffffff; font-family: Helvetica, Arial, sans-serif; }
 .card { border: none !important; }
 #mynetwork { border: 1px solid #e6e9ef !important; border-radius: 10px; }
 div.vis-tooltip { font-family: "Source Sans Pro", sans-serif; font-size: 13px; border-radius: 6px; }
 </style>"""
-
-
-def strip_external(html: str) -> str:
-    """Remove every tag that loads something from outside the page (CDN or relative path)."""
-    return _EXTERNAL_TAGS.sub("", html)
-
-
-def _node_dict(n: ViewNode, x: float, y: float, big: bool) -> dict:
-    if n.kind == "action":
-        return {"id": n.name, "label": "A", "shape": "diamond", "size": 14 if not big else 9, "x": x, "y": y,
-                "color": {"background": ROLE_COLORS["action"], "border": ROLE_COLORS["action"]},
-                "font": {"color": "#1B1B1B", "size": 14}, "title": n.title, "physics": False}
-    fill = ROLE_COLORS[n.role]
-    border = ROLE_COLORS["goal"] if n.goal else "#5D6D7E"
-    d = {"id": n.name, "label": n.name + (" ◎" if n.goal else ""), "x": x, "y": y, "physics": False,
-         # Large graphs: square / dot with the label beside (vis skips tiny labels while zoomed out),
-         # instead of box / ellipse shapes that must measure and draw every label on every frame.
-         "shape": ("square" if n.kind == "and" else "dot") if big else ("box" if n.kind == "and" else "ellipse"),
-         "size": 9, "title": n.title,
-         "borderWidth": 5 if n.goal else 1, "borderWidthSelected": 6 if n.goal else 2,
-         "color": {"background": fill, "border": border,
-                   "highlight": {"background": fill, "border": "#111111"}},
-         "font": {"color": ROLE_FONT.get(n.role, "#1B1B1B"), "size": 11 if big else FONT_PX, "face": "Source Sans Pro, Helvetica, Arial, sans-serif"},
-         "margin": 6 if big else 9}
-    if n.goal:
-        d["shadow"] = {"enabled": True, "color": "rgba(240,196,25,0.55)", "size": 14, "x": 0, "y": 0}
-    return d
-
-
-def styled(d: dict, style: tuple) -> dict:
-    """Apply style overrides (key, value pairs) on top of a vis node/edge dict; dict values merge
-    one level deep (e.g. ``color``), anything else replaces."""
-    for k, v in style:
-        if isinstance(v, dict) and isinstance(d.get(k), dict):
-            d[k] = {**d[k], **v}
-        else:
-            d[k] = v
-    return d
-
-
-def _edge_dict(e: ViewEdge, big: bool) -> dict:
-    color = EDGE_COLORS[e.status]
-    d = {"from": e.source, "to": e.target, "arrows": "to", "color": {"color": color, "highlight": color},
-         "width": {"correct": 2.2, "missing": 1.6, "extra": 2.8, "undiscoverable": 1.4}[e.status] * (0.6 if big else 1),
-         "title": f"{e.source} → {e.target}: {EDGE_LABELS[e.status]}"
-                  + (f" (score {e.score:.2f})" if e.score is not None else "")}
-    # Dashed lines cost a canvas a lot (a 500-node view redraws 3x slower with them): large graphs
-    # tell missing / not-discoverable edges apart by colour and width alone.
-    if big:
-        return d
-    if e.status == "missing":
-        d["dashes"] = [8, 6]
-    elif e.status == "undiscoverable":
-        d["dashes"] = [2, 5]
-    return d
 
 
 _TEMPLATE_ENVS: dict = {}
@@ -395,69 +266,6 @@ def _template_env(fresh):
     return _TEMPLATE_ENVS[folder]
 
 
-def bent_edges(view: GraphView) -> dict[tuple[str, str], dict]:
-    """The edges drawn as arcs instead of the vertical curve every other edge takes, so that no edge
-    lies on top of another: an edge whose reverse is in the view (the two would share one curve),
-    and an edge that skips a level (its straight course runs over the edges through the level
-    between). ``curvedCW`` bends each edge to the right of its own direction, so an edge and its
-    reverse part to opposite sides."""
-    level = {n.name: n.level for n in view.nodes}
-    pairs = {(e.source, e.target) for e in view.edges}
-    out = {}
-    for s, t in pairs:
-        if (t, s) in pairs:
-            out[(s, t)] = {"enabled": True, "type": "curvedCW", "roundness": 0.25}
-        elif level.get(s) is not None and level.get(t) is not None and abs(level[t] - level[s]) > 1:
-            out[(s, t)] = {"enabled": True, "type": "curvedCW", "roundness": 0.3}
-    return out
-
-
-STATIC_DIR = Path(__file__).resolve().parent.parent / "static"
-"""Streamlit's static folder of the app (``server.enableStaticServing``), served at ``/app/static/``."""
-SERVED_FILES = ("vis-9.0.4/vis-network.min.js", "vis-9.0.4/vis-network.css", "bindings/utils.js")
-"""pyvis's own copies of vis-network and its helper script, as the app's server serves them."""
-_SERVED: dict[Path, str | None] = {}
-
-
-def served_assets(static_dir: Path = STATIC_DIR) -> str | None:
-    """The URL folder from which the app's server serves vis-network, or None (then each page carries it in line).
-
-    Decision: a graph page in line carries 0.7 MB of vis-network; every Explore redraw sent it twice
-    (discovered and truth) over the websocket and Chromium compiled it again in each pane. Served
-    from the app's own server (never a CDN: the app works offline), a page is a few kB and the
-    browser compiles the script once and keeps it. The files are copied from the installed pyvis
-    (so they always match it) into ``app/static/pyvis/``, once per process; where the folder cannot
-    be written, pages stay self-contained."""
-    if static_dir not in _SERVED:
-        _SERVED[static_dir] = _copy_pyvis_assets(static_dir)
-    return _SERVED[static_dir]
-
-
-def _copy_pyvis_assets(static_dir: Path) -> str | None:
-    import pyvis
-
-    lib = Path(pyvis.__file__).resolve().parent / "lib"
-    out = static_dir / "pyvis"
-    try:
-        for rel in SERVED_FILES:
-            src, dst = lib / rel, out / rel
-            raw = src.read_bytes()
-            if not dst.is_file() or dst.read_bytes() != raw:
-                dst.parent.mkdir(parents=True, exist_ok=True)
-                tmp = dst.with_name(dst.name + ".tmp")
-                tmp.write_bytes(raw)
-                tmp.replace(dst)   # a server reading the file sees the old one or the new one
-    except OSError:
-        return None
-    return "/app/static/pyvis"
-
-
-def _served_tags(url: str) -> str:
-    js, css, utils = (f"{url}/{rel}" for rel in SERVED_FILES)
-    return (f'<link rel="stylesheet" href="{css}" type="text/css" />'
-            f'<script src="{js}"></script><script src="{utils}"></script>')
-
-
 def graph_to_html(view: GraphView, assets_url: str | None = None) -> str:
     """The HTML page of a graph (pyvis / vis-network, physics off, fixed layout).
 
@@ -496,7 +304,7 @@ def graph_to_html(view: GraphView, assets_url: str | None = None) -> str:
     }
     net.set_options(json.dumps(options))
     html = strip_external(net.generate_html())
-    extra = _EXTRA_CSS if assets_url is None else _served_tags(assets_url) + _EXTRA_CSS
+    extra = _EXTRA_CSS if assets_url is None else served_tags(assets_url) + _EXTRA_CSS
     return html.replace("</head>", extra + "</head>", 1)
 
 

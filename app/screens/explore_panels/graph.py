@@ -31,7 +31,7 @@ def assets_url() -> str | None:
 def graph_html(key: str) -> str:
     """The graph page for a view, cached in memory and on disk (Streamlit's cache folder), so a
     restarted server draws the default page without importing pyvis. ``RENDERER_VERSION`` (a hash
-    of graph_view.py) keys the cache: a changed renderer never serves an old picture."""
+    of the files that shape a graph page) keys the cache: a changed renderer never serves an old picture."""
     return _graph_html_cached(key, G.RENDERER_VERSION, assets_url())
 
 
