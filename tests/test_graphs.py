@@ -2,7 +2,7 @@
 
 import json
 import math
-import time
+import sys
 
 import networkx as nx
 import numpy as np
@@ -161,11 +161,41 @@ def test_discoverable_independent_parents_all_kept():
     assert discoverable_parents(g) == g
 
 
-def test_discoverable_fast_at_500_nodes():
+def _lines_run(fn, *args) -> int:
+    """How many lines of ``fn``'s own module run during ``fn(*args)``: a count of work that does not
+    depend on the machine or its load."""
+    module = fn.__code__.co_filename
+    count = 0
+
+    def local(frame, event, arg):
+        nonlocal count
+        if event == "line":
+            count += 1
+        return local
+
+    def calls(frame, event, arg):
+        return local if frame.f_code.co_filename == module else None
+
+    before = sys.gettrace()
+    sys.settrace(calls)
+    try:
+        fn(*args)
+    finally:
+        sys.settrace(before)
+    return count
+
+
+def test_discoverable_work_grows_quadratically_not_faster():
+    # One O(n) pass per node with AND children and per OR edge: doubling a semi-ER graph about
+    # quadruples the work (measured x4.3); a pass per pair of nodes, or worse, at least doubles that.
+    small = sum(_lines_run(discoverable_parents, semi_er_graph(100, 1.0, seed=s)) for s in (0, 1))
+    large = sum(_lines_run(discoverable_parents, semi_er_graph(200, 1.0, seed=s)) for s in (0, 1))
+    assert large < 6 * small, (small, large)
+
+
+def test_discoverable_at_500_nodes():
     g = semi_er_graph(500, 1.0, seed=0)
-    t = time.perf_counter()
     d = discoverable_parents(g)
-    assert time.perf_counter() - t < 5.0  # generous: ~0.2 s measured; guards against a quadratic blow-up
     assert d.edges <= g.edges and all(d.parents[i] for i in range(1, g.n))
 
 

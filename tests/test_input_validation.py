@@ -9,7 +9,7 @@ from __future__ import annotations
 import io
 import json
 import os
-import time
+import threading
 import zipfile
 from contextlib import redirect_stderr, redirect_stdout
 from pathlib import Path
@@ -144,11 +144,21 @@ def test_resume_with_a_deeply_nested_unfinished_checkpoint_is_bad_input(small_ru
 
 
 # ------------------------------------------------------------------ sweeps
-def test_sweep_seed_range_past_the_bound_is_refused_at_once(tmp_path):
-    t0 = time.perf_counter()
-    refused(["sweep", "--world", "tree:b=2,d=2", "--seeds", "0-99999999999", "--out", tmp_path / "s"],
-            f"the limit is {limits.MAX_SWEEP_RUNS:,} runs")
-    assert time.perf_counter() - t0 < 5 and not (tmp_path / "s").exists()
+@pytest.mark.parametrize("seeds", ["0-99999999999", "0-999999"])
+def test_sweep_seed_range_past_the_bound_is_refused_at_once(tmp_path, seeds):
+    import tracemalloc
+
+    argv = ["sweep", "--world", "tree:b=2,d=2", "--seeds", seeds, "--out", tmp_path / "s"]
+    refused(argv)   # the first call imports the command's modules: their memory is not the refusal's
+    tracemalloc.start()
+    try:
+        refused(argv, f"the limit is {limits.MAX_SWEEP_RUNS:,} runs")
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    # counted, never expanded: the refusal holds less than the list of the largest allowed seed range would
+    assert peak < 8 * limits.MAX_SWEEP_RUNS, peak
+    assert not (tmp_path / "s").exists()
 
 
 @pytest.fixture(scope="module")
@@ -202,30 +212,50 @@ def test_sweep_on_a_run_summary_edited_between_resumes_is_not_a_defect(small_swe
     assert rc in (0, 2) and "unexpected error" not in err, err
 
 
+class SilentRay:
+    """Ray as seen from a driver whose cluster never answers: ``init`` blocks until released (or
+    ``wait`` seconds pass), and nothing may be submitted."""
+
+    def __init__(self, wait: float = 30.0):
+        self.wait, self.inits, self.released = wait, [], threading.Event()
+
+    def is_initialized(self) -> bool:
+        return False
+
+    def init(self, **kw):
+        self.inits.append(kw)
+        self.released.wait(self.wait)
+
+    def remote(self, **kw):
+        raise AssertionError("a task was submitted to a cluster that never answered")
+
+    def shutdown(self):
+        pass
+
+
 def test_sweep_ray_address_that_does_not_answer_fails_fast(tmp_path, monkeypatch):
-    pytest.importorskip("ray")
     import hrc.parallel as parallel
-    t0 = time.perf_counter()
+
+    ray = SilentRay()
+    monkeypatch.setattr(parallel, "import_ray", lambda: ray)
     refused(["sweep", "--world", "tree:b=2,d=2", "--rules", "random", "--seeds", "0", "--budget", 300,
              "--out", tmp_path / "s", "--ray", "no-such-host:1", "--quiet"], "cannot connect to the Ray cluster")
-    assert time.perf_counter() - t0 < 30
-    # an address that accepts TCP but never answers Ray's protocol: bounded by the init timeout
+    assert ray.inits == []   # an unknown host is refused before Ray is asked (Ray itself retries for minutes)
+    # an address that accepts TCP but never answers Ray's protocol: given up after RAY_CONNECT_TIMEOUT_S
     import socket
     server = socket.socket()
     server.bind(("127.0.0.1", 0))
     server.listen()
     port = server.getsockname()[1]
-
-    class SilentRay:
-        def init(self, **kw):
-            time.sleep(60)
-
-    t0 = time.perf_counter()
-    with pytest.raises(ValueError, match="no answer within"):
-        parallel._check_ray_address(f"127.0.0.1:{port}")
-        parallel._init_within(SilentRay(), f"127.0.0.1:{port}", 1.0)
-    assert time.perf_counter() - t0 < 10
-    server.close()
+    monkeypatch.setattr(parallel, "RAY_CONNECT_TIMEOUT_S", 1.0)
+    try:
+        with pytest.raises(ValueError, match="no answer within 1 s"):
+            parallel.run_tasks(abs, [1], lambda result, done: None, ray=f"127.0.0.1:{port}")
+        # the sweep gave up while Ray's init was still waiting: the bound ended the wait, not Ray
+        assert len(ray.inits) == 1 and not ray.released.is_set()
+    finally:
+        ray.released.set()
+        server.close()
 
 
 # ------------------------------------------------------------------ bounded memory
