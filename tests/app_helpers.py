@@ -39,6 +39,15 @@ def page(module: str, before: str = "", timeout: float = TIMEOUT) -> AppTest:
     return script(f"from app.screens import {module} as page\n{before}\npage.render()", timeout)
 
 
+def page_then(module: str, action: str, timeout: float = TIMEOUT) -> AppTest:
+    """An AppTest of one page as it first opens, then drawn again with ``action`` (Python, e.g. an
+    upload handler's call) run once before it, as a widget's callback runs before the page."""
+    body = "\n".join("    " + line for line in action.strip().splitlines())
+    at = page(module, f"if st.session_state.pop('page_then_act', False):\n{body}", timeout).run()
+    at.session_state["page_then_act"] = True
+    return at.run()
+
+
 def router(before: str = "") -> AppTest:
     """The router's job for four pages (the app's own main.py picks pages by URL, which AppTest
     cannot set): keep the Explore sidebar's state, then draw the page named in session state;

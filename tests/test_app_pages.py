@@ -14,7 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from tests.app_helpers import SMALL_TREE, TIMEOUT, markdown, moment, page, status, whole_app, with_small_tree
+from tests.app_helpers import (SMALL_TREE, TIMEOUT, markdown, moment, page, page_then, status, whole_app,
+                               with_small_tree)
 
 pytestmark = pytest.mark.usefixtures("fresh_caches")
 
@@ -115,7 +116,7 @@ def test_moment_slider_shows_the_past():
 
 
 def test_bad_world_upload_gives_the_message():
-    at = page("explore", "page._init_state(); page.handle_world_upload('broken.json', b'{\"nodes\": 3')").run()
+    at = page_then("explore", "page.handle_world_upload('broken.json', b'{\"nodes\": 3')")
     assert not at.exception
     errors = " ".join(e.value for e in at.error)
     assert "broken.json" in errors and "not valid JSON" in errors
@@ -125,15 +126,14 @@ def test_cyclic_graph_upload_names_the_cycle():
     bad = {"nodes": [{"id": "A"}, {"id": "x"}, {"id": "y"}],
            "edges": [{"source": "A", "target": "x"}, {"source": "x", "target": "y"}, {"source": "y", "target": "x"}],
            "graph": {"goal": "y"}}
-    at = page("explore", f"page._init_state(); page.handle_world_upload('loop.json', {json.dumps(bad).encode()!r})")
-    at.run()
+    at = page_then("explore", f"page.handle_world_upload('loop.json', {json.dumps(bad).encode()!r})")
     assert "cycle" in " ".join(e.value for e in at.error)
 
 
 def test_valid_graph_upload_becomes_the_world():
     from tests.run_fixtures import iron_chain_graph
     raw = json.dumps(iron_chain_graph().to_dict()).encode()
-    at = page("explore", f"page._init_state(); page.handle_world_upload('mine.json', {raw!r})").run()
+    at = page_then("explore", f"page.handle_world_upload('mine.json', {raw!r})")
     assert not at.exception and not at.error
     assert at.session_state["ex_world"] == "Uploaded file"
     assert at.session_state["explore_upload"][1].startswith("graph:")
@@ -143,7 +143,7 @@ def test_bad_run_zip_gives_the_message():
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w") as zf:
         zf.writestr("run/curve.csv", "probes,training_probes,success\n")
-    at = page("explore", f"page._init_state(); page.handle_run_upload('run.zip', {buf.getvalue()!r})").run()
+    at = page_then("explore", f"page.handle_run_upload('run.zip', {buf.getvalue()!r})")
     assert "events.jsonl is missing" in " ".join(e.value for e in at.error)
 
 
@@ -285,7 +285,7 @@ def test_recorded_run_zip_loads_into_explore():
     from app import runs as R
 
     raw = R.zip_directory(R.RUNS_DIR / "tree-random")
-    at = page("explore", f"page._init_state(); page.handle_run_upload('tree-random.zip', {raw!r})").run()
+    at = page_then("explore", f"page.handle_run_upload('tree-random.zip', {raw!r})")
     assert not at.exception and not at.error
     assert "tree-random" in markdown(at)
     labels = {b.label for b in at.get("download_button")}

@@ -34,12 +34,31 @@ def test_options_round_trip_through_json_and_the_cli_set():
         build_config(args)
 
 
-def test_the_engine_ranks_on_the_all_data_model_fitted_once_per_size_of_d():
+def test_the_engine_ranks_on_the_all_data_model_fitted_once_per_size_of_d(monkeypatch):
+    import hrc.ranking
+
+    fitted, ranked_on = [], []
+    fit, rank = AllDataModel.fit, hrc.ranking.rank
+
+    def counting_fit(*args, **kw):
+        fitted.append(fit(*args, **kw))
+        return fitted[-1]
+
+    def recording_rank(rule, choosable, intervened, model, *args, **kw):
+        ranked_on.append(model)
+        return rank(rule, choosable, intervened, model, *args, **kw)
+
+    monkeypatch.setattr(AllDataModel, "fit", staticmethod(counting_fit))
+    monkeypatch.setattr(hrc.ranking, "rank", recording_rank)
     eng = HRCEngine(small(discovery="ssd"))
     eng.run("iteration")
     assert eng.state.phase == "choose"
-    assert isinstance(eng._ranking_model(), AllDataModel)
-    assert eng._ranking_model() is eng._ranking_model()          # one fit per size of D
+    fitted.clear(), ranked_on.clear()
+    rows = len(eng.data_a)
+    eng.preview_choice()                                         # every base rule ranks, then the step does
+    assert isinstance(eng.step(), InterventionChosen) and len(eng.data_a) == rows
+    assert len(ranked_on) > 1 and len(fitted) == 1               # one fit per size of D
+    assert all(model is fitted[0] for model in ranked_on)
 
 
 @pytest.mark.parametrize("options", [dict(ranking=RankingConfig(rollouts=32, tie_break="first-accepted")),

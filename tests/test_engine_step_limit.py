@@ -36,7 +36,7 @@ def test_a_subgoal_stuck_after_its_recovery_gets_twice_the_step_limit_up_to_the_
         recovery.queue_recovery(eng.state, eng.config, [i])   # its second failed round since the estimate
         assert eng.state.step_limits[i] == want and i in eng.state.reachable
     assert eng.state.failed_rounds[i] == 2                 # the last round was not reset: growths are spent
-    eng._apply_step_limits()
+    eng.step()                                            # the next phase runs under the grown limit
     h = eng.runner.primitive_step_limit
     assert h[i] == 4 * base and (np.delete(h, i) == base).all()   # every other subgoal keeps policy.step_limit
 
@@ -66,7 +66,7 @@ def test_grown_step_limits_survive_a_checkpoint_and_the_option_is_validated(tmp_
     eng.save(tmp_path / "ck")
     back = HRCEngine.load(tmp_path / "ck")
     assert back.state.step_limits == {3: 30}
-    back._apply_step_limits()
+    back.step()
     assert back.runner.primitive_step_limit[3] == 30
     for bad in (-1, 7):
         with pytest.raises(ValueError, match="recovery.step_limit_growths"):

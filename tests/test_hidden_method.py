@@ -84,18 +84,24 @@ def nothing_reachable(**recovery) -> HRCEngine:
     return eng
 
 
+def after_evaluation(eng: HRCEngine) -> str:
+    """The phase the engine goes to after one evaluate step from its current state."""
+    eng.state.phase = "evaluate"
+    assert eng.step().kind == "Evaluated"
+    return eng.state.phase
+
+
 def test_nothing_reachable_triggers_recovery_sampling_before_the_run_ends():
     eng = nothing_reachable(empty_rounds=2, empty_max_rounds=2)
     for _ in range(2):   # two recoveries for this held set, then the run ends as before
-        assert eng._after_evaluation() == "recover"
-        eng.state.phase = "recover"
+        assert after_evaluation(eng) == "recover"
         n_rows = len(eng.data_a)
         ev = eng.step()
         assert ev.kind == "RecoveryStarted" and ev.subgoals == [] and ev.held == ["wood", "stone"]
         assert len(eng.data_a) > n_rows and eng.state.phase == "discover"   # more data, then a refit
         # exploration went on to the episode's end (recovery.empty_delta 0), far past Δ = 10 per trajectory
         assert ev.explore_probes > ev.trajectories * 4 * eng.config.delta
-    assert eng._after_evaluation() == "finish" and eng.state.finish_reason == "controllable set empty"
+    assert after_evaluation(eng) == "finish" and eng.state.finish_reason == "controllable set empty"
 
 
 def test_a_recovery_for_failing_subgoals_keeps_delta():
@@ -122,17 +128,17 @@ def test_recoveries_go_on_while_a_child_has_too_few_positives_to_decide(times, m
     eng = nothing_reachable(empty_rounds=2, empty_min_positives=20)
     eng.state.empty_recoveries = {(0, 1): 2}
     with_gold_ore_turning_on(eng, times)
-    assert (eng._after_evaluation() == "recover") is more
+    assert (after_evaluation(eng) == "recover") is more
     eng = nothing_reachable(empty_max_rounds=2)
     eng.state.empty_recoveries = {(0, 1): 2}
     with_gold_ore_turning_on(eng, 3)
-    assert eng._after_evaluation() == "finish"      # the cap holds whatever the evidence
+    assert after_evaluation(eng) == "finish"      # the cap holds whatever the evidence
 
 
 def test_without_empty_recovery_the_run_ends_at_once():
     eng = nothing_reachable(empty_rounds=0)
     with_gold_ore_turning_on(eng, 3)                # undecided evidence does not matter: 0 disables
-    assert eng._after_evaluation() == "finish"
+    assert after_evaluation(eng) == "finish"
 
 
 def test_empty_recoveries_survive_a_checkpoint(tmp_path):

@@ -8,7 +8,6 @@ import io
 import json
 import sys
 import tempfile
-import time
 import zipfile
 from pathlib import Path
 
@@ -17,7 +16,7 @@ import pytest
 REPO = Path(__file__).resolve().parent.parent
 
 from app import runs as R
-from tests.app_helpers import page
+from tests.app_helpers import page_then
 
 EVENTS = '{"kind": "Evaluated", "iteration": 0, "probes": 10, "training_probes": 10, "success": 0.0}\n'
 CURVE = "probes,training_probes,success\n10,10,0.0\n"
@@ -77,11 +76,26 @@ def test_an_uploaded_run_brings_its_own_world_file(private_tmp):
 
 
 @pytest.mark.parametrize("env", ["semi-er:n=20000,c=0.5", "tree:b=1000000000,d=1000000000", "tree:b=1,d=600"])
-def test_large_synthetic_specs_in_uploads_are_refused_at_once(private_tmp, env):
-    t0 = time.perf_counter()
+def test_large_synthetic_specs_in_uploads_are_refused_at_once(private_tmp, monkeypatch, env):
+    import hrc.envs.specs
+    import hrc.graphs
+
+    built = []
+
+    def builder(name):
+        def build(*args, **kw):
+            built.append(name)
+            raise AssertionError(f"{name} called for an upload over the bound")
+        return build
+
+    # refused unbuilt: building semi-er:n=20000 costs ~9 s of server CPU
+    for module in (hrc.graphs, hrc.envs.specs):
+        for name in ("semi_er_graph", "tree_graph"):
+            monkeypatch.setattr(module, name, builder(name))
+    monkeypatch.setattr(hrc.envs.specs, "ground_truth_graph", builder("ground_truth_graph"))
     with pytest.raises(R.RunError, match=f"more than {R.MAX_UPLOAD_SUBGOALS} subgoals"):
         R.load_run_zip(run_zip(env), "big.zip")
-    assert time.perf_counter() - t0 < 1.0  # refused unbuilt: building semi-er:n=20000 costs ~9 s of server CPU
+    assert built == []
 
 
 def test_a_stored_graph_over_the_limit_is_refused(private_tmp):
@@ -159,28 +173,22 @@ def test_zipped_run_folder_leaves_the_lock_file_out(tmp_path):
 
 
 # ----------------------------------------------------------------------------------------- the Explore page
-def _page(before: str):
-    return page("explore", before)
-
-
 @pytest.mark.slow  # builds a live engine (imports torch): ~2 s warm, ~30 s cold on a loaded machine
 def test_a_new_upload_clears_the_old_error_and_the_toast_names_the_users_file():
     from tests.run_fixtures import iron_chain_graph
 
     good = json.dumps(iron_chain_graph().to_dict()).encode()
-    at = _page(f"""
-if "done" not in st.session_state:
-    st.session_state.done = True
-    page._init_state()
-    page.handle_run_upload("broken.zip", b"not a zip")
-    st.session_state.first_error = st.session_state[page.K_ERROR]
-    page.handle_world_upload("my world.json", {good!r})
-    page._ensure_live()
-""").run()
+    at = page_then("explore", f"""
+page.handle_run_upload("broken.zip", b"not a zip")
+st.session_state.first_error = st.session_state[page.K_ERROR]
+page.handle_world_upload("my world.json", {good!r})
+""")                                        # the two uploads, one after the other
     assert not at.exception
     assert "broken.zip" in at.session_state["first_error"]
     errors = " ".join(e.value for e in at.error)
     assert "broken.zip" not in errors  # the rejected upload's message went with the new upload
+    at.button(key="btn_step").click().run()  # Step: a live run in the uploaded world
+    assert not at.exception
     toasts = " ".join(t.value for t in at.toast)
     assert "my_world.json" in toasts or "my world.json" in toasts
     assert "hrc-session-" not in toasts and tempfile.gettempdir() not in toasts
