@@ -25,8 +25,8 @@ def test_run_to_end_follows_live_to_the_last_event():
     live = at.session_state["explore_live"]
     redraws = 0
     while live.running or redraws == 0:
+        n = len(live.events)  # counted before the redraw: the page then shows at least n events
         at.run()  # the page redraws as events arrive (the watcher's reruns in a browser)
-        n = len(live.events)
         if n > 1 and not live.running:
             break
         if n > 1:
