@@ -10,7 +10,6 @@ from __future__ import annotations
 import io
 import json
 import zipfile
-from pathlib import Path
 
 import pytest
 
@@ -192,20 +191,17 @@ def test_compare_adds_every_seed_of_a_benchmark_method():
 
 
 def test_the_same_run_picked_twice_counts_once():
-    # A seed must count once in a mean: a run shown twice (here one benchmark run, copied under another
-    # name) is left out the second time, and the page says so.
-    import shutil
-    import tempfile
-
+    # A seed must count once in a mean: a run shown twice (here one shipped run, uploaded under two
+    # names) is left out the second time, and the page says so.
     from app import runs as R
-    from app.screens import compare as C
 
-    run = sorted(R.benchmark_groups()["minecraft-iron"]["hybrid+ssd"])[0]
-    with tempfile.TemporaryDirectory() as tmp:
-        copy = Path(tmp) / "copy-of-seed"
-        shutil.copytree(run, copy)
-        infos, twins = C._without_twins([C._recorded(run), C._recorded(copy)])
-    assert len(infos) == 1 and twins == ["copy-of-seed"]
+    raw = R.zip_directory(R.RUNS_DIR / "tree-random")   # a shipped run, uploaded twice
+    at = page("compare", f"page.add_run_zip('seed.zip', {raw!r}); page.add_run_zip('copy-of-seed.zip', {raw!r})")
+    at.run()
+    assert not at.exception and not at.error, [e.value for e in at.error]
+    note = next(c.value for c in at.caption if c.value.startswith("Left out, the same run as one already shown"))
+    left_out = set(note.split(": ", 1)[1].rstrip(".").split(", "))
+    assert "copy-of-seed" in left_out and "seed" not in left_out    # the first upload is the one counted
 
 
 def test_compare_refuses_a_bad_zip():

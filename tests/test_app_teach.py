@@ -308,14 +308,14 @@ def test_play_aims_at_the_new_worlds_goal_and_keeps_the_whole_log():
 @pytest.mark.slow  # builds an engine on the drawn world and steps it to its first intervention
 @pytest.mark.usefixtures("fresh_caches")
 def test_a_drawn_world_runs_in_explore():
+    # AppTest runs one page: the switch to Explore that Draw asks for is made here, as the router would
     at = script("""from app.screens import draw, explore
-from app.views import drawn_world as D
-if not st.session_state.get("handed"):
-    draw._run_in_explore(D.graph_file_bytes(D.graph_from_table(D.EXAMPLE, D.EXAMPLE_GOAL)))
-    st.session_state["handed"] = True
-    st.session_state.pop("draw_go_explore", None)  # AppTest runs one page: no switch_page
-explore.render()""", timeout=180).run()
-    assert at.session_state["ex_world"] == "Uploaded file"
+if st.session_state.pop("draw_go_explore", False):
+    st.session_state["on_explore"] = True
+(explore if st.session_state.get("on_explore") else draw).render()""", timeout=180).run()
+    assert not at.exception
+    at.button(key="draw_run").click().run()      # the Draw page's own example, handed to Explore
+    assert at.session_state["on_explore"] and at.session_state["ex_world"] == "Uploaded file"
     for _ in range(3):
         at.button(key="btn_next").click().run()
     assert not at.exception and not at.error, [e.value for e in at.error]

@@ -21,7 +21,7 @@ REFERENCE_COUNTS = [4, 4, 0, 3, 3, 3, 3, 0, 0, 3]
 
 
 def _counts(world, i: int) -> list[int]:
-    obj = world._obj[i]
+    obj = world.object_grid(i).ravel()
     return np.bincount(obj[obj >= 0], minlength=world.n_objects).tolist()
 
 
@@ -30,7 +30,7 @@ def test_reference_map_holds_exactly_the_diamond_task_objects(goal):
     w = make_batched(f"minecraft:layout=reference,goal={goal}", 16, seed=3)
     for i in range(16):                       # every fresh layout, whatever the goal
         assert _counts(w, i) == REFERENCE_COUNTS
-        assert w._obj[i][w._pos[i]] == -1     # the agent still starts on a free cell
+        assert w.object_grid(i).ravel()[w.agent_cells[i]] == -1     # the agent still starts on a free cell
     # The placed types are exactly those the diamond recipes use (the table is not a guess).
     placed = {o for o, c in zip(MINING.object_names, REFERENCE_COUNTS) if c}
     assert placed == set(MINING.objects_needed("diamond")) == set(REFERENCE_LAYOUTS["mining"])

@@ -16,7 +16,7 @@ MINING = builtin_book("mining")
 def brute_force_features(world: BatchedCraftingWorld, i: int) -> np.ndarray:
     """The documented observation recomputed directly from the grid (search, no tables)."""
     grid = world.object_grid(i)
-    r, c = divmod(int(world._pos[i]), world.width)
+    r, c = divmod(int(world.agent_cells[i]), world.width)
     out = []
     for k in range(world.n_objects):
         cells = sorted(zip(*np.nonzero(grid == k)))  # row-major order breaks ties
@@ -44,15 +44,18 @@ def test_observation_matches_its_definition_under_random_play():
 def test_layout_full_and_task():
     full = BatchedCraftingWorld(MINING, 4, seed=0)
     for i in range(4):
-        counts = np.bincount(full._obj[i][full._obj[i] >= 0], minlength=10)
+        cells = full.object_grid(i).ravel()
+        counts = np.bincount(cells[cells >= 0], minlength=10)
         assert counts.tolist() == [2, 2, 1, 2, 2, 2, 2, 2, 2, 2]  # the documented defaults
-        assert full._obj[i][full._pos[i]] == -1  # the agent starts on a free cell
+        assert cells[full.agent_cells[i]] == -1  # the agent starts on a free cell
     task = BatchedCraftingWorld(MINING, 4, seed=0, layout="task", goal="iron")
-    counts = np.bincount(task._obj[0][task._obj[0] >= 0], minlength=10)
+    cells = task.object_grid(0).ravel()
+    counts = np.bincount(cells[cells >= 0], minlength=10)
     # iron needs workspace, furnace, wood, stone, coal, iron ore: no jewelershop/silver/gold/diamond
     assert counts.tolist() == [2, 2, 0, 2, 2, 2, 2, 0, 0, 0]
     more = BatchedCraftingWorld(MINING, 1, seed=0, counts={"workspace": 3, "diamond": 0})
-    assert np.bincount(more._obj[0][more._obj[0] >= 0], minlength=10)[[0, 9]].tolist() == [3, 0]
+    cells = more.object_grid(0).ravel()
+    assert np.bincount(cells[cells >= 0], minlength=10)[[0, 9]].tolist() == [3, 0]
     with pytest.raises(ValueError, match="unknown object 'forge'"):
         BatchedCraftingWorld(MINING, 1, counts={"forge": 1})
     with pytest.raises(ValueError, match="layout must be one of"):

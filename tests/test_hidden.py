@@ -183,6 +183,7 @@ def test_small_synthetic_run_with_one_hidden_node_reaches_the_goal():
 def test_truth_pane_greys_hidden_nodes_and_dashes_marginalised_edges():
     from app.views import graph_view as G
     from app.views import hidden_style as HS
+    from app.views.vis_elements import vis_edge_dict, vis_node_dict
 
     m = hidden_truth("minecraft", goal="iron", hidden="stick")
     view = HS.with_hidden(G.overlay_view(m.graph, discoverable_parents(m.graph), [], show="truth"), m)
@@ -195,12 +196,12 @@ def test_truth_pane_greys_hidden_nodes_and_dashes_marginalised_edges():
     assert status[("wood", "stone pickaxe")] == "marginal:missing:stick"
     # the markers survive the cache key, and the drawing greys / dashes exactly those
     again = G.view_from_key(view.key())
-    stick = HS.node_dict(G._node_dict, next(n for n in again.nodes if n.name == "stick"), 0, 0, False)
+    stick = HS.node_dict(vis_node_dict, next(n for n in again.nodes if n.name == "stick"), 0, 0, False)
     assert stick["color"]["background"] == HS.GREY and stick["label"] == "stick (hidden)"
-    marg = HS.edge_dict(G._edge_dict, next(e for e in again.edges if e.status.startswith("marginal")), False)
+    marg = HS.edge_dict(vis_edge_dict, next(e for e in again.edges if e.status.startswith("marginal")), False)
     assert marg["dashes"] == [12, 6] and "through hidden stick" in marg["title"]
     plain = next(e for e in again.edges if e.status == "missing")  # nothing discovered: every visible true edge is missing
-    assert HS.edge_dict(G._edge_dict, plain, False) == G._edge_dict(plain, False)  # others untouched
+    assert HS.edge_dict(vis_edge_dict, plain, False) == vis_edge_dict(plain, False)  # others untouched
 
 
 def test_resumed_hidden_run_continues_exactly(tmp_path):
