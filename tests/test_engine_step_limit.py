@@ -109,7 +109,9 @@ def test_episode_memory_is_shown_once_a_candidates_recovery_is_due():
     assert eng.state.memory_shown
     eng.step()                                         # step() shows the memory from now on
     assert eng.memory.enabled
-    eng.memory._mem[:] = 1.0
+    state = eng.memory.get_state()
+    state["episode_memory"][:] = 1.0                   # a record of every object and action
+    eng.memory.set_state(state)
     assert (eng.memory.obs()[:, cols] == 1).all()      # the record, kept all along, is visible now
 
 
