@@ -58,33 +58,27 @@ from typing import Mapping
 import numpy as np
 
 from hrc.graphs import GraphError, SubgoalGraph
+from hrc.envs.crafting_actions import (ACTION_NAMES, DOWN, LEFT, N_ACTIONS, PICKUP_ACTION, RIGHT, TRANSFORM_ACTION,
+                                       UP)
+from hrc.envs.crafting_fast_path import SingleWorldFastPath
+from hrc.envs.crafting_layouts import LAYOUTS, REFERENCE_LAYOUTS, CraftingLayouts
+from hrc.envs.crafting_tables import CraftingTables
 from hrc.envs.protocol import FullyObservedDefaults
 from hrc.envs.recipes import PICKUP, TRANSFORM, RecipeBook
 
-UP, DOWN, LEFT, RIGHT, PICKUP_ACTION, TRANSFORM_ACTION = range(6)
-ACTION_NAMES = ("up", "down", "left", "right", "pickup", "transform")
-N_ACTIONS = len(ACTION_NAMES)
+__all__ = ["ACTION_NAMES", "DIRECTION_FLAGS", "DOWN", "LAYOUTS", "LEFT", "N_ACTIONS", "PICKUP_ACTION",
+           "REFERENCE_LAYOUTS", "RIGHT", "TRANSFORM_ACTION", "UP", "WALL_FLAGS", "BatchedCraftingWorld"]
+
 DIRECTION_FLAGS = ("right", "left", "below", "above", "under")
 WALL_FLAGS = ("wall_up", "wall_down", "wall_left", "wall_right")
-LAYOUTS = ("full", "task", "reference")
-# The published code's 2D-Minecraft map, per book name: the objects of the diamond task
-# (wood, stone, workspace, coal, iron ore, furnace, diamond), 4 of each station, 3 of each
-# resource; every other object type is absent.
-REFERENCE_LAYOUTS: dict[str, dict[str, int]] = {
-    "mining": {"workspace": 4, "furnace": 4, "wood": 3, "stone": 3, "coal": 3,
-               "iron ore": 3, "diamond": 3},
-}
-_MOVES = ((-1, 0), (1, 0), (0, -1), (0, 1))  # (d_row, d_col) for up, down, left, right
-_NO_KEY = np.int32(2**31 - 1)  # packed nearest-object key of an empty slot
-_TABLE_CHUNK_ELEMENTS = 1 << 23  # bound on the temporary (worlds, types, slots, cells) arrays
-_KEY_SHIFT = 21  # (C + 1)·C < 2**21 for grids up to 32×32
-_KEY_MASK = np.int32((1 << _KEY_SHIFT) - 1)
-_ABSENT = 255  # stored distance when the layout has no object of a type (grids are ≤ 32×32: distances ≤ 60)
 
 
-class BatchedCraftingWorld(FullyObservedDefaults):
+class BatchedCraftingWorld(CraftingLayouts, CraftingTables, SingleWorldFastPath, FullyObservedDefaults):
     """B crafting worlds over one recipe book (see the module docstring for the rules); a
-    :class:`~hrc.envs.protocol.BatchedWorld`.
+    :class:`~hrc.envs.protocol.BatchedWorld`. Its layouts are the
+    :class:`~hrc.envs.crafting_layouts.CraftingLayouts` part, its precomputed tables the
+    :class:`~hrc.envs.crafting_tables.CraftingTables` part, ``step_one`` the
+    :class:`~hrc.envs.crafting_fast_path.SingleWorldFastPath` part.
 
     Args:
         book: the validated recipe book.
@@ -143,191 +137,6 @@ class BatchedCraftingWorld(FullyObservedDefaults):
         self._acted = np.zeros(B, dtype=bool)
         self._base = np.arange(B, dtype=np.int64) * self.n_cells
         self.reset()
-
-    # ------------------------------------------------------------- set-up
-    def _resolve_counts(self, counts: Mapping[str, int] | None) -> dict[str, int]:
-        out = self.book.default_counts
-        if self.layout == "reference":
-            out = self._reference_counts(out)
-        if counts:
-            if not isinstance(counts, Mapping):
-                raise ValueError(f"counts must map object names to integers, got {counts!r}")
-            for name, c in counts.items():
-                if name not in out:
-                    raise ValueError(f"counts: unknown object {name!r}; objects: {', '.join(out)}")
-                if not isinstance(c, (int, np.integer)) or isinstance(c, bool) or c < 0:
-                    raise ValueError(f"counts: {name!r} must be a non-negative integer, got {c!r}")
-                out[name] = int(c)
-        if self.layout == "task":
-            needed = set(self.book.objects_needed(self.goal))
-            out = {k: (v if k in needed else 0) for k, v in out.items()}
-        total = sum(out.values())
-        if total + 1 > self.book.interior_cells:
-            raise ValueError(f"{total} objects and the agent do not fit in the {self.book.interior_cells} "
-                             f"free cells of the {self.height}x{self.width} grid")
-        return out
-
-    def _reference_counts(self, defaults: dict[str, int]) -> dict[str, int]:
-        table = REFERENCE_LAYOUTS.get(self.book.name)
-        if table is None or not set(table) <= set(defaults):
-            raise ValueError(f"layout 'reference' is defined for the books "
-                             f"{', '.join(REFERENCE_LAYOUTS)} only, not for {self.book.name!r}; "
-                             f"use layout=full or task")
-        missing = [o for o in self.book.objects_needed(self.goal) if not table.get(o)]
-        if missing:
-            raise ValueError(f"layout 'reference' places no {', '.join(missing)}, which goal "
-                             f"{self.subgoal_graph.goal_name!r} needs; use layout=full or task")
-        return {k: table.get(k, 0) for k in defaults}
-
-    def _build_static_tables(self) -> None:
-        H, W, C = self.height, self.width, self.n_cells
-        rows, cols = np.divmod(np.arange(C), W)
-        self._cell_row, self._cell_col = rows, cols
-        wall = (rows == 0) | (rows == H - 1) | (cols == 0) | (cols == W - 1)
-        self._is_wall = wall
-        self._interior = np.flatnonzero(~wall)
-        # next cell per (cell, action): moves into walls (and non-move actions) stay put
-        nxt = np.repeat(np.arange(C)[:, None], N_ACTIONS, axis=1)
-        for a, (dr, dc) in enumerate(_MOVES):
-            r2 = np.clip(rows + dr, 0, H - 1)
-            c2 = np.clip(cols + dc, 0, W - 1)
-            target = r2 * W + c2
-            nxt[:, a] = np.where(wall[target], np.arange(C), target)
-        self._next_cell = nxt.astype(np.int64)
-        wall_feat = np.zeros((C, 4), dtype=np.uint8)
-        for a, (dr, dc) in enumerate(_MOVES):
-            r2 = np.clip(rows + dr, 0, H - 1)
-            c2 = np.clip(cols + dc, 0, W - 1)
-            wall_feat[:, a] = wall[r2 * W + c2] | ((r2 == rows) & (c2 == cols))
-        self._wall_feat = wall_feat
-        # object slots of a fresh layout: types in book order, repeated by count
-        self._cell_dist = (np.abs(rows[:, None] - rows[None, :]) +
-                           np.abs(cols[:, None] - cols[None, :])).astype(np.uint8)
-        self._slot_types = np.concatenate(
-            [np.full(self.counts[o], k, dtype=np.int8) for k, o in enumerate(self.object_names)]
-            + [np.zeros(0, dtype=np.int8)])
-        # (K, M) slot numbers of each type's objects in a fresh layout, -1 padded (M = largest count)
-        counts = [self.counts[o] for o in self.object_names]
-        starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
-        m = max(1, max(counts))
-        j = np.arange(m)[None, :]
-        self._slot_index = np.where(j < np.array(counts)[:, None], starts[:, None] + j, -1)
-        # Packed key of "one object at cell o, agent at cell a": (distance << 21) | (o·C + a).
-        # The minimum over a type's objects is the nearest one (ties: lower cell o, i.e.
-        # row-major order) and its low 21 bits index that object's flag record for cell a.
-        # Row o = C stands for "no object": distance _ABSENT and the all-zero record row.
-        rec_index = np.arange((C + 1) * C, dtype=np.int64).reshape(C + 1, C)
-        key = np.empty((C + 1, C), dtype=np.int64)
-        key[:C] = (self._cell_dist.astype(np.int64) << _KEY_SHIFT) | rec_index[:C]
-        key[C] = (_ABSENT << _KEY_SHIFT) | rec_index[C]
-        self._packed_key = key.astype(np.int32)
-        # the 5 flags of "nearest object at cell o, agent at cell a" (right, left, below, above,
-        # under) as one 5-byte record, so a whole table is one np.take; row C (none) is all 0
-        flags = np.zeros((C + 1, C, 5), dtype=np.uint8)
-        flags[:C, :, 0] = cols[:, None] > cols[None, :]
-        flags[:C, :, 1] = cols[:, None] < cols[None, :]
-        flags[:C, :, 2] = rows[:, None] > rows[None, :]
-        flags[:C, :, 3] = rows[:, None] < rows[None, :]
-        flags[:C, :, 4] = np.eye(C, dtype=bool)
-        self._flag_records = flags.view("V5").reshape(-1)
-        self._dist_ext = np.concatenate([self._cell_dist, np.full((1, C), _ABSENT, np.uint8)])
-        # recipe tables keyed by (object under agent, action): key 0 = nothing happens
-        index = {name: i for i, name in enumerate(self.book.items)}
-        obj_index = {name: k for k, name in enumerate(self.object_names)}
-        groups: dict[tuple[int, int], list[tuple[int, int]]] = {}
-        for r in self.book.recipes:
-            a = PICKUP_ACTION if r.op == PICKUP else TRANSFORM_ACTION
-            req = 0
-            for q in r.requires:
-                req |= 1 << index[q]
-            groups.setdefault((obj_index[r.at], a), []).append((req, 1 << index[r.item]))
-        width = max(len(v) for v in groups.values())
-        key_req = np.zeros((len(groups) + 1, width), dtype=np.int64)
-        key_bit = np.zeros((len(groups) + 1, width), dtype=np.int64)
-        act_key = np.zeros((self.n_objects + 1, N_ACTIONS), dtype=np.int64)  # row 0: no object
-        for key, ((k, a), recs) in enumerate(sorted(groups.items()), start=1):
-            act_key[k + 1, a] = key
-            for j, (req, bit) in enumerate(recs):
-                key_req[key, j], key_bit[key, j] = req, bit
-        self._key_req, self._key_bit, self._act_key = key_req, key_bit, act_key
-        self._is_op = np.array([False] * 4 + [True, True])
-        self._shifts = np.arange(self.n_subgoals, dtype=np.int64)
-        # plain-Python copies for the single-world fast path (step_one)
-        self._py_next = self._next_cell.tolist()
-        self._py_act_key = act_key.tolist()
-        self._py_recipes = [[(int(q), int(b)) for q, b in zip(key_req[k], key_bit[k]) if b]
-                            for k in range(len(key_req))]
-
-    # ------------------------------------------------------------- layouts
-    def _new_layouts(self, idx: np.ndarray) -> None:
-        """Draw object cells and agent cells for worlds ``idx`` and rebuild their tables."""
-        R, S = len(idx), len(self._slot_types)
-        keys = self._rng.random((R, len(self._interior)))
-        cells = self._interior[np.argsort(keys, axis=1)[:, : S + 1]]
-        grid = np.full((R, self.n_cells), -1, dtype=np.int8)
-        if S:
-            grid[np.arange(R)[:, None], cells[:, :S]] = self._slot_types[None, :]
-        self._obj[idx] = grid
-        self._pos[idx] = cells[:, S]
-        slots = self._slot_index
-        per_type = np.where(slots[None] >= 0, cells[:, np.maximum(slots, 0)], -1)
-        self._build_tables(idx, per_type, refresh=False)  # reset() refreshes once the backpacks are cleared
-
-    def _cells_by_type(self, grid: np.ndarray) -> np.ndarray:
-        """(R, K, M) cells holding each object type (-1 padded) — for grids set from outside."""
-        R = len(grid)
-        lists = [[np.flatnonzero(grid[r] == k) for k in range(self.n_objects)] for r in range(R)]
-        m = max(1, max((len(c) for row in lists for c in row), default=1))
-        out = np.full((R, self.n_objects, m), -1, dtype=np.int64)
-        for r, row in enumerate(lists):
-            for k, c in enumerate(row):
-                out[r, k, : len(c)] = c
-        return out
-
-    def _build_tables(self, idx: np.ndarray, per_type: np.ndarray, refresh: bool = True) -> None:
-        """Direction and wall features of every cell for worlds ``idx``.
-
-        ``per_type`` (R, K, M) holds the cells of each type's objects per world (-1 = none).
-        For every (world, type, agent cell) the nearest object is the minimum of M packed
-        keys, and its flags are one gather from the static 5-byte flag-record table.
-        """
-        R, K, M = per_type.shape
-        if M != self._cells.shape[2]:  # a state set from outside may hold more objects of a type
-            width = max(M, self._cells.shape[2])
-            grown = np.full((self.num_envs, K, width), -1, dtype=np.int64)
-            grown[:, :, : self._cells.shape[2]] = self._cells
-            self._cells = grown
-            per_type = np.concatenate([per_type, np.full((R, K, width - M), -1, np.int64)], axis=2)
-            M = width
-        self._cells[idx] = per_type
-        C, K5 = self.n_cells, 5 * K
-        rows = np.where(per_type >= 0, per_type, C)
-        chunk = max(1, _TABLE_CHUNK_ELEMENTS // max(1, K * C))
-        for lo in range(0, R, chunk):
-            r = rows[lo: lo + chunk]
-            n = len(r)
-            best = self._packed_key[r[:, :, 0]]                         # (n, K, C)
-            for j in range(1, M):
-                np.minimum(best, self._packed_key[r[:, :, j]], out=best)
-            rec = np.take(self._flag_records, (best & _KEY_MASK).transpose(0, 2, 1))  # (n, C, K)
-            sel = idx[lo: lo + n]
-            self._feat[sel, :, :K5] = rec.view(np.uint8).reshape(n, C, K5)
-            self._feat[sel, :, K5:] = self._wall_feat
-        self._feat_flat = self._feat.reshape(-1, self.n_features)
-        self._obj_flat = self._obj.reshape(-1)
-        if refresh and self.num_envs == 1:
-            self._refresh_fast_path()
-
-    def features(self, flat: np.ndarray) -> np.ndarray:
-        """(R, 5·K + 4) float32 direction and wall flags at flat indices world·C + cell."""
-        return np.take(self._feat_flat, flat, axis=0).astype(np.float32)
-
-    def nearest_distance(self, idx: np.ndarray) -> np.ndarray:
-        """(R, K) shortest-path length from each agent in ``idx`` to the nearest object of each type
-        (:data:`_ABSENT` = 255 when the layout has none)."""
-        cells = self._cells[idx]
-        rows = np.where(cells >= 0, cells, self.n_cells)
-        return self._dist_ext[rows, self._pos[idx][:, None, None]].min(axis=2)
 
     # ------------------------------------------------------------- API
     def seed(self, seed: int | None) -> None:
@@ -468,50 +277,6 @@ class BatchedCraftingWorld(FullyObservedDefaults):
         self._last_action = last.copy()
         self._acted = np.zeros(B, dtype=bool)
         self._build_tables(np.arange(B), self._cells_by_type(self._obj))
-
-    # ------------------------------------------------------------- single-world fast path
-    def _refresh_fast_path(self) -> None:
-        self._py_obj0 = self._obj[0].tolist()
-        self._feat0 = self._feat[0].astype(np.float32)
-        self._sync_fast_path()
-
-    def _sync_fast_path(self) -> None:
-        self._py_pos = int(self._pos[0])
-        self._py_bits = int(self._bits[0])
-        self._py_t = int(self._t[0])
-        self._pack0 = ((self._py_bits >> self._shifts) & 1).astype(np.float32)
-
-    def step_one(self, action: int) -> tuple[np.ndarray, int, int, int]:
-        """World 0 of a B = 1 world, in plain Python (the single Gymnasium env's lean path).
-
-        Same rules and tables as :meth:`step`; returns (obs (obs_dim,) float32, item bits,
-        t, object type under the agent or -1).
-        """
-        if self.num_envs != 1:
-            raise RuntimeError("step_one is the B = 1 fast path; use step() for batches")
-        a = int(action)
-        pos = self._py_next[self._py_pos][a]
-        under = self._py_obj0[pos]
-        self._py_pos = pos
-        self._py_t += 1
-        bits = self._py_bits
-        key = self._py_act_key[under + 1][a]
-        if key:
-            gained = 0
-            for req, bit in self._py_recipes[key]:
-                if bits & req == req:
-                    gained |= bit
-            if gained & ~bits:
-                bits |= gained
-                self._py_bits = bits
-                self._pack0 = ((bits >> self._shifts) & 1).astype(np.float32)
-                self._bits[0] = bits
-        self._acted[0] = a >= PICKUP_ACTION and under >= 0
-        self._pos[0] = pos
-        self._t[0] = self._py_t
-        self._last_action[0] = a
-        obs = np.concatenate((self._feat0[pos], self._pack0))
-        return obs, bits, self._py_t, under
 
     # ------------------------------------------------------------- misc
     def describe_layout(self, i: int = 0) -> dict:
