@@ -86,12 +86,14 @@ def main(argv=None) -> int:
         world, data, probes, per_target, failed = collect(seed, p["samples"])
         collect_s = time.perf_counter() - t0
         truth = world.subgoal_graph
+        turned_on = (data.x_t == 0) & (data.x_next == 1)
+        activations = {name: int(turned_on[:, i].sum()) for i, name in enumerate(data.names)}
         print(f"seed {seed}: {len(data):,} transitions, {probes['total']:,} probes ({probes['reach']:,} reaching), "
               f"{failed} trajectories hit the reach limit, collected in {collect_s:.0f} s", flush=True)
         for method in METHODS:
             s = fit(method, data, truth, seed)
             s.update(seed=seed, method=method, transitions=len(data), probes=probes, collect_seconds=collect_s,
-                     rows_per_target=per_target, failed_trajectories=failed)
+                     rows_per_target=per_target, failed_trajectories=failed, activations=activations)
             rows.append(s)
             print(f"  {method:6s}: SHD true {s['shd_true']:2d} (miss {s['missing_true']}, extra {s['extra_true']}), "
                   f"SHD discoverable {s['shd_disc']:2d} (miss {s['missing_disc']}, extra {s['extra_disc']}), "

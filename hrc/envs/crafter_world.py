@@ -44,11 +44,11 @@ chunk every 10 steps, and food, drink and energy run down. ``creatures=off`` rem
 creatures and stops the balancing (nothing spawns). Decision: a death ends the episode: the world's
 clock ``t`` jumps to ``max_steps`` (which every caller reads as the episode's end), a dead world is
 frozen until it is reset, its later steps change nothing and are not operations, and every step
-taken, before or after, is a probe. With the default 250-step episode food, drink and energy cannot
-reach zero (Crafter needs about 190 steps to empty the drink and 16 more per health point), so deaths
-come from zombies, arrows and lava.
+taken, before or after, is a probe. Within the default 250-step episode hunger and thirst cannot kill
+on their own (the drink runs out after about 190 steps, the food after about 235, and health then
+falls one point in 16 steps from 9), so deaths come from zombies, arrows and lava.
 
-**Worlds and speed.** Generating a 64 × 64 world takes about 3 s, longer than hundreds of steps.
+**Worlds and speed.** Generating a 64 × 64 world takes 1.5 to 3 s, the time of a thousand raw steps or more.
 Decision: a run draws ``worlds=`` (16) map seeds from its generator (or from ``world_seed=``), each
 map is generated once per process and cached, and every reset copies one of them (drawn by the
 world's generator) and gives the episode a fresh random state for its creatures and saplings, also
