@@ -260,3 +260,30 @@ def test_a_run_records_every_option_resolved_and_no_other_world_is_built_over_th
     # Crafter has no Gymnasium view: asking for one must fail, not give a synthetic world over Crafter's graph
     with pytest.raises((TypeError, ValueError)):
         make_env("crafter:size=24")
+
+
+def test_drawing_a_picture_does_not_change_the_game():
+    # Crafter's night picture draws noise from the game's random state; render() must leave it as it was
+    w = make_batched("crafter:size=24,worlds=1,creatures=off,max_steps=400", 1, seed=4)
+    for _ in range(170):
+        w.step(np.zeros(1, dtype=np.int64))
+    game = w._sims[0]._world
+    assert game.daylight < 0.5 and not w.dead[0]          # night: the picture draws its noise
+    before = game.random.get_state()
+    w.render(0)
+    after = game.random.get_state()
+    assert before[2] == after[2] and np.array_equal(before[1], after[1])
+
+
+def test_creatures_off_means_none_at_the_start_and_none_spawn():
+    w = make_batched("crafter:size=24,worlds=1,creatures=off", 1, seed=0)
+    for _ in range(60):
+        w.step(np.zeros(1, dtype=np.int64))          # noop: only the player could be on the map
+    assert int(w.occupied(0).sum()) == 1
+
+
+def test_worlds_zero_generates_a_new_map_at_every_reset():
+    w = make_batched("crafter:size=16,worlds=0", 1, seed=0)
+    first = w.materials(0).copy()
+    w.reset()
+    assert w.map_seeds == () and not np.array_equal(first, w.materials(0))

@@ -323,7 +323,13 @@ class _Sim:
             self._local_view = engine.LocalView(self._world, textures, [self._view[0], self._view[1] - item_rows])
             self._item_view = engine.ItemView(textures, [self._view[0], item_rows])
             self._views = True
-        return self._crafter_env.render(self, size)
+        # the night noise of Crafter's picture comes from the game's random state: drawing a picture
+        # must not change what the game does next, so that state is put back
+        state = self._world.random.get_state()
+        try:
+            return self._crafter_env.render(self, size)
+        finally:
+            self._world.random.set_state(state)
 
 
 @functools.lru_cache(maxsize=1)
