@@ -24,11 +24,15 @@ def whole_app(timeout: float = TIMEOUT) -> AppTest:
 def script(body: str, timeout: float = TIMEOUT) -> AppTest:
     """An AppTest of ``body`` (Python that draws a page), with the repository importable and
     streamlit imported as ``st``."""
+    # Run to end's worker processes import the main script again as "__mp_main__" (multiprocessing's
+    # forkserver); there it must draw nothing, as app/main.py does, or a page's callback would run
+    # in the fork server of every later test of this process.
     text = f"""
 import sys
-sys.path.insert(0, {str(REPO)!r})
-import streamlit as st
-{body}
+if __name__ != "__mp_main__":
+    sys.path.insert(0, {str(REPO)!r})
+    import streamlit as st
+    exec(compile({body!r}, "<page>", "exec"))
 """
     return AppTest.from_string(text, default_timeout=timeout)
 
