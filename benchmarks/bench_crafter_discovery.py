@@ -34,7 +34,7 @@ FULL = {"seeds": (0, 1), "samples": 48}
 QUICK = {"seeds": (0,), "samples": 16}
 
 
-def collect(seed: int, samples: int):
+def collect(seed: int, samples: int, delta: int = DELTA):
     from hrc.discovery import collect_interventions
     from hrc.envs import make_batched
     from hrc.envs.crafter_oracle import CrafterOracle
@@ -45,8 +45,8 @@ def collect(seed: int, samples: int):
     rng = np.random.default_rng(s_collect)
     g = world.subgoal_graph
     reachable = [i for i in range(g.n) if g.achievable()[i]]
-    a = collect_interventions(world, oracle, [], samples, DELTA, rng, random_play=True, chain=CHAIN)
-    b = collect_interventions(world, oracle, reachable, samples, DELTA, rng, chain=CHAIN)
+    a = collect_interventions(world, oracle, [], samples, delta, rng, random_play=True, chain=CHAIN)
+    b = collect_interventions(world, oracle, reachable, samples, delta, rng, chain=CHAIN)
     probes = {k: a.probes[k] + b.probes[k] for k in a.probes}
     return world, a.data.concat(b.data), probes, {"A": a.per_target.get("A", 0), **b.per_target}, b.failed
 
@@ -68,6 +68,8 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="one seed, 16 samples per intervened subgoal")
     ap.add_argument("--samples", type=int, help="trajectories per intervened subgoal")
     ap.add_argument("--seeds", type=int, nargs="+", help="seeds")
+    ap.add_argument("--delta", type=int, default=DELTA, help="random steps after each intervention (default 50)")
+    ap.add_argument("--name", default="crafter_discovery", help="results file benchmarks/results/NAME.json")
     args = ap.parse_args(argv)
     from hrc import provenance
     from hrc.graphs import discoverable_parents
@@ -83,7 +85,7 @@ def main(argv=None) -> int:
     truth = None
     for seed in p["seeds"]:
         t0 = time.perf_counter()
-        world, data, probes, per_target, failed = collect(seed, p["samples"])
+        world, data, probes, per_target, failed = collect(seed, p["samples"], args.delta)
         collect_s = time.perf_counter() - t0
         truth = world.subgoal_graph
         turned_on = (data.x_t == 0) & (data.x_next == 1)
@@ -103,14 +105,14 @@ def main(argv=None) -> int:
                    for k in ("shd_true", "missing_true", "extra_true", "shd_disc", "missing_disc", "extra_disc",
                              "fit_seconds")} for m in METHODS}
     out = {"setting": {"env": SPEC, "num_envs": NUM_ENVS, "interventions": "all achievable + random play",
-                       "samples_per_variable": p["samples"], "delta": DELTA, "chain": CHAIN, "seeds": list(p["seeds"]),
+                       "samples_per_variable": p["samples"], "delta": args.delta, "chain": CHAIN, "seeds": list(p["seeds"]),
                        "controller": "CrafterOracle (scripted)"},
            "true_edges": sorted(f"{truth.names[a]}->{truth.names[b]}" for a, b in truth.edges),
            "discoverable_edges": sorted(f"{disc.names[a]}->{disc.names[b]}" for a, b in disc.edges),
            "runs": rows, "summary": summary, "wall_seconds": time.perf_counter() - t_all,
            "provenance": provenance.finish(record)}
     RESULTS.mkdir(parents=True, exist_ok=True)
-    path = RESULTS / "crafter_discovery.json"
+    path = RESULTS / f"{args.name}.json"
     path.write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
     for m, s in summary.items():
         print(f"{m:6s} mean SHD true {s['shd_true']:.1f}, discoverable {s['shd_disc']:.1f}")
