@@ -1,7 +1,7 @@
 """Causal discovery on Crafter: SSD, SSD-L0 and SDI against the truth derived from Crafter's table.
 
-    .venv/bin/python benchmarks/bench_crafter_discovery.py                 # 2 seeds, 48 samples (see the JSON's wall time)
-    .venv/bin/python benchmarks/bench_crafter_discovery.py --quick         # 1 seed, 16 samples
+    .venv/bin/python benchmarks/bench_crafter_discovery.py            # 2 seeds, 48 samples (about 4 min)
+    .venv/bin/python benchmarks/bench_crafter_discovery.py --quick    # 1 seed, 16 samples (about 1 min)
 
 The setting of bench_discovery.py's 2D-Minecraft part, on the ``crafter`` world (64 × 64, creatures
 on, 250-step episodes, 8 shared maps): random play plus every achievable subgoal intervened
@@ -105,7 +105,8 @@ def main(argv=None) -> int:
                    for k in ("shd_true", "missing_true", "extra_true", "shd_disc", "missing_disc", "extra_disc",
                              "fit_seconds")} for m in METHODS}
     out = {"setting": {"env": SPEC, "num_envs": NUM_ENVS, "interventions": "all achievable + random play",
-                       "samples_per_variable": p["samples"], "delta": args.delta, "chain": CHAIN, "seeds": list(p["seeds"]),
+                       "samples_per_variable": p["samples"], "delta": args.delta, "chain": CHAIN,
+                       "seeds": list(p["seeds"]),
                        "controller": "CrafterOracle (scripted)"},
            "true_edges": sorted(f"{truth.names[a]}->{truth.names[b]}" for a, b in truth.edges),
            "discoverable_edges": sorted(f"{disc.names[a]}->{disc.names[b]}" for a, b in disc.edges),

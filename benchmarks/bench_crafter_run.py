@@ -1,13 +1,14 @@
 """A short HRC run on Crafter, goal collect_stone: probes, wall time, and whether success 0.5 was reached.
 
-    .venv/bin/python benchmarks/bench_crafter_run.py                      # budget 200,000 probes
+    .venv/bin/python benchmarks/bench_crafter_run.py                      # budget 300,000 probes (6 min)
     .venv/bin/python benchmarks/bench_crafter_run.py --budget 1000000 --name crafter_run_1m
 
 ``hrc run`` (rule hybrid, discovery SSD, seed 0) on ``crafter:goal=collect_stone`` with 64 × 64 worlds,
 creatures on, 250-step episodes and 8 shared maps; the engine's defaults otherwise, except 16 worlds
-stepped together and a level-0 replay of 100,000 transitions (the observation has 1252 floats with the
-episode memory; the default 200,000 would hold 2 GB on a shared machine). The run folder goes to a temporary directory (``--out`` keeps it); the figures,
-the learning curve and the graph the run ended with go to benchmarks/results/crafter_run.json (``--name``).
+stepped together and a level-0 replay of 100,000 transitions (the observation has 1252 floats with
+the episode memory; the default 200,000 would hold 2 GB on a shared machine). The run folder goes to
+a temporary directory (``--out`` keeps it); the figures, the learning curve and the graph the run
+ended with go to benchmarks/results/crafter_run.json (``--name``).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ SEED = 0
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--budget", type=int, default=200_000, help="training probes before stopping")
+    ap.add_argument("--budget", type=int, default=300_000, help="training probes before stopping")
     ap.add_argument("--out", default=None, help="keep the run folder here (default: a temporary directory)")
     ap.add_argument("--name", default="crafter_run", help="results file benchmarks/results/NAME.json")
     args = ap.parse_args(argv)
@@ -60,7 +61,8 @@ def main(argv=None) -> int:
            "final_success": curve[-1].get("success") if curve else None,
            "finish_reason": summary.get("finish_reason"), "summary": summary, "curve": curve,
            "last_graph_event": graphs[-1] if graphs else None,
-           "event_kinds": {k: sum(1 for e in events if e.get("kind") == k) for k in sorted({e.get("kind") for e in events})},
+           "event_kinds": {k: sum(1 for e in events if e.get("kind") == k)
+                           for k in sorted({e.get("kind") for e in events})},
            "provenance": provenance.finish(record)}
     RESULTS.mkdir(parents=True, exist_ok=True)
     path = RESULTS / f"{args.name}.json"
