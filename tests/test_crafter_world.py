@@ -218,7 +218,6 @@ TINY_RUN = ["--env", "crafter:goal=collect_wood,size=16,worlds=1,max_steps=40,cr
             "--set", "policy.replay_capacity=2000", "--set", "policy.replay_capacity_high=500"]
 
 
-@pytest.mark.slow
 def test_a_tiny_hrc_run_on_crafter_writes_every_run_file(tmp_path):
     import json
 
