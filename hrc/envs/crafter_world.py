@@ -15,7 +15,8 @@ inventory, are the EVs, because Crafter consumes what it uses (a table costs two
 and HRC needs persistent subgoals (docs/method.md §2 "Persistence"): an inventory bit turns off again,
 an achievement never does within an episode. "A table is nearby" is ``place_table`` for the same
 reason, and because the world generator never puts a table or a furnace on the map, placing one is
-the only way to have one nearby. The achievements that the table does not describe
+the only way to have one nearby (an arrow can break a placed table while ``place_table`` stays on: a
+rare failure of the mechanism, like activation noise). The achievements that the table does not describe
 (``defeat_zombie``, ``defeat_skeleton``, ``eat_cow``, ``eat_plant``, ``wake_up``: creatures, plant
 growth, sleep) are not subgoals; the player can still do them.
 
