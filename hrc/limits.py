@@ -80,6 +80,23 @@ COST_MAX_SEMI_ER_NODES = 5_000
 MAX_SPEC_CHARS = 4096
 """Length of an environment spec string (a path plus a few options)."""
 
+# ----------------------------------------------------------------- Crafter
+CRAFTER_MIN_SIZE = 16
+"""``size=`` of a ``crafter`` world, least: room for the generator's terrain around the 9 × 7 local
+view; Crafter's own world is 64 × 64."""
+CRAFTER_MAX_SIZE = 128
+"""``size=`` of a ``crafter`` world, largest: generation grows with the area (1.5 to 3 s at 64 × 64, four
+times that at 128), and every cached map is a size × size array."""
+CRAFTER_MAX_WORLDS = 1024
+"""``worlds=``: generated maps a ``crafter`` run shares (default 16); each costs seconds to generate."""
+CRAFTER_MAX_WORLD_SEED = 2**31 - 2
+"""``world_seed=`` and every map seed of a ``crafter`` world: Crafter seeds numpy's RandomState, which
+takes 32-bit seeds."""
+CRAFTER_MAP_CACHE_SIZE = 256
+"""Generated Crafter maps kept per process (each at most 128 × 128 materials plus its creatures)."""
+CRAFTER_MAX_STEPS = MAX_EPISODE_STEPS
+"""``max_steps=`` of a ``crafter`` world (default 250): the bound of every world."""
+
 # ----------------------------------------------------------------- run sizes
 MAX_NUM_ENVS = 4096
 """Worlds stepped in parallel (``--num-envs``, ``num_envs``); 64 is the default."""

@@ -68,6 +68,8 @@ import numpy as np
 
 from hrc.graphs import GraphError, SubgoalGraph
 from hrc.envs.protocol import FullyObservedDefaults
+from hrc.limits import (CRAFTER_MAP_CACHE_SIZE, CRAFTER_MAX_SIZE, CRAFTER_MAX_STEPS, CRAFTER_MAX_WORLD_SEED,
+                        CRAFTER_MAX_WORLDS, CRAFTER_MIN_SIZE, check_count)
 
 CRAFTER_VERSION = "1.8.3"
 INSTALL_HINT = "pip install 'hrc[crafter]' (crafter==1.8.3)"
@@ -76,9 +78,9 @@ DEFAULT_GOAL = "collect_diamond"
 DEFAULT_MAX_STEPS = 250
 DEFAULT_SIZE = 64            # Crafter's own area
 DEFAULT_WORLDS = 16
-MIN_SIZE, MAX_SIZE = 16, 128
-MAX_WORLDS = 1024
-MAX_WORLD_SEED = 2**31 - 2   # Crafter seeds numpy's RandomState, which takes 32-bit seeds
+MIN_SIZE, MAX_SIZE = CRAFTER_MIN_SIZE, CRAFTER_MAX_SIZE
+MAX_WORLDS = CRAFTER_MAX_WORLDS
+MAX_WORLD_SEED = CRAFTER_MAX_WORLD_SEED
 CREATURES = ("on", "off")
 DEFAULT_OPTIONS = {"goal": DEFAULT_GOAL, "max_steps": DEFAULT_MAX_STEPS, "size": DEFAULT_SIZE, "world_seed": None,
                    "creatures": "on", "worlds": DEFAULT_WORLDS}
@@ -86,7 +88,6 @@ VIEW = (9, 9)                # Crafter's default view: 9 × 7 of terrain above a
 LOCAL = (9, 7)
 OPERATION_PREFIXES = ("do", "place_", "make_")
 STATE_LIKE = ("collect", "place", "make")
-_MAP_CACHE_SIZE = 256
 _NIGHT_NOISE_SHAPE = (63, 49)   # Crafter's 64-pixel picture: 9 x 7 terrain cells of 7 x 7 pixels
 
 
@@ -348,7 +349,7 @@ class _MapSnapshot:
         self.materials, self.creatures, self.center = materials, creatures, center
 
 
-@functools.lru_cache(maxsize=_MAP_CACHE_SIZE)
+@functools.lru_cache(maxsize=CRAFTER_MAP_CACHE_SIZE)
 def generated_map(size: int, seed: int) -> _MapSnapshot:
     """Crafter's world ``seed`` at ``size`` × ``size``, generated once per process."""
     sim = _Sim(size, creatures=True)
@@ -383,9 +384,8 @@ class CrafterWorld(FullyObservedDefaults):
                       **({"world_seed": world_seed} if world_seed is not None else {})})
         if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
-        max_steps = DEFAULT_MAX_STEPS if max_steps is None else max_steps
-        if not isinstance(max_steps, (int, np.integer)) or isinstance(max_steps, bool) or max_steps < 1:
-            raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
+        max_steps = check_count(DEFAULT_MAX_STEPS if max_steps is None else max_steps, "max_steps",
+                                CRAFTER_MAX_STEPS)
         constants, _, objects, _ = _crafter()
         graph = crafter_graph()
         self.subgoal_graph = graph.with_goal(goal) if goal is not None else graph
