@@ -257,7 +257,7 @@ def test_a_run_records_every_option_resolved_and_no_other_world_is_built_over_th
     assert kw == {"goal": "collect_diamond", "max_steps": 250, "size": 24, "world_seed": None, "creatures": "on",
                   "worlds": 16}
     # Crafter has no Gymnasium view: asking for one must fail, not give a synthetic world over Crafter's graph
-    with pytest.raises((TypeError, ValueError)):
+    with pytest.raises(ValueError, match="no Gymnasium env"):
         make_env("crafter:size=24")
 
 

@@ -85,7 +85,7 @@ def run_env(args) -> dict:
     world = make_batched(args.env, num_envs=args.num_envs, seed=args.seed, **options)
     check_world_goal(world, args.env)  # before any sampling, as hrc run does
     truth = world.subgoal_graph  # with hidden subgoals: the marginalised truth (world.full_graph: the full one)
-    oracle = oracle_controller(world)
+    oracle = oracle_controller(world, seed=args.seed)
     rng = np.random.default_rng(args.seed)
     method = _method(args)
     probes = {"reach": 0, "exploration": 0, "total": 0}

@@ -14,8 +14,14 @@ _SPEC_IDS = {"minecraft": ENV_IDS["minecraft"], "minicraft": ENV_IDS["minicraft"
              "recipes": ENV_IDS["recipes"], "generated": ENV_IDS["recipes"]}
 
 
-def _env_id(spec: str) -> str:
-    return _SPEC_IDS.get(spec.split(":")[0], ENV_IDS["synthetic"])
+_NO_GYM = {"crafter"}   # batched only: make_env refuses it, so no Gymnasium id is listed beside it
+
+
+def _env_id(spec: str) -> str | None:
+    kind = spec.split(":")[0]
+    if kind in _NO_GYM:
+        return None
+    return _SPEC_IDS.get(kind, ENV_IDS["synthetic"])
 
 
 def cmd_envs(args: argparse.Namespace) -> int:
@@ -26,11 +32,11 @@ def cmd_envs(args: argparse.Namespace) -> int:
     print("Environments (use the spec with --env; add goal=NAME to pick the final goal: minecraft:goal=iron, "
           "minecraft,goal=iron and tree:b=3,d=4,goal=x5 all work, as does --goal NAME):\n")
     for r in rows:
-        print(f"  {r['spec']:<22} {r['id']}")
+        print(f"  {r['spec']:<22} {r['id'] or '(no Gymnasium id: batched only, as make_batched or --env)'}")
         print(f"  {'':<22} {r['description']}")
         print(f"  {'':<22} goals: {', '.join(r['goals'])}\n")
     print("Spec syntax: KIND[:key=value,...] or KIND:PATH[,key=value,...]; kinds: minecraft, minicraft, "
-          "recipes, tree, semi-er, graph, generated.")
+          "recipes, tree, semi-er, graph, generated, crafter.")
     return 0
 
 

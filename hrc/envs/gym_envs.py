@@ -279,6 +279,9 @@ def make_env(spec: str, render_mode: str | None = None, **options) -> gym.Env:
     register_envs()
     es = parse_env_spec(spec)
     family, source, kw = world_args(es, **options)
+    if family == "crafter":
+        raise ValueError(f"{spec!r}: the crafter world has no Gymnasium env; use it batched "
+                         f"(hrc.envs.make_batched({spec!r}, num_envs), hrc run --env {spec})")
     if family == "crafting":
         if es.kind == "minecraft":
             return gym.make(ENV_IDS["minecraft"], render_mode=render_mode, **kw)

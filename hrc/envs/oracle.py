@@ -1,6 +1,7 @@
 """Scripted oracle controllers: achieve any reachable item / activatable node.
 
-Used by tests, discovery benchmarks and the app's play mode. ``oracle_controller(world)``
+Used by tests, discovery benchmarks and the app's play mode (the Crafter world's controller is
+:class:`hrc.envs.crafter_oracle.CrafterOracle`, which ``oracle_controller`` returns for it). ``oracle_controller(world)``
 returns a controller with ``.act(idx, targets) -> actions`` for the worlds ``idx``
 (indices into the batch) and one target subgoal index per world (or one for all).
 
@@ -146,12 +147,20 @@ class CraftingOracle:
         return action.astype(np.int64)
 
 
-def oracle_controller(world) -> SyntheticOracle | CraftingOracle:
-    """The scripted planner for a batched world (crafting or synthetic)."""
+def oracle_controller(world, seed: int = 0):
+    """The scripted planner for a batched world (crafting, synthetic or Crafter).
+
+    ``seed`` seeds the Crafter controller's own draws (where to walk when nothing is in reach); the
+    other controllers are deterministic."""
     if isinstance(world, HiddenEVWorld):  # the inner world's planner, addressed by visible subgoal
         return world.oracle()
     if isinstance(world, BatchedCraftingWorld):
         return CraftingOracle(world)
     if isinstance(world, BatchedSyntheticWorld):
         return SyntheticOracle(world)
-    raise TypeError(f"no oracle for {type(world).__name__}; expected a batched crafting or synthetic world")
+    from hrc.envs.crafter_world import CrafterWorld  # the crafter package loads only with a Crafter world
+    if isinstance(world, CrafterWorld):
+        from hrc.envs.crafter_oracle import CrafterOracle
+        return CrafterOracle(world, seed=seed)
+    raise TypeError(f"no oracle for {type(world).__name__}; expected a batched crafting, synthetic or Crafter "
+                    f"world")
