@@ -5,7 +5,8 @@ bounds of hrc/limits.py and the CLI's help texts (no hand-typed numbers).
     python benchmarks/report.py --check    # exit 1, naming the blocks, when a file is stale
     python benchmarks/report.py --print targeting_suite   # one block's markdown to stdout
 
-The files are README.md, docs/benchmarks.md, docs/limits.md and docs/cli.md (:data:`DOCS`).
+The files are README.md, docs/benchmarks.md, docs/limits.md, docs/cli.md and docs/crafter.md
+(:data:`DOCS`); the Crafter page's renderers are in report_crafter.py.
 
 A generated block sits between two marker comments in a markdown file::
 
@@ -30,9 +31,13 @@ import sys
 from pathlib import Path
 from typing import Callable
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))   # the renderers' modules beside this file
+from report_crafter import CRAFTER_BLOCKS  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
-DOCS = (ROOT / "README.md", ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "limits.md", ROOT / "docs" / "cli.md")
+DOCS = (ROOT / "README.md", ROOT / "docs" / "benchmarks.md", ROOT / "docs" / "limits.md", ROOT / "docs" / "cli.md",
+        ROOT / "docs" / "crafter.md")
 MARKER = re.compile(r"<!-- (BEGIN|END) generated:([A-Za-z0-9_.-]+) -->")
 
 
@@ -492,6 +497,7 @@ BLOCKS: dict[str, tuple[str | None, Callable[[dict], str]]] = {
     "app": ("app.json", app_table),
     "limits": (None, limits_table),
     "cli": (None, cli_help),
+    **CRAFTER_BLOCKS,
 }
 """Block name → (results JSON under benchmarks/results, or None for a block read from the source; renderer)."""
 
