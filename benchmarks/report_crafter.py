@@ -2,7 +2,7 @@
 
 Kept apart from report.py, which holds the other documents' renderers and the block machinery
 (:data:`report.BLOCKS` registers these under the names in :data:`CRAFTER_BLOCKS`). Rounding
-follows report.py's rules: counts with thousands separators, ratios and fractions to two
+follows report_format's rules: counts with thousands separators, ratios and fractions to two
 decimals, speeds to whole steps per second.
 """
 
@@ -10,21 +10,11 @@ from __future__ import annotations
 
 from typing import Callable
 
+from report_format import f1 as _f1, f2 as _f2, int_ as _int
+
 # the EVs whose activations the discovery page's prose discusses, in this order
 ACTIVATION_EVS = ("collect_iron", "collect_diamond", "place_furnace", "place_table", "collect_wood",
                   "make_iron_pickaxe", "make_iron_sword")
-
-
-def _int(v) -> str:
-    return "—" if v is None else f"{round(v):,}"
-
-
-def _f2(v) -> str:
-    return "—" if v is None else f"{v:.2f}"
-
-
-def _f1(v) -> str:
-    return "—" if v is None else f"{v:.1f}"
 
 
 def _minutes(s: float) -> str:
