@@ -51,7 +51,7 @@ from hrc.envs.crafter_options import (CRAFTER_VERSION, CREATURES, DEFAULT_GOAL, 
                                       DEFAULT_OPTIONS, DEFAULT_SIZE, DEFAULT_WORLDS, INSTALL_HINT, KEYS, MAX_SIZE,
                                       MAX_WORLD_SEED, MAX_WORLDS, MIN_SIZE, check_params, crafter_modules)
 from hrc.envs.crafter_sim import VIEW, _MapSnapshot, _Sim, generated_map
-from hrc.envs.protocol import FullyObservedDefaults
+from hrc.envs.protocol import FullyObservedDefaults, checked_actions
 from hrc.limits import CRAFTER_MAX_STEPS, check_count
 
 LOCAL = (9, 7)               # the terrain part of Crafter's view, which the observation shows
@@ -165,11 +165,7 @@ class CrafterWorld(FullyObservedDefaults):
 
     def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One action per world; returns (obs (B, obs_dim) float32, EVs (B, n) bool, t (B,)). No auto-reset."""
-        a = np.asarray(actions, dtype=np.int64)
-        if a.shape != (self.num_envs,):
-            raise ValueError(f"actions must have shape ({self.num_envs},), got {a.shape}")
-        if a.size and (a.min() < 0 or a.max() >= self.n_actions):
-            raise ValueError(f"actions must lie in 0..{self.n_actions - 1}")
+        a = checked_actions(actions, self.num_envs, self.n_actions)
         names = self.ev_names
         for b, act in enumerate(a.tolist()):
             self._t[b] += 1

@@ -63,7 +63,7 @@ from hrc.envs.crafting_actions import (ACTION_NAMES, DOWN, LEFT, N_ACTIONS, PICK
 from hrc.envs.crafting_fast_path import SingleWorldFastPath
 from hrc.envs.crafting_layouts import LAYOUTS, REFERENCE_LAYOUTS, CraftingLayouts
 from hrc.envs.crafting_tables import CraftingTables
-from hrc.envs.protocol import FullyObservedDefaults
+from hrc.envs.protocol import FullyObservedDefaults, checked_actions
 from hrc.envs.recipes import PICKUP, TRANSFORM, RecipeBook
 
 __all__ = ["ACTION_NAMES", "DIRECTION_FLAGS", "DOWN", "LAYOUTS", "LEFT", "N_ACTIONS", "PICKUP_ACTION",
@@ -162,11 +162,7 @@ class BatchedCraftingWorld(CraftingLayouts, CraftingTables, SingleWorldFastPath,
 
         No auto-reset: worlds past ``max_steps`` keep stepping until the caller resets them.
         """
-        a = np.asarray(actions, dtype=np.int64)
-        if a.shape != (self.num_envs,):
-            raise ValueError(f"actions must have shape ({self.num_envs},), got {a.shape}")
-        if a.size and (a.min() < 0 or a.max() >= N_ACTIONS):
-            raise ValueError(f"actions must lie in 0..{N_ACTIONS - 1}")
+        a = checked_actions(actions, self.num_envs, N_ACTIONS)
         pos = self._next_cell[self._pos, a]
         flat = self._base + pos
         under = self._obj_flat[flat]

@@ -27,6 +27,16 @@ import numpy as np
 from hrc.graphs import SubgoalGraph
 
 
+def checked_actions(actions, num_envs: int, n_actions: int) -> np.ndarray:
+    """One action per world as int64, or a ValueError naming what is wrong (every world's ``step``)."""
+    a = np.asarray(actions, dtype=np.int64)
+    if a.shape != (num_envs,):
+        raise ValueError(f"actions must have shape ({num_envs},), got {a.shape}")
+    if a.size and (a.min() < 0 or a.max() >= n_actions):
+        raise ValueError(f"actions must lie in 0..{n_actions - 1}")
+    return a
+
+
 @runtime_checkable
 class BatchedWorld(Protocol):
     """B independent worlds stepped at once (all arrays are indexed by world first)."""

@@ -28,7 +28,7 @@ import numpy as np
 
 from hrc.graphs import SubgoalGraph
 from hrc.graphs.activation import can_turn_on
-from hrc.envs.protocol import FullyObservedDefaults
+from hrc.envs.protocol import FullyObservedDefaults, checked_actions
 
 DEFAULT_NOISE = 0.1
 DEFAULT_FALSE_RATE = 0.0
@@ -161,11 +161,7 @@ class BatchedSyntheticWorld(FullyObservedDefaults):
         return can_turn_on(on, deg, self._is_and[nodes])
 
     def step(self, actions) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        a = np.asarray(actions, dtype=np.int64)
-        if a.shape != (self.num_envs,):
-            raise ValueError(f"actions must have shape ({self.num_envs},), got {a.shape}")
-        if a.size and (a.min() < 0 or a.max() >= self.n_actions):
-            raise ValueError(f"actions must lie in 0..{self.n_actions - 1}")
+        a = checked_actions(actions, self.num_envs, self.n_actions)
         cond = self.activatable(a)
         u = self._rng.random(self.num_envs)
         turns_on = np.where(cond, u < 1.0 - self.noise, u < self.false_rate)
