@@ -9,6 +9,10 @@
 3. Graph rendering at 500 nodes (semi-ER n = 500): graph_to_html time and size, time for Chromium
    to draw it, and frames per second during an animated zoom and pan of the network. "Smooth" =
    the browser keeps ≥ 30 fps.
+4. Live runs (``live``): each preset's Run to end in Chromium beside the same config in plain
+   Python, the panels' redraws, and Stop's latency.
+5. The Tour (``tour``): Next through every stop in Chromium, each click timed until the next stop
+   is drawn. Target ≤ 1 s.
 
 The machine is shared with other developers' jobs: the load average at start and end is recorded
 beside the numbers.
@@ -487,7 +491,32 @@ def browser_steps(port: int, steps: int) -> dict:
             "loadavg": os.getloadavg()}
 
 
-SECTIONS = ("cold", "step", "browser_step", "graph", "live")
+TOUR_STOP_TARGET_S = 1.0
+
+
+def tour_stops(port: int) -> dict:
+    """In the real browser: the Tour page opened, then Next through every stop; each click timed until
+    the page is idle, shows the next "Stop k of n" and has drawn its graph pane."""
+    import re
+    with _warm_app_page(port) as (page, _):
+        page.get_by_role("link", name="Tour").first.click()
+        page.wait_for_selector(IDLE, timeout=120_000)
+        page.get_by_text(re.compile(r"Stop 1 of \d+")).first.wait_for(timeout=120_000)
+        n = int(re.search(r"Stop 1 of (\d+)", page.locator("text=/Stop 1 of/").first.inner_text()).group(1))
+        times = []
+        for k in range(2, n + 1):
+            t0 = time.perf_counter()
+            page.get_by_role("button", name="Next").click()
+            page.get_by_text(f"Stop {k} of {n}").first.wait_for(timeout=120_000)
+            page.wait_for_selector(IDLE, timeout=120_000)
+            page.frame_locator("iframe").first.locator("canvas").first.wait_for(timeout=60_000)
+            times.append(time.perf_counter() - t0)
+    return {"stops": n, "stop_to_stop_s": times, "median_s": statistics.median(times), "max_s": max(times),
+            "target_s": TOUR_STOP_TARGET_S, "met": statistics.median(times) <= TOUR_STOP_TARGET_S,
+            "loadavg": os.getloadavg()}
+
+
+SECTIONS = ("cold", "step", "browser_step", "graph", "live", "tour")
 
 
 def main(argv=None) -> int:
@@ -562,6 +591,11 @@ def main(argv=None) -> int:
     if "live" in only:
         results["live"] = live_runs(worlds, a.port, a.minecraft_cap, a.stop_world or None)
         save()
+    if "tour" in only:
+        results["tour"] = t = tour_stops(a.port)
+        save()
+        print(f"Tour ({t['stops']} stops, Chromium): Next to the next stop drawn, median {t['median_s']:.2f} s, "
+              f"max {t['max_s']:.2f} s (target ≤ {TOUR_STOP_TARGET_S} s), load {t['loadavg'][0]:.1f}", flush=True)
     save()
     print(f"load average start {load0[0]:.1f}, end {results['loadavg_end'][0]:.1f} (2-core machine, shared)")
     print(f"wrote {OUT.relative_to(REPO)}")

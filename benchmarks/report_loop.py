@@ -149,6 +149,11 @@ def app_table(data: dict) -> str:
                     f"{_load(v['loadavg'])} |")
         rows.append(f"| the same run against the preset's promise | {app_s:.1f} s | ≤ {v['classroom_target_s']:g} s | "
                     f"{_met(v['classroom_met'])} | |")
+    tour = data.get("tour")
+    if tour:
+        rows.append(f"| Tour in Chromium, Next to the next stop drawn ({tour['stops']} stops; max "
+                    f"{tour['max_s']:.2f} s) | {tour['median_s']:.2f} s | ≤ {tour['target_s']:g} s | "
+                    f"{_met(tour['met'])} | {tour['loadavg'][0]:.1f} |")
     stop = (data.get("live") or {}).get("stop")
     if stop:
         rows.append(f"| Stop on {stop['world']} ({stop['after_s']:g} s into a run): the worker told / the run "
