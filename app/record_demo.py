@@ -26,20 +26,28 @@ from pathlib import Path
 
 REPLAY_TRAJECTORIES = 3
 """Trajectories kept per sampling event for the replay slider (keeps the folder well under 2 MB)."""
+FRAME_FILE = "world.png"
+"""The world's own picture at the run's start, kept beside a run whose replay has no grid to draw
+(Crafter's replay keeps actions and achievements only); the Explore world panel shows it."""
+FRAME_WORLDS = ("crafter",)
 STALL_EVENTS = 8
 """Stop recording when this many events in a row add no training probes (an engine that only
 re-evaluates would otherwise fill the timeline); the summary says so."""
 
 
 def record(env: str, rule: str, seed: int, budget: int, out: Path, goal: str | None = None,
-           discovery: str = "ssd", verbose: bool = True, should_stop=None) -> dict:
-    """Run the engine to its end and write the run folder; ``should_stop()`` ends it early."""
+           discovery: str = "ssd", verbose: bool = True, should_stop=None, settings: dict | None = None) -> dict:
+    """Run the engine to its end and write the run folder; ``should_stop()`` ends it early.
+
+    ``settings`` are further engine settings (HRCConfig fields, ``policy`` as a dict of its own),
+    for a world whose benchmark command sets them (Crafter's ``num_envs`` and replay capacity)."""
     from hrc.engine import HRCConfig, HRCEngine
     from hrc.engine.recording import HRCRunWriter
 
-    cfg = HRCConfig(env=env, rule=rule, seed=seed, budget=budget, goal=goal, discovery=discovery,
-                    n_replay=REPLAY_TRAJECTORIES)
+    cfg = HRCConfig.from_dict(dict(settings or {}, env=env, rule=rule, seed=seed, budget=budget, goal=goal,
+                                   discovery=discovery, n_replay=REPLAY_TRAJECTORIES))
     engine = HRCEngine(cfg)
+    frame = engine.render() if env.startswith(FRAME_WORLDS) else None
     stalled, last_training, stopped = 0, -1, None
     with HRCRunWriter(out) as writer:
         while not engine.finished:
@@ -55,7 +63,19 @@ def record(env: str, rule: str, seed: int, budget: int, out: Path, goal: str | N
             if should_stop is not None and should_stop():
                 stopped = "stopped by the user"
                 break
-        return writer.summary(engine, stopped)
+        summary = writer.summary(engine, stopped)
+    if frame is not None:
+        save_frame(frame, Path(out) / FRAME_FILE)
+    return summary
+
+
+def save_frame(frame, path: Path) -> None:
+    """Write an RGB frame as a PNG, scaled up 4× by whole pixels (Crafter draws 64 × 64)."""
+    import numpy as np
+    from PIL import Image
+
+    img = np.asarray(frame, dtype=np.uint8).repeat(4, axis=0).repeat(4, axis=1)
+    Image.fromarray(img).save(path, optimize=True)
 
 
 SHIPPED: dict[str, dict] = {
@@ -67,6 +87,10 @@ SHIPPED: dict[str, dict] = {
     **{f"tree-{rule}{'' if seed == 0 else f'-s{seed}'}": dict(env="tree:b=3,d=3", rule=rule, seed=seed,
                                                            budget=800_000)
        for seed in (0, 1, 2) for rule in ("hybrid", "random")},
+    # The command of benchmarks/results/crafter_run.json (needs the crafter extra): minutes on 2 cores.
+    "crafter-stone-hybrid": dict(env="crafter:goal=collect_stone,size=64,worlds=8", rule="hybrid", seed=0,
+                                 budget=300_000,
+                                 settings={"num_envs": 16, "policy": {"replay_capacity": 100_000}}),
 }
 """The shipped runs under ``assets/runs/``: folder name → what :func:`record` is given (the rule of the
 pairs is in the module docstring)."""

@@ -58,6 +58,8 @@ def engine_config_kwargs(settings: dict) -> dict:
 
     known = {f.name for f in fields(HRCConfig)}
     out = {k: v for k, v in settings.items() if k in known and v is not None}
+    if isinstance(out.get("policy"), dict):  # a world's own policy settings (Crafter's replay capacity)
+        out["policy"] = HRCConfig.from_dict({"policy": out["policy"]}).policy
     return out
 
 

@@ -33,7 +33,8 @@ from app.screens.explore_panels.recorded import default_run, truth_for_shipped
 from app.screens.explore_panels.state import (K_ERROR, K_FOLLOW, K_LIVE, K_MOMENT, K_NOTICE, K_RECORDED,
                                               K_MOMENT_GEN, K_SOURCE, K_TRUTH, K_UPLOAD, K_UPLOAD_ERR,
                                               RunView, live_key, run_message)
-from app.screens.explore_settings import DEFAULT_BUDGET, DEFAULT_GOAL_MINECRAFT, settings_from_run_config
+from app.screens.explore_settings import (DEFAULT_BUDGET, DEFAULT_GOAL_CRAFTER, DEFAULT_GOAL_MINECRAFT,
+                                          settings_from_run_config)
 from app.screens.explore_sidebar import render_sidebar
 from app.screens.explore_sidebar_state import (K_APPLIED, SIDEBAR_KEYS, WORLD_KEYS, changed_settings,
                                                keep_sidebar_state, run_settings_line, sidebar_from_run,
@@ -59,7 +60,7 @@ def _init_state() -> None:
                        (K_NOTICE, None), (K_UPLOAD, None), (K_UPLOAD_ERR, None)):
         if key not in ss:
             ss[key] = value
-    defaults = {"world": "Mini-Craft", "goal": DEFAULT_GOAL_MINECRAFT, "rule": "hybrid", "discovery": "ssd",
+    defaults = {"world": "Mini-Craft", "goal": DEFAULT_GOAL_MINECRAFT, "crafter_goal": DEFAULT_GOAL_CRAFTER, "rule": "hybrid", "discovery": "ssd",
                 "seed": 0, "budget": DEFAULT_BUDGET, "tree_b": 2, "tree_d": 4, "er_n": 20, "er_c": 0.5,
                 "noise": 0.1}
     if ss[K_RECORDED] is not None:

@@ -8,13 +8,27 @@ are written to a per-session temporary folder so the engine can open them by pat
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-ENV_CHOICES = ("Mini-Craft", "2D-Minecraft", "Synthetic tree", "Synthetic semi-ER", "Uploaded file")
+def crafter_available() -> bool:
+    """Whether the optional ``crafter`` package is installed (looked up, not imported: the sidebar stays fast)."""
+    try:
+        return importlib.util.find_spec("crafter") is not None
+    except (ImportError, ValueError):
+        return False
+
+
+CRAFTER = "Crafter"
+CRAFTER_INSTALL_NOTE = "Crafter is not installed here: `pip install 'hrc[crafter]'` adds it to this list."
+# Decision: Crafter is offered only where its package imports; elsewhere the sidebar says how to add it.
+ENV_CHOICES = ("Mini-Craft", "2D-Minecraft") + ((CRAFTER,) if crafter_available() else ()) + (
+    "Synthetic tree", "Synthetic semi-ER", "Uploaded file")
 ENV_HELP = {
+    CRAFTER: "Crafter (Hafner, ICLR 2022), its achievements as subgoals: choose the final goal.",
     "Mini-Craft": "The teaching world: wood + stone at the workbench give a pickaxe; the pickaxe at the mine gives gold ore.",
     "2D-Minecraft": "The 10×10 Mining world of the publication: 18 craftable items, choose the final goal.",
     "Synthetic tree": "An abstract world over a full b-ary tree of AND/OR subgoals (A-SCM with noise ρ).",
@@ -28,6 +42,12 @@ cold path; tests/test_app_views.py checks the two stay equal."""
 DISCOVERY_METHODS = ("ssd", "ssd-l0", "sdi")
 DEFAULT_GOAL_MINECRAFT = "iron"
 DEFAULT_BUDGET = 300_000
+DEFAULT_GOAL_CRAFTER = "collect_stone"
+CRAFTER_OPTIONS = "size=64,worlds=8"
+"""The world of benchmarks/results/crafter_run.json (and of the shipped crafter-stone-hybrid run)."""
+CRAFTER_ENGINE = {"num_envs": 16, "policy": {"replay_capacity": 100_000}}
+"""The engine settings of that benchmark's command, which a live Crafter run takes too."""
+CRAFTER_RECORDED_RUN = "crafter-stone-hybrid"
 from hrc.limits import MAX_GRAPH_FILE_BYTES as MAX_UPLOAD_BYTES  # noqa: E402  (the graph reader's bound)
 from hrc.atomic import write_bytes_atomic  # noqa: E402
 
@@ -63,7 +83,33 @@ PRESETS: dict[str, Preset] = {
                                 "A 20-node random graph: each Step answers at once."),
     "Uploaded file": Preset(DEFAULT_BUDGET, {}, "Your world: raise the budget if it has many subgoals."),
 }
-"""Decision: one preset per world of the sidebar (ENV_CHOICES); choosing a world applies it."""
+"""Decision: one preset per world of the sidebar (ENV_CHOICES and Crafter); choosing a world applies it."""
+
+
+def crafter_benchmark() -> tuple[int, float, bool] | None:
+    """(budget, wall minutes, goal reached) of benchmarks/results/crafter_run.json; None without it."""
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "results" / "crafter_run.json"
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        return int(data["budget"]), float(data["wall_seconds"]) / 60, bool(data["reached_success_threshold"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _crafter_note() -> str:
+    measured = crafter_benchmark()
+    if measured is None:
+        speed = "A live Crafter run is slow on this machine"
+    else:
+        budget, minutes, reached = measured
+        speed = (f"A live Crafter run is slow on this machine: {budget // 1000:,} k probes took about "
+                 f"{minutes:.0f} min and {'reached' if reached else 'did not reach'} the goal "
+                 "(benchmarks/results/crafter_run.json)")
+    return (f"{speed}. The preset's budget is a first look, a tenth of that; for a longer run pick the "
+            f"recorded {CRAFTER_RECORDED_RUN} under Recorded runs.")
+
+
+PRESETS[CRAFTER] = Preset(30_000, {"crafter_goal": DEFAULT_GOAL_CRAFTER}, _crafter_note())
 
 
 def preset_for(world: str) -> Preset:
@@ -88,13 +134,25 @@ def minecraft_goals() -> tuple[str, ...]:
         return (DEFAULT_GOAL_MINECRAFT,)
 
 
-def env_spec(choice: str, *, goal: str | None = None, tree_b: int = 2, tree_d: int = 4, er_n: int = 20,
+def crafter_goals() -> tuple[str, ...]:
+    """Crafter's EVs (its achievements that the requirement table describes), the default first."""
+    try:
+        from hrc.envs.crafter_graph import ev_entries, requirement_table
+        names = tuple(sorted(ev_entries(requirement_table())))
+    except Exception:  # the package missing or unreadable: the one default goal
+        return (DEFAULT_GOAL_CRAFTER,)
+    return (DEFAULT_GOAL_CRAFTER,) + tuple(n for n in names if n != DEFAULT_GOAL_CRAFTER)
+
+
+def env_spec(choice: str, *, goal: str | None = None, crafter_goal: str | None = None, tree_b: int = 2, tree_d: int = 4, er_n: int = 20,
              er_c: float = 0.5, noise: float = 0.1, seed: int = 0, upload_spec: str | None = None) -> str:
     """The env spec string (the contract's ``make_env`` grammar) for a sidebar choice."""
     if choice == "Mini-Craft":
         return "minicraft"
     if choice == "2D-Minecraft":
         return "minecraft"
+    if choice == CRAFTER:
+        return f"crafter:goal={crafter_goal or DEFAULT_GOAL_CRAFTER},{CRAFTER_OPTIONS}"
     if choice == "Synthetic tree":
         return f"tree:b={int(tree_b)},d={int(tree_d)},noise={float(noise):g},seed={int(seed)}"
     if choice == "Synthetic semi-ER":
@@ -176,6 +234,8 @@ def settings_from_run_config(config: dict) -> dict:
     if env.startswith("minecraft"):
         out["world"] = "2D-Minecraft"
         out["goal"] = config.get("goal") or DEFAULT_GOAL_MINECRAFT
+    elif env.startswith("crafter"):
+        out["world"] = CRAFTER
     elif env.startswith("tree"):
         out["world"] = "Synthetic tree"
     elif env.startswith("semi-er"):
@@ -183,6 +243,8 @@ def settings_from_run_config(config: dict) -> dict:
     else:
         out["world"] = "Mini-Craft"
     params = dict(kv.split("=", 1) for kv in env.split(":", 1)[1].split(",") if "=" in kv) if ":" in env else {}
+    if out["world"] == CRAFTER:
+        out["crafter_goal"] = params.get("goal") or config.get("goal") or "collect_diamond"
     for key, field, cast in (("b", "tree_b", int), ("d", "tree_d", int), ("n", "er_n", int), ("c", "er_c", float),
                              ("noise", "noise", float)):
         if key in params:

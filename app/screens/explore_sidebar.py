@@ -12,8 +12,8 @@ from app.runs import MAX_ZIP_BYTES, shipped_runs
 from app.screens.explore_actions import (do_next, do_reset, do_run, do_show_recorded, do_step, guarded,
                                          on_pick_recorded, on_run_upload, on_upload, on_world)
 from app.screens.explore_panels.state import K_UPLOAD, K_UPLOAD_ERR, RunView, upload_limit_mb
-from app.screens.explore_settings import (DISCOVERY_METHODS, ENV_CHOICES, ENV_HELP, MAX_UPLOAD_BYTES, minecraft_goals,
-                                          preset_for, rule_names)
+from app.screens.explore_settings import (CRAFTER, CRAFTER_INSTALL_NOTE, DISCOVERY_METHODS, ENV_CHOICES, ENV_HELP,
+                                          MAX_UPLOAD_BYTES, crafter_goals, minecraft_goals, preset_for, rule_names)
 from app.screens.explore_sidebar_state import changed_settings
 
 
@@ -25,11 +25,19 @@ def render_sidebar(view: RunView) -> None:
         st.selectbox("Environment", ENV_CHOICES, key="ex_world", help=ENV_HELP.get(ss.ex_world),
                      disabled=running, on_change=on_world)
         st.caption(preset_for(ss.ex_world).describe())
+        if CRAFTER not in ENV_CHOICES:
+            st.caption(CRAFTER_INSTALL_NOTE)
         if ss.ex_world == "2D-Minecraft":
             goals = minecraft_goals()
             if ss.ex_goal not in goals:
                 ss.ex_goal = goals[0]
             st.selectbox("Final goal", goals, key="ex_goal", disabled=running)
+        elif ss.ex_world == CRAFTER:
+            goals = crafter_goals()
+            if ss.get("ex_crafter_goal") not in goals:
+                ss.ex_crafter_goal = goals[0]
+            st.selectbox("Final goal", goals, key="ex_crafter_goal", disabled=running,
+                         help="Any of Crafter's achievements that its requirement table describes.")
         elif ss.ex_world == "Synthetic tree":
             c1, c2 = st.columns(2)
             c1.number_input("branching b", 1, 6, key="ex_tree_b", disabled=running)

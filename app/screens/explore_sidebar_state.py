@@ -11,20 +11,24 @@ import streamlit as st
 
 from app.runs import LoadedRun
 from app.screens.explore_panels.state import K_RECORDED, K_UPLOAD, RunView
-from app.screens.explore_settings import env_spec, settings_from_run_config, with_hidden
+from app.screens.explore_settings import CRAFTER, CRAFTER_ENGINE, ENV_CHOICES, env_spec, settings_from_run_config, with_hidden
 
 
 def engine_settings() -> dict:
     """The settings a new live run takes from the sidebar (an uploaded world by its session copy's spec)."""
     ss = st.session_state
     upload = ss[K_UPLOAD]
-    spec = env_spec(ss.ex_world, goal=ss.ex_goal, tree_b=ss.ex_tree_b, tree_d=ss.ex_tree_d, er_n=ss.ex_er_n,
-                    er_c=ss.ex_er_c, noise=ss.ex_noise, seed=ss.ex_seed,
+    spec = env_spec(ss.ex_world, goal=ss.ex_goal, crafter_goal=ss.get("ex_crafter_goal"), tree_b=ss.ex_tree_b,
+                    tree_d=ss.ex_tree_d, er_n=ss.ex_er_n, er_c=ss.ex_er_c, noise=ss.ex_noise, seed=ss.ex_seed,
                     upload_spec=upload[1] if upload else None)
     spec = with_hidden(spec, ss.get("ex_hidden"))
     goal = ss.ex_goal if ss.ex_world == "2D-Minecraft" else None
-    return {"env": spec, "goal": goal, "rule": ss.ex_rule, "discovery": ss.ex_discovery, "seed": int(ss.ex_seed),
-            "budget": int(ss.ex_budget)}
+    out = {"env": spec, "goal": goal, "rule": ss.ex_rule, "discovery": ss.ex_discovery, "seed": int(ss.ex_seed),
+           "budget": int(ss.ex_budget)}
+    if ss.ex_world == CRAFTER:
+        # the engine settings of the measured benchmark run, so the preset's note holds for this run
+        out.update(CRAFTER_ENGINE)
+    return out
 
 
 def env_label(env: str) -> str:
@@ -33,10 +37,10 @@ def env_label(env: str) -> str:
     return f"uploaded {upload[0]}" if upload and env == upload[1] else env
 
 
-SIDEBAR_KEYS = ("world", "goal", "tree_b", "tree_d", "er_n", "er_c", "noise", "hidden", "rule", "discovery",
+SIDEBAR_KEYS = ("world", "goal", "crafter_goal", "tree_b", "tree_d", "er_n", "er_c", "noise", "hidden", "rule", "discovery",
                 "seed", "budget")
 """The sidebar's settings (``ex_`` session keys without the prefix), in the order they are named."""
-WORLD_KEYS = {"2D-Minecraft": ("goal",), "Synthetic tree": ("tree_b", "tree_d", "noise"),
+WORLD_KEYS = {"2D-Minecraft": ("goal",), CRAFTER: ("crafter_goal",), "Synthetic tree": ("tree_b", "tree_d", "noise"),
               "Synthetic semi-ER": ("er_n", "er_c", "noise")}
 """The sidebar settings that belong to one world (the others are not drawn, so they cannot differ)."""
 K_APPLIED = "explore_applied"          # {run key: the sidebar values a live run was made with}
@@ -87,7 +91,7 @@ def changed_settings(view: RunView) -> list[str]:
     now = sidebar_values()
     if ran.get("world") != now.get("world"):
         return ["world"] + [k for k in ("rule", "discovery", "seed", "budget") if ran.get(k) != now.get(k)]
-    names = {"tree_b": "branching b", "tree_d": "depth d", "er_n": "nodes n", "er_c": "c", "noise": "noise ρ",
+    names = {"crafter_goal": "goal", "tree_b": "branching b", "tree_d": "depth d", "er_n": "nodes n", "er_c": "c", "noise": "noise ρ",
              "hidden": "hidden subgoals", "upload": "uploaded file"}
     out = []
     for k, v in now.items():
@@ -105,6 +109,7 @@ def run_settings_line(view: RunView) -> str:
     if world == "Uploaded file" and vals.get("upload"):
         world = f"uploaded {vals['upload']}"
     extra = {"2D-Minecraft": lambda v: f" · goal {v.get('goal')}",
+             CRAFTER: lambda v: f" · goal {v.get('crafter_goal')}",
              "Synthetic tree": lambda v: f" (b = {v.get('tree_b')}, d = {v.get('tree_d')}, ρ = {v.get('noise')})",
              "Synthetic semi-ER": lambda v: f" (n = {v.get('er_n')}, c = {v.get('er_c')}, ρ = {v.get('noise')})"}
     where = world + (extra[world](vals) if world in extra else "")
@@ -119,6 +124,10 @@ def sidebar_from_run(run: LoadedRun) -> None:
     if not run.config.get("env"):
         return
     ss = st.session_state
-    for k, v in settings_from_run_config(run.config).items():
+    values = settings_from_run_config(run.config)
+    if values["world"] not in ENV_CHOICES:
+        # a recorded Crafter run without the package: it replays, but the sidebar cannot offer its world
+        values = {k: values[k] for k in ("rule", "discovery", "seed")}
+    for k, v in values.items():
         ss[f"ex_{k}"] = v
     ss["ex_hidden"] = ""

@@ -17,6 +17,30 @@ def is_synthetic(env_spec: str) -> bool:
     return str(env_spec or "").startswith(SYNTHETIC_PREFIXES)
 
 
+def is_crafter(env_spec: str) -> bool:
+    """Crafter draws its own picture but its replay has no grid layout (actions and achievements only)."""
+    return str(env_spec or "").startswith("crafter")
+
+
+def recorded_frame(view: RunView):
+    """The picture stored beside a shipped run (app.record_demo.FRAME_FILE), or None."""
+    from app.record_demo import FRAME_FILE
+    from app.runs import RUNS_DIR, shipped_runs
+
+    if view.live is not None or view.name not in shipped_runs():
+        return None
+    path = RUNS_DIR / view.name / FRAME_FILE
+    return str(path) if path.is_file() else None
+
+
+def crafter_action_name(a) -> str:
+    try:
+        from hrc.envs.crafter_graph import requirement_table
+        return str(requirement_table()["actions"][int(a)])
+    except Exception:  # the package missing here (a recorded run replays without it)
+        return f"action {a}"
+
+
 def render(view: RunView, snap: Snapshot) -> None:
     st.markdown("##### The world")
     goal = view.true_graph.goal_name if view.true_graph is not None else None
@@ -29,6 +53,11 @@ def render(view: RunView, snap: Snapshot) -> None:
         frame = view.live.render_frame()
         if frame is not None:
             st.image(frame, caption="now", width="stretch")
+    crafter = is_crafter(view.env_spec)
+    if crafter and view.live is None:
+        path = recorded_frame(view)
+        if path is not None:
+            st.image(path, caption="Crafter's own picture of world 0 at the run's start", width="stretch")
     if synthetic:
         # No grid to draw: the environment's own frame is a strip of tiny grey squares under a
         # step counter, unreadable when scaled up. Its state is which subgoals are on: named chips.
@@ -53,6 +82,11 @@ def render(view: RunView, snap: Snapshot) -> None:
     t = c2.slider("step", 0, len(steps) - 1, len(steps) - 1, key=f"ex_step_{snap.index}_{k}")
     step = steps[t]
     layout = trajs[k].get("layout")
+    if layout is None and "agent" not in step and crafter:
+        st.caption(f"step {t + 1}/{len(steps)} · action: {crafter_action_name(step.get('action'))} · "
+                   "Crafter's replay keeps each step's action and achievements, not its picture:")
+        st.markdown(backpack_html(names, step.get("items", []), goal), unsafe_allow_html=True)
+        return
     if layout is None and "agent" not in step:
         # A synthetic (A-SCM) world has no grid: its state is the subgoal bits, shown as chips.
         st.caption(f"step {t + 1}/{len(steps)} · action a = {step.get('action')} · "
