@@ -50,3 +50,17 @@ def test_choosing_crafter_in_the_sidebar_applies_its_preset():
     assert at.session_state["ex_budget"] == 30_000
     assert any("slow on this machine" in c.value for c in at.caption)
 
+
+def test_the_recorded_crafter_run_replays_with_crafters_picture():
+    at = whole_app()
+    assert RUN in at.selectbox(key="ex_recorded_pick").options
+    at.selectbox(key="ex_recorded_pick").set_value(RUN).run()
+    assert not at.exception, at.exception
+    assert at.session_state["ex_world"] == "Crafter"
+    assert at.session_state["ex_crafter_goal"] == "collect_stone"
+    images = at.get("image")
+    assert len(images) == 1, "the world panel shows Crafter's own frame"
+    assert images[0].proto.imgs[0].caption.startswith("Crafter's own picture")
+    assert "collect_stone" in markdown(at)
+    frames = at.get("iframe")                 # discovered graph beside the derived truth
+    assert len(frames) == 2 and all("collect_wood" in f.proto.srcdoc for f in frames)

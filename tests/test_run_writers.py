@@ -97,7 +97,8 @@ def test_the_shipped_runs_are_the_table_of_record_demo_at_todays_defaults():
     assert folders == sorted(SHIPPED)
     for name, settings in SHIPPED.items():
         recorded = migrate_config(json.loads(json.dumps(load_run(R.RUNS_DIR / name).summary["config"])))
-        want = HRCConfig(**settings, n_replay=REPLAY_TRAJECTORIES).to_dict()
+        table = {k: v for k, v in settings.items() if k != "settings"}
+        want = HRCConfig.from_dict({**settings.get("settings", {}), **table, "n_replay": REPLAY_TRAJECTORIES}).to_dict()
         assert recorded == json.loads(json.dumps(want)), name
 
 

@@ -57,7 +57,8 @@ def render(view: RunView, snap: Snapshot) -> None:
     if crafter and view.live is None:
         path = recorded_frame(view)
         if path is not None:
-            st.image(path, caption="Crafter's own picture of world 0 at the run's start", width="stretch")
+            st.image(path, caption="Crafter's own picture of world 0 at the run's start", width="stretch",
+                     output_format="PNG")  # pixel art: JPEG would blur its cells
     if synthetic:
         # No grid to draw: the environment's own frame is a strip of tiny grey squares under a
         # step counter, unreadable when scaled up. Its state is which subgoals are on: named chips.
