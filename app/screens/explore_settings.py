@@ -105,8 +105,9 @@ def _crafter_note() -> str:
         speed = (f"A live Crafter run is slow on this machine: {budget // 1000:,} k probes took about "
                  f"{minutes:.0f} min and {'reached' if reached else 'did not reach'} the goal "
                  "(benchmarks/results/crafter_run.json)")
-    return (f"{speed}. The preset's budget is a first look, a tenth of that; for a longer run pick the "
-            f"recorded {CRAFTER_RECORDED_RUN} under Recorded runs.")
+    return (f"{speed}. The first Step also builds the 8 maps (20-30 s here). The preset's budget is a first "
+            f"look, a tenth of that run; for the whole of it pick the recorded {CRAFTER_RECORDED_RUN} under "
+            "Recorded runs.")
 
 
 PRESETS[CRAFTER] = Preset(30_000, {"crafter_goal": DEFAULT_GOAL_CRAFTER}, _crafter_note())
