@@ -64,3 +64,21 @@ def test_the_recorded_crafter_run_replays_with_crafters_picture():
     assert "collect_stone" in markdown(at)
     frames = at.get("iframe")                 # discovered graph beside the derived truth
     assert len(frames) == 2 and all("collect_wood" in f.proto.srcdoc for f in frames)
+
+
+def test_without_the_package_the_sidebar_says_how_to_add_crafter_and_its_run_still_replays(monkeypatch):
+    # ENV_CHOICES is fixed at import, so a machine without crafter is imitated by the tuple it would get
+    from app.screens import explore_settings as ES
+    from app.screens import explore_sidebar, explore_sidebar_state
+
+    without = tuple(c for c in ES.ENV_CHOICES if c != ES.CRAFTER)
+    for module in (ES, explore_sidebar, explore_sidebar_state):
+        monkeypatch.setattr(module, "ENV_CHOICES", without)
+    at = whole_app()
+    assert "Crafter" not in at.selectbox(key="ex_world").options
+    assert any(c.value == ES.CRAFTER_INSTALL_NOTE for c in at.caption)
+    world = at.session_state["ex_world"]
+    at.selectbox(key="ex_recorded_pick").set_value(RUN).run()
+    assert not at.exception, at.exception
+    assert at.session_state["ex_world"] == world     # the sidebar keeps a world it can offer
+    assert len(at.get("image")) == 1
