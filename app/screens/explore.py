@@ -60,7 +60,8 @@ def _init_state() -> None:
                        (K_NOTICE, None), (K_UPLOAD, None), (K_UPLOAD_ERR, None)):
         if key not in ss:
             ss[key] = value
-    defaults = {"world": "Mini-Craft", "goal": DEFAULT_GOAL_MINECRAFT, "crafter_goal": DEFAULT_GOAL_CRAFTER, "rule": "hybrid", "discovery": "ssd",
+    defaults = {"world": "Mini-Craft", "goal": DEFAULT_GOAL_MINECRAFT, "crafter_goal": DEFAULT_GOAL_CRAFTER,
+                "rule": "hybrid", "discovery": "ssd",
                 "seed": 0, "budget": DEFAULT_BUDGET, "tree_b": 2, "tree_d": 4, "er_n": 20, "er_c": 0.5,
                 "noise": 0.1}
     if ss[K_RECORDED] is not None:

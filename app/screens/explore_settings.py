@@ -145,8 +145,9 @@ def crafter_goals() -> tuple[str, ...]:
     return (DEFAULT_GOAL_CRAFTER,) + tuple(n for n in names if n != DEFAULT_GOAL_CRAFTER)
 
 
-def env_spec(choice: str, *, goal: str | None = None, crafter_goal: str | None = None, tree_b: int = 2, tree_d: int = 4, er_n: int = 20,
-             er_c: float = 0.5, noise: float = 0.1, seed: int = 0, upload_spec: str | None = None) -> str:
+def env_spec(choice: str, *, goal: str | None = None, crafter_goal: str | None = None, tree_b: int = 2,
+             tree_d: int = 4, er_n: int = 20, er_c: float = 0.5, noise: float = 0.1, seed: int = 0,
+             upload_spec: str | None = None) -> str:
     """The env spec string (the contract's ``make_env`` grammar) for a sidebar choice."""
     if choice == "Mini-Craft":
         return "minicraft"

@@ -11,7 +11,8 @@ import streamlit as st
 
 from app.runs import LoadedRun
 from app.screens.explore_panels.state import K_RECORDED, K_UPLOAD, RunView
-from app.screens.explore_settings import CRAFTER, CRAFTER_ENGINE, ENV_CHOICES, env_spec, settings_from_run_config, with_hidden
+from app.screens.explore_settings import (CRAFTER, CRAFTER_ENGINE, ENV_CHOICES, env_spec, settings_from_run_config,
+                                          with_hidden)
 
 
 def engine_settings() -> dict:
@@ -37,8 +38,8 @@ def env_label(env: str) -> str:
     return f"uploaded {upload[0]}" if upload and env == upload[1] else env
 
 
-SIDEBAR_KEYS = ("world", "goal", "crafter_goal", "tree_b", "tree_d", "er_n", "er_c", "noise", "hidden", "rule", "discovery",
-                "seed", "budget")
+SIDEBAR_KEYS = ("world", "goal", "crafter_goal", "tree_b", "tree_d", "er_n", "er_c", "noise", "hidden", "rule",
+                "discovery", "seed", "budget")
 """The sidebar's settings (``ex_`` session keys without the prefix), in the order they are named."""
 WORLD_KEYS = {"2D-Minecraft": ("goal",), CRAFTER: ("crafter_goal",), "Synthetic tree": ("tree_b", "tree_d", "noise"),
               "Synthetic semi-ER": ("er_n", "er_c", "noise")}
@@ -91,8 +92,8 @@ def changed_settings(view: RunView) -> list[str]:
     now = sidebar_values()
     if ran.get("world") != now.get("world"):
         return ["world"] + [k for k in ("rule", "discovery", "seed", "budget") if ran.get(k) != now.get(k)]
-    names = {"crafter_goal": "goal", "tree_b": "branching b", "tree_d": "depth d", "er_n": "nodes n", "er_c": "c", "noise": "noise ρ",
-             "hidden": "hidden subgoals", "upload": "uploaded file"}
+    names = {"crafter_goal": "goal", "tree_b": "branching b", "tree_d": "depth d", "er_n": "nodes n", "er_c": "c",
+             "noise": "noise ρ", "hidden": "hidden subgoals", "upload": "uploaded file"}
     out = []
     for k, v in now.items():
         if k in ran and ran[k] != v and not (k == "hidden" and not v and not ran[k]):
