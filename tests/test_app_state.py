@@ -286,7 +286,7 @@ def test_a_synthetic_world_shows_named_subgoals_not_a_blurry_frame():
     at.button(key="btn_step").click().run()
     assert not at.exception, at.exception
     # The engine's own frame of a tree world is grey squares under a step counter: not drawn.
-    assert not at.get("imgs")
+    assert not at.get("image")  # AppTest's name for st.image elements (a world frame drawn with st.image)
     assert any(c.value.startswith("A synthetic world has no grid") for c in at.caption)
     chips = next(m.value for m in at.markdown if m.value.startswith('<div class="hrc-backpack">'))
     assert "x0" in chips and "x6" in chips  # every subgoal by its name
