@@ -23,72 +23,28 @@ beside the numbers.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import os
 import platform
-import socket
 import statistics
-import subprocess
 import sys
 import time
-import urllib.request
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 OUT = REPO / "benchmarks" / "results" / "app.json"
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-                 "--disable-sync", "--no-first-run"]
-IDLE = "[data-testid='stApp'][data-test-script-state='notRunning']"
+sys.path.insert(0, str(REPO / "benchmarks"))
+from app_server import CHROMIUM, CHROMIUM_ARGS, IDLE  # noqa: E402
+from app_server import cpu_seconds as _cpu_seconds, start_server as _start_server  # noqa: E402
+from app_server import stop_server as _stop, warm_app_page as _warm_app_page  # noqa: E402
+from app_live_runs import LIVE_WORLDS, live_runs, pick_world as _pick_world  # noqa: E402
 COLD_START_TARGET_S = 3.0
 STEP_TARGET_S = 1.0
 SMOOTH_FPS = 30
 STEP_WORLD = {"ex_world": "Synthetic semi-ER", "ex_er_n": 20, "ex_er_c": 0.5}
 BIG_GRAPH_NODES = 500
 ANIMATION_MS = 2000
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def _start_server(port: int, home: str | None = None) -> tuple[subprocess.Popen, float]:
-    """Start the app; ``home`` = a fresh HOME, i.e. an empty Streamlit disk cache (a first-ever start)."""
-    streamlit = str(Path(sys.executable).with_name("streamlit"))
-    env = dict(os.environ, **({"HOME": home} if home else {}))
-    proc = subprocess.Popen([streamlit, "run", str(REPO / "app" / "main.py"), "--server.headless", "true",
-                             "--server.port", str(port), "--browser.gatherUsageStats", "false",
-                             "--server.fileWatcherType", "none"], cwd=REPO, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    t0 = time.perf_counter()
-    while True:
-        try:
-            if urllib.request.urlopen(f"http://127.0.0.1:{port}/_stcore/health", timeout=2).read() == b"ok":
-                return proc, time.perf_counter() - t0
-        except OSError:
-            pass
-        if proc.poll() is not None or time.perf_counter() - t0 > 120:
-            proc.kill()
-            raise RuntimeError("the Streamlit server did not start")
-        time.sleep(0.05)
-
-
-def _stop(proc: subprocess.Popen) -> None:
-    proc.terminate()
-    try:
-        proc.wait(10)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-
-
-def _cpu_seconds(pid: int) -> float:
-    """User + system CPU seconds of a process (Linux /proc), a load-independent measure of work."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def _page_ready_seconds(browser, port: int, pid: int) -> tuple[float, float]:
@@ -251,221 +207,6 @@ def big_graph() -> dict:
             "baseline_18_nodes": {"first_draw_s": small_draw, "zoom_pan_fps": small_fps},
             "fps_ratio_to_baseline": fps / small_fps if small_fps else None,
             "smooth_fps_target": SMOOTH_FPS, "met": fps >= SMOOTH_FPS}
-
-
-# ------------------------------------------------------------------ live runs: speed, panel refresh, Stop
-LIVE_WORLDS = {"tree": "Synthetic tree", "minicraft": "Mini-Craft", "minecraft": "2D-Minecraft"}
-LIVE_TARGET_RATIO = 1.3
-PANEL_REFRESH_TARGET_S = 2.0
-STOP_TARGET_S = 1.0
-CLASSROOM_TARGET_S = {"tree": 15.0, "minicraft": 30.0, "minecraft": 300.0}  # minecraft: to success 0.5
-PLAIN_SCRIPT = r"""
-import json, sys, time
-import app.engine_preload  # the lazy imports of a first engine build, done before the clock (the app's are warm)
-from hrc.engine import HRCConfig, HRCEngine
-cfg = HRCConfig.from_dict(json.loads(sys.argv[1])); cap = float(sys.argv[2])
-t0 = time.perf_counter(); e = HRCEngine(cfg); hit = None
-while not e.finished and time.perf_counter() - t0 < cap:
-    e.step()
-    if hit is None and e.state.success >= 0.5:
-        hit = time.perf_counter() - t0
-print(json.dumps({"wall_s": time.perf_counter() - t0, "finished": e.finished, "to_success_0.5_s": hit,
-                  "probes": e.total_probes, "success": e.state.success, "events": len(e.events)}))
-"""
-
-
-def _preset_config(world: str) -> dict:
-    """The engine configuration the app builds for a world's classroom preset (seed 0)."""
-    from app.screens import explore_settings as ES
-    from app.session import engine_config_kwargs
-    from hrc.engine import HRCConfig
-
-    choice = LIVE_WORLDS[world]
-    pre = ES.preset_for(choice)
-    side = {"tree_b": 2, "tree_d": 4, "er_n": 20, "er_c": 0.5, "noise": 0.1, **pre.sidebar}
-    goal = side.get("goal", ES.DEFAULT_GOAL_MINECRAFT) if choice == "2D-Minecraft" else None
-    spec = ES.env_spec(choice, goal=goal, tree_b=side["tree_b"], tree_d=side["tree_d"], er_n=side["er_n"],
-                       er_c=side["er_c"], noise=side["noise"], seed=0)
-    settings = {"env": spec, "goal": goal, "rule": "hybrid", "discovery": "ssd", "seed": 0, "budget": pre.budget}
-    return HRCConfig(**engine_config_kwargs(settings)).to_dict()
-
-
-def _plain_run(world: str, cap_s: float) -> dict:
-    """The same engine in plain Python (a fresh process; imports not timed, as the app has them warm)."""
-    env = dict(os.environ, PYTHONPATH=str(REPO))
-    out = subprocess.run([sys.executable, "-c", PLAIN_SCRIPT, json.dumps(_preset_config(world)), str(cap_s)],
-                         cwd=REPO, env=env, capture_output=True, text=True, timeout=cap_s + 300)
-    if out.returncode:
-        raise RuntimeError(f"plain run of {world} failed: {out.stderr[-500:]}")
-    return json.loads(out.stdout.strip().splitlines()[-1])
-
-
-def _pick_world(page, choice: str) -> None:
-    """Choose ``choice`` as the Environment and apply it with Reset, as a user does: a finished run stays on
-    screen (marked "changed: Reset to apply") until the sidebar is applied."""
-    page.wait_for_selector(IDLE, timeout=120_000)
-    box = page.locator("[data-testid='stSidebar'] [data-testid='stSelectbox']").first
-    box.locator("input:not([disabled])").wait_for(timeout=120_000)  # disabled while a run is on
-    box.click()
-    page.get_by_role("option", name=choice, exact=True).click()
-    page.wait_for_selector(IDLE, timeout=120_000)
-    reset = page.get_by_role("button", name="Reset")
-    changed = page.get_by_test_id("stSidebar").get_by_text("changed: Reset to apply")
-    with contextlib.suppress(Exception):
-        changed.first.wait_for(timeout=10_000)
-    if changed.count():
-        reset.click()
-        changed.first.wait_for(state="detached", timeout=60_000)
-    page.wait_for_selector(IDLE, timeout=120_000)
-
-
-def _running(page) -> bool:
-    return page.locator("[data-testid='stProgress']").count() > 0
-
-
-def _strip_success(page) -> float | None:
-    import re
-    m = re.search(r"success (\d\.\d+)", page.locator(".hrc-strip").first.inner_text() or "")
-    return float(m.group(1)) if m else None
-
-
-def _tree_cpu(pid: int) -> tuple[float, float]:
-    """(CPU seconds of ``pid`` itself, CPU seconds of all its live descendants: the run's worker)."""
-    children: dict[int, list[int]] = {}
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            except (OSError, ValueError, IndexError):
-                continue
-            children.setdefault(ppid, []).append(int(d.name))
-    total, todo = 0.0, list(children.get(pid, []))
-    while todo:
-        c = todo.pop()
-        try:
-            f = Path(f"/proc/{c}/stat").read_text().rsplit(")", 1)[1].split()
-            total += sum(int(x) for x in f[11:15]) / os.sysconf("SC_CLK_TCK")  # own + reaped children
-        except OSError:
-            continue
-        todo.extend(children.get(c, []))
-    return _cpu_seconds(pid), total
-
-
-def _run_button_enabled(page) -> bool:
-    b = page.get_by_role("button", name="Run to end")
-    return b.count() > 0 and b.first.is_enabled()
-
-
-def _app_run(page, world: str, cap_s: float, stop_after_s: float | None, server_pid: int) -> dict:
-    """Run to end in the browser: wall time to the finished page, panel redraw intervals, Stop latency,
-    and the server's own CPU seconds during the run beside its worker's."""
-    import re
-    _pick_world(page, LIVE_WORLDS[world])
-    cpu0, all0 = _tree_cpu(server_pid), _tree_cpu(os.getpid())[1]
-    t0 = time.perf_counter()
-    page.get_by_role("button", name="Run to end").click()
-    redraws, seen, started, hit, stop_s, stop_ack = [], None, False, None, None, None
-    while True:
-        now = time.perf_counter() - t0
-        running = _running(page) or not _run_button_enabled(page)
-        started = started or running
-        cap = page.locator(r"text=/redrawn at \d\d:\d\d:\d\d/").all_inner_texts()
-        stamp = re.search(r"redrawn at (\S+)", cap[0]).group(1) if cap else None
-        if stamp and stamp != seen:
-            seen = stamp
-            redraws.append(now)
-        if hit is None and world == "minecraft" and page.locator(".hrc-strip").count():
-            sv = _strip_success(page)
-            if sv is not None and sv >= 0.5:
-                hit = now
-        want_stop = (stop_after_s is not None and now >= stop_after_s) or hit is not None or now >= cap_s
-        if started and want_stop and stop_s is None and page.get_by_role("button", name="Stop").count():
-            t_stop = time.perf_counter()
-            page.get_by_role("button", name="Stop").click()
-            stop_ack = None
-            while not _run_button_enabled(page) and time.perf_counter() - t_stop < 120:
-                if stop_ack is None:
-                    b = page.get_by_role("button", name="Stop")
-                    if not b.count() or not b.first.is_enabled():  # the server has told the worker
-                        stop_ack = time.perf_counter() - t_stop
-                time.sleep(0.05)
-            stop_s = time.perf_counter() - t_stop
-            break
-        # Finished: the page has rerun in full (Run to end is enabled again) after the run was seen.
-        if not running and (started or page.locator("text=finished:").count()) and page.locator(IDLE).count():
-            break
-        time.sleep(0.2)
-    wall = time.perf_counter() - t0
-    cpu1, all1 = _tree_cpu(server_pid), _tree_cpu(os.getpid())[1]
-    page.wait_for_selector(IDLE, timeout=120_000)
-    gaps = [b - a for a, b in zip(redraws, redraws[1:])]
-    return {"wall_s": wall, "finished_page": page.locator("text=finished:").count() > 0,
-            "to_success_0.5_s": hit, "panel_redraws": len(redraws),
-            "max_panel_redraw_gap_s": max(gaps) if gaps else None,
-            "median_panel_redraw_gap_s": statistics.median(gaps) if gaps else None, "stop_latency_s": stop_s,
-            "stop_acknowledged_s": stop_ack,
-            "server_cpu_s": cpu1[0] - cpu0[0], "worker_and_children_cpu_s": cpu1[1] - cpu0[1],
-            "browser_cpu_s": (all1 - all0) - (cpu1[0] + cpu1[1] - cpu0[0] - cpu0[1])}
-
-
-@contextlib.contextmanager
-def _warm_app_page(port: int):
-    """A Chromium page on a fresh app server with Explore drawn and the engine warm-up done, as a
-    class would find it; yields (page, server process) and closes both."""
-    from playwright.sync_api import sync_playwright
-
-    proc, _ = _start_server(port)
-    try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-            try:
-                page = browser.new_page(viewport={"width": 1500, "height": 1200})
-                page.goto(f"http://127.0.0.1:{port}/")
-                page.wait_for_selector(IDLE, timeout=120_000)
-                time.sleep(8)  # the warm-up imports the engine 3 s after the first render (and starts the fork server)
-                yield page, proc
-            finally:
-                browser.close()
-    finally:
-        _stop(proc)
-
-
-def live_runs(worlds: list[str], port: int, minecraft_cap_s: float, stop_world: str | None) -> dict:
-    """Per world: the plain-Python engine run and the app's Run to end, side by side in this run."""
-    out: dict = {}
-    with _warm_app_page(port) as (page, proc):
-        for world in worlds:
-            cap = minecraft_cap_s if world == "minecraft" else 600.0
-            load = os.getloadavg()
-            plain = _plain_run(world, cap)
-            app = _app_run(page, world, cap, None, proc.pid)
-            page.get_by_role("button", name="Reset").click()
-            page.wait_for_selector(IDLE, timeout=120_000)
-            key = "to_success_0.5_s" if world == "minecraft" else "wall_s"
-            ratio = (app[key] / plain[key]) if app.get(key) and plain.get(key) else None
-            out[world] = {"config": _preset_config(world), "plain": plain, "app": app,
-                          "ratio_app_to_plain": ratio, "ratio_of": key, "ratio_target": LIVE_TARGET_RATIO,
-                          "ratio_met": ratio is not None and ratio <= LIVE_TARGET_RATIO,
-                          "classroom_target_s": CLASSROOM_TARGET_S[world],
-                          "classroom_met": app.get(key) is not None and app[key] <= CLASSROOM_TARGET_S[world],
-                          # The page redraws only when events arrived: a gap over 2 s means no event came.
-                          "panel_redraw_gap_under_target": (app["max_panel_redraw_gap_s"] or 0)
-                          <= PANEL_REFRESH_TARGET_S,
-                          "loadavg": [load, os.getloadavg()]}
-            print(f"live {world}: app {app[key] or float('nan'):.1f} s vs plain "
-                  f"{plain[key] or float('nan'):.1f} s ({key}; ratio {ratio or float('nan'):.2f}), "
-                  f"redraw gap max {app['max_panel_redraw_gap_s']}, redraws {app['panel_redraws']}, server CPU {app['server_cpu_s']:.1f} s, "
-                  f"worker CPU {app['worker_and_children_cpu_s']:.1f} s, browser CPU {app['browser_cpu_s']:.1f} s, load {load[0]:.1f}", flush=True)
-        if stop_world:
-            _pick_world(page, LIVE_WORLDS[stop_world])
-            stop = _app_run(page, stop_world, 600.0, 6.0, proc.pid)
-            out["stop"] = {"world": stop_world, "after_s": 6.0, "latency_s": stop["stop_latency_s"],
-                           "acknowledged_s": stop["stop_acknowledged_s"],
-                           "target_s": STOP_TARGET_S, "met": (stop["stop_latency_s"] or 99) <= STOP_TARGET_S,
-                           "loadavg": os.getloadavg()}
-            print(f"stop on {stop_world} after 6 s: worker told after {stop['stop_acknowledged_s']} s, run controls "
-                  f"back after {stop['stop_latency_s']} s", flush=True)
-    return out
 
 
 def browser_steps(port: int, steps: int) -> dict:
