@@ -40,9 +40,15 @@ def served_assets(static_dir: Path = STATIC_DIR) -> str | None:
 
 
 def _copy_pyvis_assets(static_dir: Path) -> str | None:
-    import pyvis
+    from importlib.util import find_spec
 
-    lib = Path(pyvis.__file__).resolve().parent / "lib"
+    from hrc.atomic import write_bytes_atomic
+
+    # Found, not imported: a restarted server draws its cached pages without loading pyvis.
+    spec = find_spec("pyvis")
+    if spec is None or not spec.origin:
+        return None
+    lib = Path(spec.origin).resolve().parent / "lib"
     out = static_dir / "pyvis"
     try:
         for rel in SERVED_FILES:
@@ -50,9 +56,7 @@ def _copy_pyvis_assets(static_dir: Path) -> str | None:
             raw = src.read_bytes()
             if not dst.is_file() or dst.read_bytes() != raw:
                 dst.parent.mkdir(parents=True, exist_ok=True)
-                tmp = dst.with_name(dst.name + ".tmp")
-                tmp.write_bytes(raw)
-                tmp.replace(dst)   # a server reading the file sees the old one or the new one
+                write_bytes_atomic(dst, raw)   # a server reading the file sees the old one or the new one
     except OSError:
         return None
     return "/app/static/pyvis"
