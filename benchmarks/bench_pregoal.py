@@ -27,6 +27,7 @@ so a reader sees which code made each figure.
 Usage:
   python benchmarks/bench_pregoal.py --family dev --worlds 4 --seeds 0 --name base
   python benchmarks/bench_pregoal.py --family dev --worlds 4 --seeds 0 --name on-demand --set reachable_training=on-demand
+  python benchmarks/bench_pregoal.py --family dev --worlds 4 --name blind --rules hybrid --set ranking.blind_samplings=1
   python benchmarks/bench_pregoal.py --from-sweeps base=DIR1 on-demand=DIR2 "hybrid-only=DIR3+DIR2" --results ...
 """
 
@@ -228,6 +229,9 @@ def main() -> int:
     ap.add_argument("--budget", type=int, default=1_500_000)
     ap.add_argument("--name", default="base", help="the variant's name in the JSON")
     ap.add_argument("--set", action="append", default=[], help="an HRCConfig field for every rule (KEY=VALUE)")
+    ap.add_argument("--rules", default=",".join(RULES),
+                    help="rules to run (default all three); a variant that changes only hybrid runs hybrid alone "
+                         "and borrows the others with --from-sweeps NAME=DIR+BASEDIR")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--out", default=None, help="sweep folder (default benchmarks/results/pregoal_<family>_<name>_runs)")
     ap.add_argument("--from-sweeps", nargs="*", default=None, metavar="NAME=DIR[+DIR...]",
@@ -251,7 +255,11 @@ def main() -> int:
         from hrc.sweep import SweepSpec, run_sweep
         worlds = family_worlds(args.family, args.worlds or (8 if args.family == "dev" else 40))
         out = Path(args.out or RESULTS / f"pregoal_{args.family}_{args.name}_runs")
-        spec = SweepSpec(worlds=tuple(worlds), rules=RULES, seeds=tuple(args.seeds), budget=args.budget,
+        rules = tuple(r for r in args.rules.split(",") if r)
+        unknown = sorted(set(rules) - set(RULES))
+        if unknown or not rules:
+            raise SystemExit(f"--rules: unknown rule(s) {', '.join(unknown) or '(none given)'}; valid: {', '.join(RULES)}")
+        spec = SweepSpec(worlds=tuple(worlds), rules=rules, seeds=tuple(args.seeds), budget=args.budget,
                          settings=tuple(args.set))
         run_sweep(spec, out, workers=args.workers, stale="rerun")
         folders = {args.name: str(out)}

@@ -166,7 +166,7 @@ CONFIG_MAXIMA: dict[str, int] = {
     "n_replay": MAX_SAMPLES, "success_window": MAX_ATTEMPTS, "min_attempts": MAX_ATTEMPTS, "seed": MAX_SEED,
 }
 """Upper bounds of the integer top-level fields of :class:`~hrc.engine.config.HRCConfig`."""
-RANKING_MAXIMA: dict[str, int] = {"rollouts": MAX_RANK_ROLLOUTS, "max_enumerate": MAX_RANK_ENUMERATE}
+RANKING_MAXIMA: dict[str, int] = {"rollouts": MAX_RANK_ROLLOUTS, "max_enumerate": MAX_RANK_ENUMERATE, "blind_samplings": 1000}
 """Upper bounds of fields of :class:`~hrc.engine.config.RankingConfig` (``ranking.X``)."""
 RECOVERY_MAXIMA: dict[str, int] = {
     "rounds": 1000, "goal_first_rounds": 1000, "max_stall_rounds": 1000, "empty_rounds": 1000,

@@ -87,12 +87,15 @@ class RankingConfig(_Group):
     """Fallback when the rule's score cannot decide: ``lowest-g`` or ``first-accepted`` (docs/method.md "Ties")."""
     oracle_activation_prob: float = 0.05
     """oracle-* rules in crafting worlds: chance a random action performs a due activation (docs/method.md "The loop")."""
+    blind_samplings: int = 0
+    """ece/hybrid while ECE is undefined: factorial samplings (IS and a random half of CS) per held set before choosing (docs/method.md "The blind phase")."""
 
     def validate(self) -> None:
         from hrc.ranking import TIE_BREAKS
         if self.tie_break not in TIE_BREAKS:
             raise ValueError(f"unknown ranking.tie_break {self.tie_break!r}; valid: {', '.join(TIE_BREAKS)}")
         _check_ints(self, self.PREFIX, ("rollouts", "max_enumerate"), 1)
+        _check_ints(self, self.PREFIX, ("blind_samplings",), 0)
         _check_ratios(self, self.PREFIX, ("oracle_activation_prob",))
 
 

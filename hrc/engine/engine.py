@@ -322,8 +322,10 @@ class HRCEngine(ChoosePhase, TrainPhase):
         queue, self.state.recovery_queue = self.state.recovery_queue, []
         for i in queue:
             self.state.recovered_with[i] = list(held)
+        purpose = "pregoal" if self.state.blind_sampling_due else "recovery"
+        self.state.blind_sampling_due = False
         self.state.phase = "discover"
-        return RecoveryStarted(**self._common(), purpose="recovery", subgoals=[names[i] for i in queue],
+        return RecoveryStarted(**self._common(), purpose=purpose, subgoals=[names[i] for i in queue],
                                failed_rounds={names[i]: int(self.state.failed_rounds.get(i, 0)) for i in queue},
                                parents={names[i]: [names[p] for p in self.state.hierarchy.get(i, ())] for i in queue},
                                held=[names[i] for i in held], trajectories=out.trajectories,

@@ -111,7 +111,9 @@ class RecoveryStarted(Event):
     holding ``held`` (IS ∪ CS) and discovery is refitted next (a GraphUpdated follows); they are re-queued.
     With no ``subgoals``, nothing was reachable and the sampling explored on from the held set.
 
-    ``purpose`` says which sampling of the loop collected the data ("recovery" for the two above)."""
+    ``purpose`` says which sampling of the loop collected the data: "recovery" for the two above,
+    "pregoal" for a factorial sampling before a blind choice (RankingConfig.blind_samplings: IS and a
+    random half of CS per trajectory, nothing re-queued)."""
     purpose: str = "recovery"
     subgoals: list[str] = field(default_factory=list)
     failed_rounds: dict[str, int] = field(default_factory=dict)     # rounds each ended not controllable

@@ -51,11 +51,13 @@ def goal_trains_first(state: EngineState, config: HRCConfig, goal: int, pending:
 
 def after_evaluation(state: EngineState, config: HRCConfig, goal: int, training_probes: int,
                      queue_recovery: Callable[[list[int], list[int]], bool],
-                     queue_empty_recovery: Callable[[], bool]) -> Next:
+                     queue_empty_recovery: Callable[[], bool],
+                     queue_blind_sampling: Callable[[], bool] = lambda: False) -> Next:
     """Where the loop goes after a training chunk and its evaluation; updates the round's
     bookkeeping in ``state`` (set-aside candidates, round counters, the demanded subgoal).
     ``queue_recovery(pending, blocked)`` and ``queue_empty_recovery()`` queue a recovery and say
-    whether one is due (:mod:`hrc.engine.recovery`)."""
+    whether one is due (:mod:`hrc.engine.recovery`); ``queue_blind_sampling()`` does the same for a
+    factorial sampling before a blind choice (RankingConfig.blind_samplings)."""
     s = state
     if goal in s.controllable and (s.success >= config.goal_target_success
                                    or s.goal_extra_used >= config.goal_extra_attempts):
@@ -96,6 +98,8 @@ def after_evaluation(state: EngineState, config: HRCConfig, goal: int, training_
     if goal_first:
         return Next("train")         # RecoveryConfig.goal_first_rounds: no new choice while the reachable goal trains
     if s.controllable or s.deferred:
+        if queue_blind_sampling():
+            return Next("recover")   # RankingConfig.blind_samplings: the choice waits for the factorial sampling
         s.iteration += 1
         return Next("choose")
     if s.stall_rounds < config.recovery.max_stall_rounds and (pending or s.set_aside):

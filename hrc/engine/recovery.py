@@ -23,7 +23,7 @@ import numpy as np
 
 from hrc.engine.config import HRCConfig
 from hrc.engine.state import EngineState
-from hrc.sampling.plans import Plan, empty_plans, targeted_plans
+from hrc.sampling.plans import Plan, empty_plans, factorial_plans, targeted_plans
 
 
 def queue_recovery(state: EngineState, config: HRCConfig, pending: Sequence[int],
@@ -106,12 +106,33 @@ def queue_empty_recovery(state: EngineState, config: HRCConfig,
     return True
 
 
+def queue_blind_sampling(state: EngineState, config: HRCConfig, ece_defined: bool) -> bool:
+    """RankingConfig.blind_samplings: before an ece or hybrid choice while ECE toward the goal is undefined
+    on the model the rule ranks on (``ece_defined`` False: the goal has never turned on in D), a factorial
+    sampling of IS and a random half of CS is due, at most ``blind_samplings`` per held set, and only
+    when there are at least two candidates to tell apart (docs/method.md, "The blind phase")."""
+    base = config.rule.removeprefix("oracle-")
+    choosable = len(state.controllable) + len(state.deferred)
+    if not config.ranking.blind_samplings or base not in ("ece", "hybrid") or ece_defined or choosable < 2:
+        return False
+    held = tuple(state.held_set())
+    used = state.blind_samplings.get(held, 0)
+    if used >= config.ranking.blind_samplings:
+        return False
+    state.blind_samplings[held] = used + 1
+    state.blind_sampling_due = True
+    state.recovery_queue = []
+    return True
+
+
 def recovery_plans(state: EngineState, config: HRCConfig, held: list[int], rng: np.random.Generator,
                    episode_steps: int) -> tuple[list[Plan], int]:
-    """The plans and Δ of the recovery now due: targeted when candidates are queued (Δ as in every
-    sampling), else an empty recovery exploring on to the episode's end (``recovery.empty_delta``;
-    0: the episode's length ``episode_steps``)."""
+    """The plans and Δ of the recovery now due: a blind-phase factorial sampling when one is due (Δ as in
+    every sampling), targeted when candidates are queued (Δ too), else an empty recovery exploring on
+    to the episode's end (``recovery.empty_delta``; 0: the episode's length ``episode_steps``)."""
     n = config.samples_per_iteration
+    if state.blind_sampling_due:
+        return factorial_plans(held, state.controllable, n, rng), config.delta
     if state.recovery_queue:
         return targeted_plans(state.recovery_queue, state.hierarchy, held, 3 * n, rng), config.delta
     return empty_plans(held, n), int(config.recovery.empty_delta or episode_steps)

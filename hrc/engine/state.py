@@ -291,6 +291,10 @@ class EngineState:
     """RecoveryConfig.episode_memory "on-failure": the episode memory is shown to the policies from now on."""
     step_limits: dict[int, int] = state_field(dict, _dump_keyed, _step_limits, legacy=True)
     """Subgoals whose primitive step limit grew (RecoveryConfig.step_limit_growths): subgoal -> steps."""
+    blind_samplings: dict[tuple[int, ...], int] = state_field(dict, _dump_per_held_set, _per_held_set, legacy=True)
+    """RankingConfig.blind_samplings: factorial samplings made before a blind choice, per held set."""
+    blind_sampling_due: bool = state_field(lambda: False, _same, _bool, legacy=True)
+    """The next "recover" phase is a blind-phase factorial sampling, not a recovery."""
 
     # ------------------------------------------------------------------ JSON
     def to_json(self) -> dict:

@@ -133,7 +133,8 @@ class TrainPhase:
             s, cfg, self.goal, self.training_probes,
             queue_recovery=lambda pending, blocked: recovery.queue_recovery(s, cfg, pending, blocked),
             queue_empty_recovery=lambda: recovery.queue_empty_recovery(
-                s, cfg, lambda held: recovery.undecided_children(self.data_x, self.data_xn, held, s, cfg)))
+                s, cfg, lambda held: recovery.undecided_children(self.data_x, self.data_xn, held, s, cfg)),
+            queue_blind_sampling=lambda: recovery.queue_blind_sampling(s, cfg, self._goal_in_data()))
         if nxt.phase == "finish":
             s.finish_reason = nxt.reason
         return nxt.phase

@@ -14,7 +14,8 @@ primitive actions whose transitions are recorded.
   with k parents on k separate branches is made by random steps once all k are held.
 
 * A recovery (:mod:`hrc.engine.recovery`) serves its queued candidates with
-  :func:`targeted_plans`; a recovery with nothing reachable uses :func:`empty_plans`.
+  :func:`targeted_plans`; a recovery with nothing reachable uses :func:`empty_plans`; a sampling
+  before a blind choice (``ranking.blind_samplings``) uses :func:`factorial_plans`.
 
 Decision (``chain``, how many segments a discover trajectory has): default ``None`` = every
 member of the intervention set. A later segment whose targets are all held already (made
@@ -95,3 +96,13 @@ def empty_plans(held: list[int], n: int) -> list[Plan]:
     plans += [[(held[k % len(held)],)] for k in range(n)]
     plans += [[tuple(i for i in held if i != held[k % len(held)])] for k in range(n)]
     return plans
+
+
+def factorial_plans(held: Sequence[int], controllable: Sequence[int], n: int, rng: np.random.Generator) -> list[Plan]:
+    """A blind-phase sampling's n plans: every member of IS, and each member of CS with probability 1/2
+    (from the run's generator), in the held set's order. Each pair of CS members is then held together
+    in a quarter of the trajectories and apart in the rest, so a goal that needs several of them shows
+    up, and the all-data model can tell which of them it needed."""
+    cs = set(controllable)
+    keep = rng.random((n, len(held))) < 0.5
+    return [[tuple(i for i, k in zip(held, row) if i not in cs or k)] for row in keep]
