@@ -41,6 +41,7 @@ from app_server import stop_server as _stop, warm_app_page as _warm_app_page  # 
 from app_live_runs import LIVE_WORLDS, live_runs, pick_world as _pick_world  # noqa: E402
 COLD_START_TARGET_S = 3.0
 STEP_TARGET_S = 1.0
+FIRST_STEP_TARGET_S = 1.5
 SMOOTH_FPS = 30
 STEP_WORLD = {"ex_world": "Synthetic semi-ER", "ex_er_n": 20, "ex_er_c": 0.5}
 BIG_GRAPH_NODES = 500
@@ -227,7 +228,7 @@ def browser_steps(port: int, steps: int) -> dict:
     later = times[1:]
     return {"world": "semi-er:n=20,c=0.5", "first_step_s": times[0], "step_s": later,
             "median_s": statistics.median(later) if later else None,
-            "first_step_target_s": 2.0, "first_step_met": times[0] <= 2.0,
+            "first_step_target_s": FIRST_STEP_TARGET_S, "first_step_met": times[0] <= FIRST_STEP_TARGET_S,
             "target_s": STEP_TARGET_S, "met": bool(later) and statistics.median(later) <= STEP_TARGET_S,
             "loadavg": os.getloadavg()}
 

@@ -50,6 +50,10 @@ from hrc.cli_lists import seed_list  # noqa: E402
 RESULTS = ROOT / "benchmarks" / "results"
 RULES = ("hybrid", "random", "oracle-hybrid")
 BOOTSTRAP = 10_000
+BLIND_COLUMNS = ("probes_until_goal_seen", "training_probes", "choices", "choices_until_goal_seen",
+                 "off_ancestry_before_goal_seen", "off_ancestry_after_goal_seen",
+                 "training_probes_off_ancestry_before", "training_probes_off_ancestry_after")
+"""The sweep table's blind-phase columns (hrc.engine.blind_phase), empty in borrowed rows."""
 TARGETING_MATTERS = 0.8          # oracle-hybrid ≤ 0.8 × random: the worlds where targeting can matter
 
 
@@ -205,14 +209,41 @@ def summarize(table, budget: int, rng: np.random.Generator) -> dict:
             "blind_phase": blind, "per_pair": per_pair}
 
 
+def borrowed_rows(ref: str):
+    """``PATH:VARIANT``: the per-pair runs of a variant in an earlier results JSON of this script, as sweep
+    rows (world, seed, rule, probes to success, reached, off-ancestry interventions), so a variant that
+    changes only hybrid can be paired with runs whose folders are gone. The JSON's own provenance says
+    which code made them; the blind-phase columns are left empty (they are not kept per run there)."""
+    import pandas as pd
+
+    path, _, name = ref.rpartition(":")
+    old = json.loads(Path(path).read_text())
+    variant = old["variants"][name]
+    budget = old["budget"]
+    rows = []
+    for p in variant["per_pair"]:
+        for rule, key in (("hybrid", "hybrid"), ("random", "random"), ("oracle-hybrid", "oracle_hybrid")):
+            probes = p.get(key)
+            if probes is None:
+                continue
+            reached = probes < budget
+            rows.append({"world": p["world"], "seed": int(p["seed"]), "rule": rule,
+                         "probes_to_success": probes if reached else None, "reached": reached,
+                         "off_ancestry": p["off_ancestry"].get(rule, 0),
+                         "run": f"{path}:{name}/{p['world']}/{rule}/seed{p['seed']}", "run_dir": None,
+                         **{c: float("nan") for c in BLIND_COLUMNS}})
+    return pd.DataFrame(rows)
+
+
 def read_variant(folders: str):
-    """The sweep table of ``DIR`` or of ``DIR+DIR...``: a later folder adds only the (world, seed, rule)
-    rows the earlier ones lack (a variant that changes only hybrid borrows the other rules' runs from the
+    """The sweep table of ``DIR`` or of ``DIR+DIR...`` (a part ``json:PATH:VARIANT`` borrows an earlier
+    JSON's runs, :func:`borrowed_rows`): a later part adds only the (world, seed, rule) rows the earlier ones lack (a variant that changes only hybrid borrows the other rules' runs from the
     sweep of the loop it shares with them)."""
     import pandas as pd
     from hrc.sweep import read_sweep
 
-    tables = [read_sweep(Path(d)) for d in folders.split("+")]
+    tables = [borrowed_rows(d[len("json:"):]) if d.startswith("json:") else read_sweep(Path(d))
+              for d in folders.split("+")]
     out = tables[0]
     for t in tables[1:]:
         have = set(zip(out["world"], out["seed"], out["rule"]))
@@ -225,6 +256,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--family", default="dev", choices=("dev", "eval"))
     ap.add_argument("--worlds", type=int, default=None, help="how many worlds (default: dev 8, eval all 40)")
+    ap.add_argument("--offset", type=int, default=0,
+                    help="skip the family's first K worlds (a later call fills the family further in its order)")
     ap.add_argument("--seeds", type=seed_list, default=(0,), help="run seeds (default 0)")
     ap.add_argument("--budget", type=int, default=1_500_000)
     ap.add_argument("--name", default="base", help="the variant's name in the JSON")
@@ -253,7 +286,8 @@ def main() -> int:
         folders = dict(item.split("=", 1) for item in args.from_sweeps)
     else:
         from hrc.sweep import SweepSpec, run_sweep
-        worlds = family_worlds(args.family, args.worlds or (8 if args.family == "dev" else 40))
+        count = args.worlds or (8 if args.family == "dev" else 40)
+        worlds = family_worlds(args.family, args.offset + count)[args.offset:]
         out = Path(args.out or RESULTS / f"pregoal_{args.family}_{args.name}_runs")
         rules = tuple(r for r in args.rules.split(",") if r)
         unknown = sorted(set(rules) - set(RULES))
@@ -269,7 +303,13 @@ def main() -> int:
         summary["folder"] = str(folder)
         summary["settings"] = list(args.set) if args.from_sweeps is None else None
         summary["label"] = dict(item.split("=", 1) for item in args.label).get(name)
-        summary["runs_provenance"] = provenance.records_for_folders(dict(zip(table["run"], table["run_dir"])))
+        summary["runs_provenance"] = provenance.records_for_folders(
+            {r: d for r, d in zip(table["run"], table["run_dir"]) if d is not None})
+        borrowed = [part[len("json:"):] for part in str(folder).split("+") if part.startswith("json:")]
+        if borrowed:   # whose runs they are: the earlier JSON's own record of its code and command
+            summary["borrowed"] = {ref: {k: json.loads(Path(ref.rpartition(":")[0]).read_text())["provenance"].get(k)
+                                         for k in ("commit", "command", "code_version", "started_at")}
+                                   for ref in borrowed}
         variants[name] = summary
         geo = summary["hybrid_over_random"]
         print(f"{name}: hybrid/random geometric mean {geo['geometric_mean']} "

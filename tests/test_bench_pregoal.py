@@ -64,3 +64,22 @@ def test_slices_and_the_comparison_with_the_base_loop():
     # the new loop's hybrid against the base loop's hybrid (twice the probes on both worlds): 0.5
     assert vs["new hybrid / base hybrid"]["geometric_mean"] == pytest.approx(0.5)
     assert vs["new hybrid / base hybrid"]["pairs"] == 2 and "base hybrid / base hybrid" not in vs
+
+
+def test_borrowed_runs_give_back_the_figures_of_the_json_they_come_from(tmp_path):
+    """A variant that changes only hybrid is paired with an earlier JSON's runs: read back, they give that
+    JSON's own hybrid / random and gap (an unfinished run comes back at the budget)."""
+    table = pd.DataFrame([
+        row("w1", "hybrid", 300.0, 1), row("w1", "random", 400.0, 4), row("w1", "oracle-hybrid", 200.0, 0),
+        row("w2", "hybrid", 500.0, 2), row("w2", "random", None, 2), row("w2", "oracle-hybrid", 480.0, 0),
+    ])
+    first = bench.summarize(table, budget=1000, rng=np.random.default_rng(0))
+    path = tmp_path / "old.json"
+    path.write_text(__import__("json").dumps({"budget": 1000, "variants": {"base": first}, "provenance": {}}))
+    again = bench.summarize(bench.read_variant(f"json:{path}:base"), budget=1000, rng=np.random.default_rng(0))
+    for key in ("hybrid_over_random", "gap_closed", "unfinished", "per_pair"):
+        assert again[key] == first[key], key
+    mixed = bench.read_variant(f"json:{path}:base")
+    mine = pd.DataFrame([row("w1", "hybrid", 250.0, 0)])
+    combined = pd.concat([mine, mixed[[(w, r) != ("w1", "hybrid") for w, r in zip(mixed["world"], mixed["rule"])]]])
+    assert bench.summarize(combined, 1000, np.random.default_rng(0))["per_pair"][0]["hybrid"] == 250.0

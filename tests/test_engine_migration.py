@@ -19,6 +19,10 @@ TODAYS_RETIRED = {"rank_model": "all-data", "rank_thin_evidence": "most-specific
                   "subset_check_activations": 0}
 
 
+NEWER_THAN_FLAT = {"ranking": {"blind_samplings"}}
+"""Group settings added after the flat layout: a flat recording lacks them."""
+
+
 def flat(config: dict) -> dict:
     """``config`` (this engine's, as JSON) in the flat layout of version 1 to 3 recordings: every setting
     of MOVED under its flat or older name."""
@@ -29,7 +33,8 @@ def flat(config: dict) -> dict:
         old_group, _, old_name = old.rpartition(".")
         (out[old_group] if old_group else out)[old_name] = value
     for group in ("ranking", "recovery"):
-        assert out.pop(group) == {}
+        # what is left is newer than the flat layout (a flat recording cannot hold it)
+        assert set(out.pop(group)) <= NEWER_THAN_FLAT.get(group, set())
     return out
 
 

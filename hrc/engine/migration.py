@@ -12,6 +12,8 @@ reuse, the app's replays). What it does, setting by setting (docs/method.md, "Ol
   ``recovery.step_limit_growths = 0``; a switch recorded as ``auto`` is what it did in that recording);
 * a setting recorded under a flat or older name (:data:`MOVED`: ``rank_rollouts``, ``recovery_rounds``,
   ``policy.horizon``, ...) moves to its group's name; a recording holding both names is refused;
+* a setting added after every retired one (:data:`ADDED_LATER`) that the recording lacks is filled in with
+  the behaviour the recording had (the recording is otherwise judged as if it held it);
 * a setting the recording lacks ran with the behaviour it had before the setting existed:
   :data:`BEFORE_IT_EXISTED` where that is not today's default, else the default, and a retired setting
   it lacks with the value :data:`RETIRED` names (a recording holding every setting of today's engine,
@@ -38,6 +40,11 @@ BEFORE_IT_EXISTED: dict[str, Any] = {"recovery.episode_memory": "off", "recovery
 """Kept settings (dotted names) whose absence from a recording means a value other than today's default:
 before episode_memory the policies saw no episode memory, before goal_first_rounds the rule chose as soon
 as a round ended, before the step-limit growths step limits never grew."""
+
+ADDED_LATER: dict[str, Any] = {"ranking.blind_samplings": 0}
+"""Settings added after every retired one (dotted names), with the behaviour a recording that lacks them ran
+with: filled in before anything else is judged, so a recording of the engine just before them is still
+complete (it ran as this engine runs with that value)."""
 
 MOVED: dict[str, str] = {
     "rank_rollouts": "ranking.rollouts", "rank_max_enumerate": "ranking.max_enumerate",
@@ -168,6 +175,10 @@ def migrate_config(saved: dict) -> dict:
     out = dict(saved)
     for old, new in MOVED.items():
         _move(out, old, new)
+    for dotted, value in ADDED_LATER.items():
+        group, _, name = dotted.rpartition(".")
+        if isinstance(out.get(group, {}), dict) and name not in out.get(group, {}):
+            out[group] = {**out.get(group, {}), name: value}
     if not bad and not set(out) & set(RETIRED) and _complete(out, defaults):
         return out   # every setting of today's engine (some perhaps under older names), none retired
     for name, (absent, _) in RETIRED.items():
