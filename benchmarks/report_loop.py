@@ -58,7 +58,7 @@ def pregoal_slices(data: dict) -> str:
 
 def pregoal_verdict(data: dict) -> str:
     """benchmarks/bench_pregoal.py: each variant against the targets of the blind-phase benchmark, met or
-    missed, with the figure that decides it; then whether training on demand beats the base loop."""
+    missed, with the figure that decides it; then each variant's hybrid against the base loop's."""
     def mark(ok):
         return "met" if ok else "missed"
 

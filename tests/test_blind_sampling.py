@@ -45,8 +45,8 @@ def test_not_due(rule, ece_defined, cs, why):
     assert not queue_blind_sampling(state(controllable=cs), blind(rule), ece_defined), why
 
 
-def test_off_by_default():
-    assert HRCConfig().ranking.blind_samplings == 0
+def test_on_by_default_and_zero_turns_it_off():
+    assert HRCConfig().ranking.blind_samplings == 1
     assert not queue_blind_sampling(state(), blind(blind_samplings=0), ece_defined=False)
 
 

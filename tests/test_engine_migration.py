@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 from hrc.engine import HRCConfig, HRCEngine
+from hrc.engine.config import RankingConfig
 from hrc.engine.checkpoint import CHECKPOINT_VERSION, CheckpointError
 from hrc.engine.migration import LATER_TAG, MOVED, TAG, RetiredSetting, migrate_config
 from tests.engine_fixtures import small
@@ -46,7 +47,8 @@ def test_a_flat_recording_moves_into_the_groups_and_a_grouped_one_is_kept():
     today = json.loads(HRCConfig().to_json())
     old = flat(today)
     assert "rank_rollouts" in old and "horizon" in old["policy"] and "ranking" not in old
-    assert migrate_config(old) == today                       # every setting, under its older name
+    # every setting, under its older name; the flat layout predates ranking.blind_samplings, so it ran without
+    assert migrate_config(old) == without_blind_samplings()
     assert migrate_config(today) == today
     tuned = migrate_config({**old, "rank_rollouts": 64, "policy": {**old["policy"], "horizon": 30}})
     assert tuned["ranking"]["rollouts"] == 64 and tuned["policy"]["step_limit"] == 30
@@ -63,11 +65,16 @@ def test_a_new_run_naming_a_moved_setting_is_told_its_name():
         HRCConfig.from_dict({"policy": {"horizon": 30}})
 
 
+def without_blind_samplings() -> dict:
+    """Today's configuration as an engine before ranking.blind_samplings ran it (that setting at 0)."""
+    today = json.loads(HRCConfig().to_json())
+    return {**today, "ranking": {**today["ranking"], "blind_samplings": 0}}
+
+
 def test_retired_settings_at_todays_behaviour_are_dropped():
-    assert migrate_config(recorded()) == json.loads(HRCConfig().to_json())
+    assert migrate_config(recorded()) == without_blind_samplings()
     # a switch that was on with no re-samplings never sampled IS again: that is today's engine too
-    assert migrate_config(recorded(zero_effect_sampling="on", zero_effect_resamples=0)) == \
-        json.loads(HRCConfig().to_json())
+    assert migrate_config(recorded(zero_effect_sampling="on", zero_effect_resamples=0)) == without_blind_samplings()
 
 
 def test_expressible_settings_are_converted():
@@ -146,8 +153,9 @@ def old_checkpoint(tmp_path, version: int = 2, **retired) -> Path:
 def test_an_older_checkpoint_at_todays_behaviour_resumes_exactly(tmp_path, version):
     ck = old_checkpoint(tmp_path, version)
     back = HRCEngine.load(ck)
-    assert back.config == small()
-    whole = HRCEngine(small())
+    before = small(ranking=RankingConfig(rollouts=32, blind_samplings=0))   # older checkpoints ran without it
+    assert back.config == before
+    whole = HRCEngine(before)
     whole.run("end")
     back.run("end")
 

@@ -71,7 +71,7 @@ def twins(recovery_rounds: int) -> HRCEngine:
 def test_recovery_refits_a_subgoal_with_a_missing_parent():
     eng = twins(2)
     events = eng.run("end")
-    rec = [e for e in events if e.kind == "RecoveryStarted"]
+    rec = [e for e in events if e.kind == "RecoveryStarted" and e.purpose == "recovery"]   # not a blind-phase sampling
     assert rec and rec[0].subgoals == ["bread"]
     assert "salt" not in rec[0].parents["bread"]               # it failed with the wrong parents
     assert {"salt", "flour", "bran"} <= set(rec[0].held) and rec[0].transitions > 0

@@ -23,7 +23,8 @@ def busy_state() -> EngineState:
         round_attempts=7, stall_rounds=1, goal_extra_used=0, success=0.5, finish_reason=None,
         edges=[("A", "a"), ("a", "b")], trained_order=["a", "b", "c"], failed_rounds={3: 2},
         recovered_with={3: [0, 1, 2]}, recovery_queue=[3], recovery_held=[2], empty_recoveries={(0, 1): 1},
-        step_limits={3: 30}, deferred=[3], demanded=[1], memory_shown=True)
+        step_limits={3: 30}, deferred=[3], demanded=[1], memory_shown=True,
+        blind_samplings={(0, 1, 2): 1}, blind_sampling_due=True)
 
 
 def test_every_field_round_trips_through_json():

@@ -87,8 +87,8 @@ class RankingConfig(_Group):
     """Fallback when the rule's score cannot decide: ``lowest-g`` or ``first-accepted`` (docs/method.md "Ties")."""
     oracle_activation_prob: float = 0.05
     """oracle-* rules in crafting worlds: chance a random action performs a due activation (docs/method.md "The loop")."""
-    blind_samplings: int = 0
-    """ece/hybrid while ECE is undefined: factorial samplings (IS and a random half of CS) per held set before choosing (docs/method.md "The blind phase")."""
+    blind_samplings: int = 1
+    """ece/hybrid while ECE is undefined: factorial samplings (IS and a random half of CS) per held set before choosing; 0: none (docs/method.md "The blind phase")."""
 
     def validate(self) -> None:
         from hrc.ranking import TIE_BREAKS
