@@ -115,6 +115,23 @@ def _idle(page, timeout_ms: int = 120_000) -> None:
     page.wait_for_selector(IDLE, timeout=timeout_ms)
 
 
+def _choose(page, selectbox, option: str, tries: int = 3) -> None:
+    """Open a selectbox and pick ``option``. A rerun that redraws the sidebar while the list opens closes
+    it again (seen on a loaded machine), so the list is opened again, up to ``tries`` times."""
+    for k in range(tries):
+        selectbox.click()
+        item = page.get_by_role("option", name=option)
+        try:
+            item.wait_for(timeout=10_000)
+        except Exception:
+            if k == tries - 1:
+                raise
+            _idle(page)
+            continue
+        item.click()
+        return
+
+
 def test_explore_end_to_end(server, tmp_path):
     from playwright.sync_api import sync_playwright
 
@@ -138,8 +155,7 @@ def test_explore_end_to_end(server, tmp_path):
             # Mini-Craft, Run to end: the page must land on the end, not on event 1 (the bug).
             sidebar = page.get_by_test_id("stSidebar")
             sidebar.get_by_text("Environment").wait_for()
-            sidebar.locator("[data-testid='stSelectbox']").first.click()
-            page.get_by_role("option", name="Mini-Craft").click()
+            _choose(page, sidebar.locator("[data-testid='stSelectbox']").first, "Mini-Craft")
             _idle(page)
             changed = sidebar.get_by_text("changed: Reset to apply")
             changed.first.wait_for(timeout=60_000)  # the recorded run is still shown (a loaded machine reruns late)
@@ -172,8 +188,8 @@ def test_explore_end_to_end(server, tmp_path):
             page.screenshot(path=str(tmp_path / "app_minicraft_end.png"), full_page=True)
 
             # Switch to a small synthetic tree so Steps are quick, then step a few times.
-            sidebar.locator("[data-testid='stSelectbox']").first.click()
-            page.get_by_role("option", name="Synthetic tree").click()
+            _idle(page)
+            _choose(page, sidebar.locator("[data-testid='stSelectbox']").first, "Synthetic tree")
             _idle(page)
             page.get_by_role("button", name="Reset").click()  # apply it: a new live run
             _idle(page)

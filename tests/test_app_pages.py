@@ -44,6 +44,8 @@ def test_explore_opens_on_the_recorded_run():
         assert not at.exception
         assert len([c for c in at.get("plotly_chart") if str(getattr(c, "key", "")).startswith("ex_fig_")]) == 1
     assert len(at.dataframe) >= 2            # ranking table and timeline
+    # the recorded run's last choice follows the hybrid plan: the ranking shown is the one that chose the subset
+    assert any("ranked nothing" in c.value and "{coal, iron ore}" in c.value for c in at.caption)
 
 
 def test_explore_without_a_shipped_run_says_how_to_record_one(tmp_path, monkeypatch):

@@ -133,7 +133,7 @@ def _graph_panel(view: RunView, snap: Snapshot) -> None:
 
 
 def _ranking_panel(view: RunView, snap: Snapshot) -> None:
-    ranking_panel.render(snap.last_choice, view.rule, snap.iteration)
+    ranking_panel.render(snap.last_choice, view.rule, snap.iteration, ranked=snap.last_ranked_choice)
     teach_panel.render_be_the_rule(view.live, snap.index == len(view.events) - 1)
 
 

@@ -49,6 +49,8 @@ class Snapshot:
     shd_true: dict[str, Any] | None = None
     shd_discoverable: dict[str, Any] | None = None
     last_choice: dict | None = None
+    last_ranked_choice: dict | None = None
+    """The latest choice that ranked its candidates (a choice following a hybrid plan ranks nothing)."""
     last_sampling: dict | None = None
     last_training: dict | None = None
     last_eval: dict | None = None
@@ -92,6 +94,8 @@ def build_snapshot(events: Sequence[dict], upto: int | None = None) -> Snapshot:
             snap.reference_probes = int(ev["reference_probes"])
         if kind == KIND_CHOSEN:
             snap.last_choice = ev
+            if ev.get("candidates"):
+                snap.last_ranked_choice = ev
             # Algorithm 1: IS = IS ∪ {x} the moment x is chosen (sampling with it comes next).
             chosen = ev.get("chosen")
             if chosen and chosen not in snap.intervened:

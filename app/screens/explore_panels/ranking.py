@@ -120,7 +120,9 @@ def ece_note(choice: dict) -> str | None:
     return None
 
 
-def render(choice: dict | None, rule: str, iteration) -> None:
+def render(choice: dict | None, rule: str, iteration, ranked: dict | None = None) -> None:
+    """The ranking behind ``choice``. A choice that follows a hybrid plan ranks nothing itself; ``ranked``
+    (the latest choice that did rank) is then shown, saying which subset it chose."""
     st.markdown("##### Why this intervention?")
     st.markdown(f'<div class="hrc-explain">{md_bold(EXPLAIN["intervention"])} {md_bold(EXPLAIN["ece"])}</div>',
                 unsafe_allow_html=True)
@@ -128,8 +130,16 @@ def render(choice: dict | None, rule: str, iteration) -> None:
         st.info("No intervention chosen yet: the first iteration intervenes on nothing (random actions only) "
                 "to find the root subgoals. Step on to see the first ranking.")
         return
-    df = pd.DataFrame(candidate_rows(choice))
+    shown = choice
+    if not choice.get("candidates") and ranked is not None and ranked.get("candidates"):
+        shown = ranked
+    df = pd.DataFrame(candidate_rows(shown))
     st.markdown(headline(choice, rule, iteration))
+    if shown is not choice:
+        subset = ", ".join([str(shown.get("chosen"))] + [str(p) for p in shown.get("plan") or []
+                                                          if p != shown.get("chosen")])
+        st.caption(f"This choice ranked nothing: {choice.get('chosen')} is the next member of the subset "
+                   f"{{{subset}}} that the rule chose at iteration {shown.get('iteration')}. That ranking:")
     if len(df):
         # Plain dataframe + column formats (a pandas Styler costs ~0.4 s to import on a cold start).
         df = df.drop(columns=[c for c in ("score", "subset") if df[c].isin(("", UNDEFINED)).all()])
@@ -143,11 +153,11 @@ def render(choice: dict | None, rule: str, iteration) -> None:
                                                    "decision used it (∞: no estimated path)"),
                                     "g + h": text(help="the f = g + h the decision used (∞: no path)"),
                                     "score": text(help="the rule's score of the candidate")})
-    note = ece_note(choice)
+    note = ece_note(shown)
     if note:
         st.markdown(f'<div class="hrc-explain">{note}</div>', unsafe_allow_html=True)
     tie = choice.get("tie_break")
     if tie:
         st.markdown(f'<div class="hrc-tie"><b>Tie-break:</b> {tie}</div>', unsafe_allow_html=True)
-    if len(df) and any((_num(c.get("ece")) or 0.0) > 0 for c in choice.get("candidates") or []):
-        st.plotly_chart(C.ranking_figure(choice), key="ex_ranking_fig", config={"displayModeBar": False})
+    if len(df) and any((_num(c.get("ece")) or 0.0) > 0 for c in shown.get("candidates") or []):
+        st.plotly_chart(C.ranking_figure(shown), key="ex_ranking_fig", config={"displayModeBar": False})
