@@ -119,46 +119,47 @@ def _load(pair) -> str:
 def app_table(data: dict) -> str:
     """benchmarks/bench_app.py: each measured figure of the app beside its target and the load it ran at."""
     rows = ["| what | measured | target | | load |", "|---|---|---|---|---|"]
+    def row(what: str, measured: str, target: str, ok, load: str) -> None:
+        rows.append(f"| {what} | {measured} | {target} | {_met(ok)} |{f' {load} ' if load else ' '}|")
+
     c = data.get("cold_start")
     if c:
-        rows.append(f"| cold load, server up → Explore drawn (median of {len(c['restart_seconds'])} restarts; "
-                    f"first-ever start {c['first_ever_start_s']:.1f} s) | {c['median_s']:.1f} s | "
-                    f"≤ {c['target_s']:g} s | {_met(c['met'])} | {_load(c['loadavg'])} |")
+        row(f"cold load, server up → Explore drawn (median of {len(c['restart_seconds'])} restarts; "
+            f"first-ever start {c['first_ever_start_s']:.1f} s)", f"{c['median_s']:.1f} s", f"≤ {c['target_s']:g} s",
+            c["met"], _load(c["loadavg"]))
     b = data.get("browser_step")
     if b:
-        first_ok = b["first_step_s"] <= b["first_step_target_s"]
-        rows.append(f"| first Step in Chromium ({b['world']}, engine built) | {b['first_step_s']:.2f} s | "
-                    f"≤ {b['first_step_target_s']:g} s | {_met(first_ok)} | {b['loadavg'][0]:.1f} |")
-        rows.append(f"| later Steps in Chromium (median) | {b['median_s']:.2f} s | ≤ {b['target_s']:g} s | "
-                    f"{_met(b['met'])} | {b['loadavg'][0]:.1f} |")
+        row(f"first Step in Chromium ({b['world']}, engine built)", f"{b['first_step_s']:.2f} s",
+            f"≤ {b['first_step_target_s']:g} s", b["first_step_s"] <= b["first_step_target_s"], f"{b['loadavg'][0]:.1f}")
+        row("later Steps in Chromium (median)", f"{b['median_s']:.2f} s", f"≤ {b['target_s']:g} s", b["met"],
+            f"{b['loadavg'][0]:.1f}")
     s = data.get("step")
     if s:
-        rows.append(f"| a Step's page rerun (AppTest, median; engine alone {s['engine_step_median_s']:.2f} s) | "
-                    f"{s['median_s']:.2f} s | ≤ {s['target_s']:g} s | {_met(s['met'])} | — |")
+        row(f"a Step's page rerun (AppTest, median; engine alone {s['engine_step_median_s']:.2f} s)",
+            f"{s['median_s']:.2f} s", f"≤ {s['target_s']:g} s", s["met"], "—")
     g = data.get("graph_500")
     if g:
-        rows.append(f"| 500-node graph: first draw / zoom-pan frame rate | {g['browser_first_draw_s']:.2f} s / "
-                    f"{g['zoom_pan_fps']:.0f} fps | ≥ {g['smooth_fps_target']} fps | {_met(g['met'])} | — |")
+        row("500-node graph: first draw / zoom-pan frame rate",
+            f"{g['browser_first_draw_s']:.2f} s / {g['zoom_pan_fps']:.0f} fps", f"≥ {g['smooth_fps_target']} fps",
+            g["met"], "—")
     for world, v in (data.get("live") or {}).items():
         if world == "stop" or not isinstance(v, dict) or "app" not in v:
             continue
         of = "to success 0.5" if v["ratio_of"] == "to_success_0.5_s" else "to the finished page"
         app_s, plain_s = v["app"][v["ratio_of"]], v["plain"][v["ratio_of"]]
-        rows.append(f"| Run to end, {world} preset, {of}: app {app_s:.1f} s, plain engine {plain_s:.1f} s | "
-                    f"{v['ratio_app_to_plain']:.2f}× | ≤ {v['ratio_target']:g}× | {_met(v['ratio_met'])} | "
-                    f"{_load(v['loadavg'])} |")
-        rows.append(f"| the same run against the preset's promise | {app_s:.1f} s | ≤ {v['classroom_target_s']:g} s | "
-                    f"{_met(v['classroom_met'])} | |")
+        row(f"Run to end, {world} preset, {of}: app {app_s:.1f} s, plain engine {plain_s:.1f} s",
+            f"{v['ratio_app_to_plain']:.2f}×", f"≤ {v['ratio_target']:g}×", v["ratio_met"], _load(v["loadavg"]))
+        row("the same run against the preset's promise", f"{app_s:.1f} s", f"≤ {v['classroom_target_s']:g} s",
+            v["classroom_met"], "")
     tour = data.get("tour")
     if tour:
-        rows.append(f"| Tour in Chromium, Next to the next stop drawn ({tour['stops']} stops; max "
-                    f"{tour['max_s']:.2f} s) | {tour['median_s']:.2f} s | ≤ {tour['target_s']:g} s | "
-                    f"{_met(tour['met'])} | {tour['loadavg'][0]:.1f} |")
+        row(f"Tour in Chromium, Next to the next stop drawn ({tour['stops']} stops; max {tour['max_s']:.2f} s)",
+            f"{tour['median_s']:.2f} s", f"≤ {tour['target_s']:g} s", tour["met"], f"{tour['loadavg'][0]:.1f}")
     stop = (data.get("live") or {}).get("stop")
     if stop:
-        rows.append(f"| Stop on {stop['world']} ({stop['after_s']:g} s into a run): the worker told / the run "
-                    f"controls back | {stop['acknowledged_s']:.1f} s / {stop['latency_s']:.1f} s | "
-                    f"≤ {stop['target_s']:g} s | {_met(stop['met'])} | {stop['loadavg'][0]:.1f} |")
+        row(f"Stop on {stop['world']} ({stop['after_s']:g} s into a run): the worker told / the run controls back",
+            f"{stop['acknowledged_s']:.1f} s / {stop['latency_s']:.1f} s", f"≤ {stop['target_s']:g} s", stop["met"],
+            f"{stop['loadavg'][0]:.1f}")
     prov = data.get("provenance") or {}
     rows += ["", f"Machine: {data.get('machine', '?')}; commit {str(prov.get('commit', '?'))[:10]}"
                  f"{' (with uncommitted changes)' if prov.get('dirty') else ''}; the last call (each section keeps the load it was measured at): `{_command(data)}`."]

@@ -111,9 +111,11 @@ def queue_blind_sampling(state: EngineState, config: HRCConfig, ece_defined: boo
     on the model the rule ranks on (``ece_defined`` False: the goal has never turned on in D), a factorial
     sampling of IS and a random half of CS is due, at most ``blind_samplings`` per held set, and only
     when there are at least two candidates to tell apart (docs/method.md, "The blind phase")."""
-    base = config.rule.removeprefix("oracle-")
+    from hrc.ranking.rules import ORACLE_PREFIX, RULES_NEEDING_MECHANISMS
+
+    base = config.rule.removeprefix(ORACLE_PREFIX)
     choosable = len(state.controllable) + len(state.deferred)
-    if not config.ranking.blind_samplings or base not in ("ece", "hybrid") or ece_defined or choosable < 2:
+    if not config.ranking.blind_samplings or base not in RULES_NEEDING_MECHANISMS or ece_defined or choosable < 2:
         return False
     held = tuple(state.held_set())
     used = state.blind_samplings.get(held, 0)
