@@ -41,13 +41,16 @@ class Progress:
     last_event: str = ""
     error: str | None = None
     stopped: bool = False
+    handing_back: bool = False
+    """The worker has ended and the engine is on its way back to the page (its checkpoint being read)."""
     heartbeat: float = field(default_factory=time.monotonic)
 
     def read(self) -> dict:
         with self.lock:
             self.heartbeat = time.monotonic()
             return {"running": self.running, "steps": self.steps, "probes": self.probes, "budget": self.budget,
-                    "last_event": self.last_event, "error": self.error, "stopped": self.stopped}
+                    "last_event": self.last_event, "error": self.error, "stopped": self.stopped,
+                    "handing_back": self.handing_back}
 
 
 def engine_config_kwargs(settings: dict) -> dict:
@@ -153,6 +156,7 @@ class LiveRun:
             self.progress.running = True
             self.progress.error = None
             self.progress.stopped = False
+            self.progress.handing_back = False
             self.progress.steps = 0
             self.progress.probes = self.probes_spent()  # the run goes on from what it has spent
             self.progress.budget = int(self.settings.get("budget") or self.progress.budget)
@@ -250,6 +254,8 @@ class LiveRun:
                         break
                     if "__worker__" in msg:
                         result = msg["__worker__"]
+                        with self.progress.lock:
+                            self.progress.handing_back = True
                     else:
                         self._record(msg)
                 elif not proc.is_alive() and not receive.poll():
@@ -273,6 +279,7 @@ class LiveRun:
             shutil.rmtree(tmp, ignore_errors=True)
             with self.progress.lock:
                 self.progress.error = error
+                self.progress.handing_back = False
                 self.progress.running = False
 
     # ------------------------------------------------------------------ save

@@ -35,9 +35,11 @@ def _import_engine() -> None:
         import importlib
 
         from app import live_worker
+        # The fork server of "Run to end" first: it imports the engine in its own process (measured:
+        # 8 s at load 4, during which a first Run to end waits), beside the imports below.
+        live_worker.warm()
         # hrc.engine imports lazily (PEP 562): name the modules a Step uses, or nothing is imported.
         for name in live_worker.ENGINE_MODULES + ["hrc.engine.compare"]:
             importlib.import_module(name)
-        live_worker.warm()  # the fork server of "Run to end" imports the engine once, now
     except Exception:  # a broken engine shows its error when the user steps, not here
         pass

@@ -42,9 +42,15 @@ def test_worker_process_runs_to_the_end_like_plain_stepping(in_process_tree):
     before = live.engine
     assert live.start_worker()
     assert not live.start_worker()  # a second click must not start a second worker
-    live.join(TIMEOUT)
+    handing_back, deadline = set(), time.monotonic() + TIMEOUT
+    while live.running and time.monotonic() < deadline:
+        handing_back.add(live.progress.read()["handing_back"])
+        time.sleep(0.005)
     p = live.progress.read()
     assert not live.running and p["error"] is None and not p["stopped"]
+    # While the checkpoint is read the page knows the engine is on its way (the watcher waits for it
+    # instead of redrawing a running page); once back, the flag is down.
+    assert True in handing_back and not p["handing_back"]
     # The same seed gives the same run in the worker process as stepped here, event for event.
     assert _same_run(live.events, in_process_tree)
     # The engine came back through its checkpoint: a new object, finished, with the same log.

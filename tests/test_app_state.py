@@ -64,7 +64,12 @@ def test_moving_the_slider_back_turns_follow_off_and_its_end_turns_it_on():
 
 
 @pytest.mark.slow  # a real Mini-Craft run in the worker process, stopped
-def test_stop_says_where_it_stopped():
+def test_stop_says_where_it_stopped(monkeypatch):
+    from app.screens.explore_panels import progress
+
+    # The click's own run waits for the hand-back (HAND_BACK_WAIT_S, here long enough for a loaded
+    # machine) and then redraws the page: one click, and the page says where the run stopped.
+    monkeypatch.setattr(progress, "HAND_BACK_WAIT_S", TIMEOUT)
     at = whole_app()
     at.session_state["ex_world"] = "Mini-Craft"
     at.run()
@@ -77,15 +82,12 @@ def test_stop_says_where_it_stopped():
         time.sleep(0.05)
     at.run()
     at.button(key="btn_stop").click().run()
-    # Said by the same rerun the click makes, before the engine is back from its worker process.
-    assert live.stop_requested
-    assert any("Stopping at event" in c.value for c in at.caption), [c.value for c in at.caption]
-    live.join(TIMEOUT)
-    at.run()
+    assert live.stop_requested and not live.running
     k = live.n_events
     assert not live.finished
     assert any(f"Stopped at event {k} " in i.value for i in at.info), [i.value for i in at.info]
     assert f"event {k} of {k}" in status(at)
+    assert not [c for c in at.caption if "Stopping at event" in c.value]  # the page is past the hand-back
 
 
 # ------------------------------------------------------------------ 2. one source of truth

@@ -15,6 +15,8 @@ curves, timeline, teach, save, progress) drawing from the ``RunView`` of ``explo
 
 from __future__ import annotations
 
+import time
+
 import streamlit as st
 
 from app.runs import (RUNS_DIR, LoadedRun, RunError, load_run_dir, no_shipped_run_message, session_temp, shipped_runs,
@@ -178,6 +180,7 @@ def _show_branch(folder: str) -> None:
 
 # ------------------------------------------------------------------------- page
 def render() -> None:
+    started = time.monotonic()
     _init_state()
     ss = st.session_state
     try:
@@ -215,6 +218,7 @@ def render() -> None:
     if msg:
         getattr(st, msg[0])(msg[1])
     _panels(view)
+    progress_panel.redraw_done(view.live, started)
     start_engine_warmup()  # after the first render: the first Step then finds torch imported
 
 

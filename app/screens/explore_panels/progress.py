@@ -22,6 +22,14 @@ arrived, at most this often (so a shown state is never more than this plus one p
 Decision: redraw on new events, rate-limited, rather than on a fixed timer: a redraw costs the
 server and the browser a few tenths of a CPU second, and on a 2-core machine that time is taken
 from the engine's worker; redrawing unchanged panels would only slow the run."""
+REDRAW_COST_FACTOR = 3.0
+"""The next redraw waits at least this many times the last redraw's own server time, so a page whose
+redraw is slow (a loaded machine, a big world) spends at most about a third of a core on redrawing
+and leaves the rest to the run. Measured: a tree run of 1.5 s took 6 s in the page at load 4, where
+one redraw cost the server up to 1.4 s and the browser more; on a quiet machine a redraw costs about
+0.3 s, so PANEL_REFRESH_SECONDS decides."""
+K_DRAW_COST = "explore_draw_cost"
+"""Server seconds of the last redraw of a page with a run going on."""
 
 
 def progress_bar(live: LiveRun) -> None:
@@ -31,6 +39,13 @@ def progress_bar(live: LiveRun) -> None:
     state = "Stopping: handing the engine back…" if live.stop_requested else "Running…"
     st.progress(frac, text=f"{state} {p['steps']} events · {fmt_int(p['probes'])} of {fmt_int(p['budget'])} "
                            f"probes · last: {p['last_event'] or 'starting'}")
+
+
+HAND_BACK_WAIT_S = 3.0
+"""How long a watcher run waits for the engine to come back from its worker (after Stop, or once the
+worker has sent its last message) before it leaves the rest to the next poll. The hand-back (the
+phase's next primitive step after Stop, the checkpoint written and read) takes under 2 s on a quiet
+2-core machine; a Stop click stays unanswered no longer than this."""
 
 
 K_STOP_AT = "explore_stop_at"
@@ -62,11 +77,11 @@ def stopped_message(n_events: int, probes: int) -> str:
 
 @st.fragment(run_every=POLL_SECONDS)
 def run_watcher() -> None:
-    """Draws only the Stop button: reruns the page when the worker has sent new events (at most
-    every PANEL_REFRESH_SECONDS) and once when the run has ended. Decision: a watcher that draws
-    (almost) nothing, so the frequent poll costs the server and the browser little, and the progress
-    changes only with events anyway. Stop lives here so that pressing it reruns only this fragment,
-    not the whole page: the worker is told at once."""
+    """Draws the progress bar and the Stop button; reruns the page when the worker has sent new events
+    (spaced by PANEL_REFRESH_SECONDS and REDRAW_COST_FACTOR) and once when the engine is back.
+    Decision: a watcher that draws little, so the frequent poll costs the server and the browser
+    little while the bar still moves every poll. Stop lives here so that pressing it reruns only this
+    fragment, not the whole page: the worker is told at once."""
     ss = st.session_state
     live: LiveRun | None = ss.get(K_LIVE)
     if live is None:
@@ -74,6 +89,7 @@ def run_watcher() -> None:
     p = live.progress.read()  # also the heartbeat that keeps an open tab's worker alive
     drawn, at = ss.get(K_DRAWN) or (0, 0.0)
     if p["running"]:
+        progress_bar(live)  # here, not in the page: it moves every poll, between the panels' redraws
         st.button("Stop", icon=":material/stop:", key="btn_stop", on_click=_do_stop, type="primary",
                   disabled=live.stop_requested)
         at_stop = ss.get(K_STOP_AT)
@@ -82,7 +98,16 @@ def run_watcher() -> None:
             # engine's hand-back from its worker process takes a little longer.
             st.caption(f"Stopping at event {at_stop[1]}: the engine is being handed back…")
         ss["explore_was_running"] = True
-        if (live.n_events != drawn or live.stop_requested) and time.monotonic() - at >= PANEL_REFRESH_SECONDS:
+        if live.stop_requested or p["handing_back"]:
+            # The worker has ended or been told to: wait here for the engine (the caption above is
+            # already on screen), so the page redraws once, with its controls, the moment it is back,
+            # instead of a redraw of the running page now and another at the next poll.
+            live.join(HAND_BACK_WAIT_S)
+            if not live.running:
+                collect_end(live)
+                st.rerun()
+        gap = max(PANEL_REFRESH_SECONDS, REDRAW_COST_FACTOR * ss.get(K_DRAW_COST, 0.0))
+        if (live.n_events != drawn or live.stop_requested) and time.monotonic() - at >= gap:
             st.rerun()
     elif collect_end(live) or ss.pop(K_REDRAW, False):
         st.rerun()  # redraw the whole page with the finished run
@@ -112,6 +137,12 @@ def draw_running(live: LiveRun, n_events: int) -> None:
     ss[K_DRAWN] = (n_events, time.monotonic())
     st.caption(f"Live: the panels redraw as events arrive from the run's worker process (at most every "
                f"{PANEL_REFRESH_SECONDS:g} s) · {n_events} events · redrawn at {time.strftime('%H:%M:%S')}")
-    progress_bar(live)
     ss["explore_was_running"] = True
     run_watcher()
+
+
+def redraw_done(live: LiveRun | None, started: float) -> None:
+    """At the end of a page drawn while a run goes on: keep what the redraw cost (``time.monotonic()``
+    at its start), which spaces the next one (REDRAW_COST_FACTOR)."""
+    if live is not None and live.running:
+        st.session_state[K_DRAW_COST] = time.monotonic() - started
