@@ -61,11 +61,14 @@ def transitions_from_rows(rows, names, actions=None):
     return x, xn, a
 
 
-def assert_resume_is_exact(cfg, tmp_path) -> HRCEngine:
+def assert_resume_is_exact(cfg, tmp_path, whole: HRCEngine | None = None) -> HRCEngine:
     """A run stopped after two interventions, saved and loaded, ends exactly as the run made in one
-    go (same config, same state at the stop, same event stream); returns the whole run."""
-    whole = HRCEngine(cfg)
-    whole.run("end")
+    go (same config, same state at the stop, same event stream); returns the whole run. ``whole``:
+    that run, finished, where a test has made it already."""
+    if whole is None:
+        whole = HRCEngine(cfg)
+        whole.run("end")
+    assert whole.config == cfg and whole.finished
     part = HRCEngine(cfg)
     part.run("intervention")
     part.run("intervention")

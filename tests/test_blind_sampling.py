@@ -63,9 +63,17 @@ def test_factorial_plans_hold_is_always_and_each_cs_member_about_half_the_time()
     assert again == plans                 # drawn from the run's generator: the same seed, the same plans
 
 
-def test_a_blind_hybrid_choice_follows_a_pregoal_sampling_and_the_oracle_never_samples():
+@pytest.fixture(scope="module")
+def blind_hybrid() -> HRCEngine:
+    """The blind world's hybrid run, to its end (two tests read it)."""
     eng = HRCEngine(blind())
-    events = eng.run()
+    eng.run("end")
+    return eng
+
+
+def test_a_blind_hybrid_choice_follows_a_pregoal_sampling_and_the_oracle_never_samples(blind_hybrid):
+    eng = blind_hybrid
+    events = eng.events
     pregoal = [k for k, e in enumerate(events) if getattr(e, "purpose", None) == "pregoal"]
     blind_choices = [k for k, e in enumerate(events) if e.kind == "InterventionChosen" and not e.ece_defined]
     assert pregoal and blind_choices
@@ -82,10 +90,12 @@ def test_a_blind_hybrid_choice_follows_a_pregoal_sampling_and_the_oracle_never_s
 def test_random_runs_the_same_run_with_it_on():
     """random reads no ECE: the option changes nothing in its run (so its runs are shared with the base loop)."""
     from tests.engine_fixtures import stream
-    on = stream(HRCEngine(blind("random")).run())
+    events = HRCEngine(blind("random")).run()
     off = stream(HRCEngine(blind("random", blind_samplings=0)).run())
-    assert on == off
+    assert stream(events) == off
+    # a choice made blind, where a hybrid run samples first: the equality says something
+    assert any(e.kind == "InterventionChosen" and not e.ece_defined for e in events)
 
 
-def test_blind_sampling_resumes_exactly(tmp_path):
-    assert_resume_is_exact(blind(budget=20_000), tmp_path)
+def test_blind_sampling_resumes_exactly(tmp_path, blind_hybrid):
+    assert_resume_is_exact(blind(), tmp_path, whole=blind_hybrid)
