@@ -25,9 +25,8 @@ from the engine's worker; redrawing unchanged panels would only slow the run."""
 REDRAW_COST_FACTOR = 3.0
 """The next redraw waits at least this many times the last redraw's own server time, so a page whose
 redraw is slow (a loaded machine, a big world) spends at most about a third of a core on redrawing
-and leaves the rest to the run. Measured: a tree run of 1.5 s took 6 s in the page at load 4, where
-one redraw cost the server up to 1.4 s and the browser more; on a quiet machine a redraw costs about
-0.3 s, so PANEL_REFRESH_SECONDS decides."""
+and leaves the rest to the run. On a loaded 2-core machine one redraw can cost the server over a
+second (and the browser more); on a quiet one about 0.3 s, so there PANEL_REFRESH_SECONDS decides."""
 K_DRAW_COST = "explore_draw_cost"
 """Server seconds of the last redraw of a page with a run going on."""
 
