@@ -90,18 +90,25 @@ def pregoal_verdict(data: dict) -> str:
 
 
 def pregoal_headline(data: dict) -> str:
-    """One sentence for the README: the evaluation family's size and the paired ratios of its variants."""
-    worlds = sorted({p["world"] for v in data["variants"].values() for p in v["per_pair"]})
+    """One sentence for the README: the evaluation family's size and run seeds, each variant's paired
+    hybrid / random and random → oracle gap closed, and the variants against the base loop."""
+    pairs = [p for v in data["variants"].values() for p in v["per_pair"]]
+    worlds = sorted({p["world"] for p in pairs})
+    seeds = _seed_text(sorted({p["seed"] for p in pairs}))
     parts = []
     for name, v in data["variants"].items():
-        g = v["hybrid_over_random"]
+        g, gap = v["hybrid_over_random"], v["gap_closed"]
         if g["pairs"]:
-            parts.append(f"hybrid / random {_f2(g['geometric_mean'])}{_ci(g['ci95'])} with `{name}`")
+            text = f"hybrid / random {_f2(g['geometric_mean'])}{_ci(g['ci95'])} with `{name}`"
+            if gap.get("pairs"):
+                text += (f" (random → oracle-hybrid gap closed {_f2(gap['share'])} over the {gap['pairs']} pairs "
+                         "where targeting can matter)")
+            parts.append(text)
     for key, g in data.get("versus", {}).items():
         if key.endswith("base hybrid"):
             parts.append(f"{key.replace(' hybrid / base hybrid', '')} hybrid / base hybrid "
                          f"{_f2(g['geometric_mean'])}{_ci(g['ci95'])}")
-    return (f"On {len(worlds)} worlds of the evaluation family (run seed 0, 95 % bootstrap intervals): "
+    return (f"On {len(worlds)} worlds of the evaluation family (run seed {seeds}, 95 % bootstrap intervals): "
             + "; ".join(parts) + ".")
 
 
