@@ -41,6 +41,8 @@ class Progress:
     last_event: str = ""
     error: str | None = None
     stopped: bool = False
+    started: float = 0.0
+    """``time.monotonic()`` when the run's worker was started."""
     handing_back: bool = False
     """The worker has ended and the engine is on its way back to the page (its checkpoint being read)."""
     heartbeat: float = field(default_factory=time.monotonic)
@@ -50,7 +52,7 @@ class Progress:
             self.heartbeat = time.monotonic()
             return {"running": self.running, "steps": self.steps, "probes": self.probes, "budget": self.budget,
                     "last_event": self.last_event, "error": self.error, "stopped": self.stopped,
-                    "handing_back": self.handing_back}
+                    "handing_back": self.handing_back, "started": self.started}
 
 
 def engine_config_kwargs(settings: dict) -> dict:
@@ -160,7 +162,7 @@ class LiveRun:
             self.progress.steps = 0
             self.progress.probes = self.probes_spent()  # the run goes on from what it has spent
             self.progress.budget = int(self.settings.get("budget") or self.progress.budget)
-            self.progress.heartbeat = time.monotonic()
+            self.progress.heartbeat = self.progress.started = time.monotonic()
         target = self._supervise if self._in_process_worker() else self._work
         self._worker = threading.Thread(target=target, args=(max_steps,), name="hrc-run-to-end", daemon=True)
         self._worker.start()

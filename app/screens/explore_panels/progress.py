@@ -22,6 +22,11 @@ arrived, at most this often (so a shown state is never more than this plus one p
 Decision: redraw on new events, rate-limited, rather than on a fixed timer: a redraw costs the
 server and the browser a few tenths of a CPU second, and on a 2-core machine that time is taken
 from the engine's worker; redrawing unchanged panels would only slow the run."""
+PANEL_FIRST_REDRAW_S = 2.0
+"""No panel redraw in a run's first seconds: the page drawn by the click shows the run starting and
+the progress bar moves in the watcher. A run of a few seconds (the tree's preset) then ends without
+a redraw halfway that would take the CPU from its worker on a 2-core machine; a longer one starts
+redrawing after this."""
 REDRAW_COST_FACTOR = 3.0
 """The next redraw waits at least this many times the last redraw's own server time, so a page whose
 redraw is slow (a loaded machine, a big world) spends at most about a third of a core on redrawing
@@ -106,7 +111,9 @@ def run_watcher() -> None:
                 collect_end(live)
                 st.rerun()
         gap = max(PANEL_REFRESH_SECONDS, REDRAW_COST_FACTOR * ss.get(K_DRAW_COST, 0.0))
-        if (live.n_events != drawn or live.stop_requested) and time.monotonic() - at >= gap:
+        now = time.monotonic()
+        if ((live.n_events != drawn or live.stop_requested) and now - at >= gap
+                and now - p["started"] >= PANEL_FIRST_REDRAW_S):
             st.rerun()
     elif collect_end(live) or ss.pop(K_REDRAW, False):
         st.rerun()  # redraw the whole page with the finished run
