@@ -33,7 +33,7 @@ redraw is slow (a loaded machine, a big world) spends at most about a third of a
 and leaves the rest to the run. On a loaded 2-core machine one redraw can cost the server over a
 second (and the browser more); on a quiet one about 0.3 s, so there PANEL_REFRESH_SECONDS decides."""
 K_DRAW_COST = "explore_draw_cost"
-"""Server seconds of the last redraw of a page with a run going on."""
+"""(live run key, server seconds) of the last redraw of a page with that run going on."""
 
 
 def progress_bar(live: LiveRun) -> None:
@@ -110,7 +110,9 @@ def run_watcher() -> None:
             if not live.running:
                 collect_end(live)
                 st.rerun()
-        gap = max(PANEL_REFRESH_SECONDS, REDRAW_COST_FACTOR * ss.get(K_DRAW_COST, 0.0))
+        run_key, cost = ss.get(K_DRAW_COST) or (None, 0.0)
+        cost = cost if run_key == live_key(live) else 0.0  # another run's redraw says nothing of this one
+        gap = max(PANEL_REFRESH_SECONDS, REDRAW_COST_FACTOR * cost)
         now = time.monotonic()
         if ((live.n_events != drawn or live.stop_requested) and now - at >= gap
                 and now - p["started"] >= PANEL_FIRST_REDRAW_S):
@@ -151,4 +153,4 @@ def redraw_done(live: LiveRun | None, started: float) -> None:
     """At the end of a page drawn while a run goes on: keep what the redraw cost (``time.monotonic()``
     at its start), which spaces the next one (REDRAW_COST_FACTOR)."""
     if live is not None and live.running:
-        st.session_state[K_DRAW_COST] = time.monotonic() - started
+        st.session_state[K_DRAW_COST] = (live_key(live), time.monotonic() - started)
